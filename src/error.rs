@@ -1,0 +1,78 @@
+//! The crate's error type. Every constructor validates its input and names the offending field.
+
+use thiserror::Error;
+
+/// Everything that can go wrong in `nhtrack`.
+///
+/// Each variant names the field (or configuration key) that caused it, so a user can find the
+/// bad number without reading the source.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A number that must be finite was NaN or infinite.
+    #[error("{field} must be finite, got {value}")]
+    NonFinite {
+        /// Name of the field.
+        field: String,
+        /// The offending value.
+        value: f64,
+    },
+    /// A number that must be strictly positive was not.
+    #[error("{field} must be > 0, got {value}")]
+    NonPositive {
+        /// Name of the field.
+        field: String,
+        /// The offending value.
+        value: f64,
+    },
+    /// A number that must be non-negative was negative.
+    #[error("{field} must be >= 0, got {value}")]
+    Negative {
+        /// Name of the field.
+        field: String,
+        /// The offending value.
+        value: f64,
+    },
+    /// An array had the wrong length.
+    #[error("{field} must have length {expected}, got {got}")]
+    Length {
+        /// Name of the field.
+        field: String,
+        /// Expected length.
+        expected: usize,
+        /// Actual length.
+        got: usize,
+    },
+    /// A value is out of its admissible set for a reason other than sign or finiteness.
+    #[error("{field}: {reason}")]
+    Invalid {
+        /// Name of the field.
+        field: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// The algebraic Riccati equation (18) could not be solved to the required accuracy.
+    #[error("Riccati equation (18) could not be solved: {0}")]
+    Riccati(String),
+    /// The closed loop produced a non-finite state, or one beyond the configured bound.
+    #[error("simulation diverged at t = {t} (step {step}): {reason}")]
+    Divergence {
+        /// Time of the last finite state.
+        t: f64,
+        /// Index of the step that failed (0-based, counted from the start of the call).
+        step: u64,
+        /// Why the state was rejected.
+        reason: String,
+        /// The last finite joint state [q, v, W].
+        last_state: Vec<f64>,
+    },
+    /// A run was stopped by its interrupt callback (e.g. Ctrl-C from Python).
+    #[error("interrupted at t = {t}")]
+    Interrupted {
+        /// Time at which the run stopped.
+        t: f64,
+    },
+}
+
+/// Short alias used throughout the crate.
+pub type Result<T> = std::result::Result<T, Error>;

@@ -1,0 +1,137 @@
+//! A preallocated trajectory log: one flat, row-major column per signal, so it can be handed to
+//! numpy (or any consumer) without an element-wise copy.
+
+use crate::error::{Error, Result};
+use crate::tracker::Evaluation;
+
+/// Recorded trajectory. Column `k` of a field with width `w` lives in `field[k * w..(k + 1) * w]`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Log {
+    n_weights: usize,
+    /// Time [s], one per record.
+    pub t: Vec<f64>,
+    /// q = [x, y, theta], 3 per record.
+    pub q: Vec<f64>,
+    /// q_d, 3 per record.
+    pub q_ref: Vec<f64>,
+    /// v = [v1, v2], 2 per record.
+    pub v: Vec<f64>,
+    /// Chained inputs u = T2^-1 v, 2 per record.
+    pub u: Vec<f64>,
+    /// Planner output u*, 2 per record.
+    pub u_star: Vec<f64>,
+    /// Torques tau, 2 per record.
+    pub tau: Vec<f64>,
+    /// Weights W (l x m row-major), `n_weights` per record.
+    pub weights: Vec<f64>,
+    /// Largest RBF activation at the record, 1 per record.
+    pub psi_max: Vec<f64>,
+}
+
+impl Log {
+    /// An empty log with room for `records` records of `n_weights` weights each.
+    pub fn with_capacity(records: usize, n_weights: usize) -> Self {
+        Self {
+            n_weights,
+            t: Vec::with_capacity(records),
+            q: Vec::with_capacity(3 * records),
+            q_ref: Vec::with_capacity(3 * records),
+            v: Vec::with_capacity(2 * records),
+            u: Vec::with_capacity(2 * records),
+            u_star: Vec::with_capacity(2 * records),
+            tau: Vec::with_capacity(2 * records),
+            weights: Vec::with_capacity(n_weights * records),
+            psi_max: Vec::with_capacity(records),
+        }
+    }
+
+    /// Number of records.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// True when nothing is recorded.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    /// Weights per record.
+    pub fn n_weights(&self) -> usize {
+        self.n_weights
+    }
+
+    /// Records that fit without reallocating.
+    pub fn capacity(&self) -> usize {
+        let w = self.n_weights;
+        [
+            self.t.capacity(),
+            self.q.capacity() / 3,
+            self.q_ref.capacity() / 3,
+            self.v.capacity() / 2,
+            self.u.capacity() / 2,
+            self.u_star.capacity() / 2,
+            self.tau.capacity() / 2,
+            if w == 0 {
+                usize::MAX
+            } else {
+                self.weights.capacity() / w
+            },
+            self.psi_max.capacity(),
+        ]
+        .into_iter()
+        .min()
+        .unwrap_or(0)
+    }
+
+    /// Empty the log (keeping its capacity) and set the weight count.
+    pub fn clear(&mut self, n_weights: usize) {
+        self.n_weights = n_weights;
+        self.t.clear();
+        self.q.clear();
+        self.q_ref.clear();
+        self.v.clear();
+        self.u.clear();
+        self.u_star.clear();
+        self.tau.clear();
+        self.weights.clear();
+        self.psi_max.clear();
+    }
+
+    /// Make room for `additional` more records (allocates only if the capacity is short).
+    pub fn reserve(&mut self, additional: usize) {
+        let w = self.n_weights;
+        self.t.reserve(additional);
+        self.q.reserve(3 * additional);
+        self.q_ref.reserve(3 * additional);
+        self.v.reserve(2 * additional);
+        self.u.reserve(2 * additional);
+        self.u_star.reserve(2 * additional);
+        self.tau.reserve(2 * additional);
+        self.weights.reserve(w * additional);
+        self.psi_max.reserve(additional);
+    }
+
+    /// Append one record: time, joint state y = [q, v, W] and the evaluation at (t, y).
+    /// `y` must hold at least 5 + `n_weights` numbers.
+    pub fn push(&mut self, t: f64, y: &[f64], e: &Evaluation) -> Result<()> {
+        if y.len() < 5 + self.n_weights {
+            return Err(Error::Length {
+                field: "state".into(),
+                expected: 5 + self.n_weights,
+                got: y.len(),
+            });
+        }
+        self.t.push(t);
+        self.q.extend_from_slice(&y[..3]);
+        self.v.extend_from_slice(&y[3..5]);
+        self.weights.extend_from_slice(&y[5..5 + self.n_weights]);
+        self.q_ref
+            .extend_from_slice(e.signals.reference.sample.q.as_slice());
+        self.u.extend_from_slice(e.signals.u.as_slice());
+        self.u_star
+            .extend_from_slice(e.signals.plan.u_star.as_slice());
+        self.tau.extend_from_slice(e.output.tau.as_slice());
+        self.psi_max.push(e.output.psi_max);
+        Ok(())
+    }
+}

@@ -1,0 +1,80 @@
+//! The circle of Section 4: q_d = [r sin(w t), -r cos(w t), w t].
+
+use nalgebra::{Vector2, Vector3};
+
+use super::{ChainedRef, RefPoint, RefSample, Reference};
+use crate::error::{Error, Result};
+use crate::validate;
+
+/// A circle of radius `radius` [m] about the origin, travelled at yaw rate `rate` [rad/s]
+/// (counter-clockwise for rate > 0):
+/// q_d = [r sin(w t), -r cos(w t), w t], v_d = [r w, w], v_d' = 0.
+///
+/// In chained form X_d = [w t, r, 0], u_d = [w, 0]; the paper's case r = 2, w = 1 gives
+/// X_d = [t, 2, 0], u_d = [1, 0].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Circle {
+    radius: f64,
+    rate: f64,
+}
+
+impl Circle {
+    /// Validated constructor: radius > 0, rate finite and non-zero (u1d = rate must not vanish,
+    /// Assumption 3).
+    pub fn new(radius: f64, rate: f64) -> Result<Self> {
+        validate::positive("radius", radius)?;
+        validate::finite("rate", rate)?;
+        if rate == 0.0 {
+            return Err(Error::Invalid {
+                field: "rate".into(),
+                reason: "must be non-zero: u1d = rate would vanish (Assumption 3)".into(),
+            });
+        }
+        Ok(Self { radius, rate })
+    }
+
+    /// The paper's circle: radius 2 m, rate 1 rad/s.
+    pub fn paper() -> Self {
+        Self {
+            radius: 2.0,
+            rate: 1.0,
+        }
+    }
+
+    /// Radius [m].
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+
+    /// Yaw rate [rad/s].
+    pub fn rate(&self) -> f64 {
+        self.rate
+    }
+}
+
+impl Reference for Circle {
+    #[inline]
+    fn sample(&self, t: f64) -> RefSample {
+        let (s, c) = (self.rate * t).sin_cos();
+        RefSample {
+            q: Vector3::new(self.radius * s, -self.radius * c, self.rate * t),
+            v: Vector2::new(self.radius * self.rate, self.rate),
+            v_dot: Vector2::zeros(),
+        }
+    }
+
+    /// Closed form: X_d = [w t, r, 0], X_d' = [w, 0, 0], u_d = [w, 0], u_d' = 0.
+    #[inline]
+    fn evaluate(&self, t: f64) -> RefPoint {
+        let w = self.rate;
+        RefPoint {
+            sample: self.sample(t),
+            chained: ChainedRef {
+                x: Vector3::new(w * t, self.radius, 0.0),
+                x_dot: Vector3::new(w, 0.0, 0.0),
+                u: Vector2::new(w, 0.0),
+                u_dot: Vector2::zeros(),
+            },
+        }
+    }
+}

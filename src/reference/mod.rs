@@ -1,0 +1,77 @@
+//! Desired trajectories q_d(t) satisfying the nonholonomic constraint (Assumption 1), and their
+//! image in chained form: X_d = T1(q_d), u_d = T2^-1(q_d) v_d, (8) and (12).
+
+mod circle;
+
+pub use circle::Circle;
+
+use nalgebra::{SVector, Vector2, Vector3};
+
+use crate::chained::{chained_rate, t1_with, velocity_to_chained, HeadingTrig};
+
+/// The reference in the robot's own coordinates at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RefSample {
+    /// q_d = [x_d, y_d, theta_d]
+    pub q: Vector3<f64>,
+    /// v_d = [v1d, v2d] with q_d' = S(q_d) v_d, (8)
+    pub v: Vector2<f64>,
+    /// v_d'
+    pub v_dot: Vector2<f64>,
+}
+
+/// The reference in chained form (12): X_d, X_d', u_d, u_d', for a chain of length `N`
+/// (3 for the unicycle).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChainedRef<const N: usize = 3> {
+    /// X_d = T1(q_d)
+    pub x: SVector<f64, N>,
+    /// X_d' from the chained kinematics (12)
+    pub x_dot: SVector<f64, N>,
+    /// u_d = T2^-1(q_d) v_d
+    pub u: Vector2<f64>,
+    /// u_d', analytic
+    pub u_dot: Vector2<f64>,
+}
+
+impl ChainedRef<3> {
+    /// Transform a sample into chained form. `trig` holds sin/cos of `s.q[2]`.
+    ///
+    /// u1d = v2d, u2d = v1d - v2d x2d; u1d' = v2d', u2d' = v1d' - v2d' x2d - v2d x2d' with
+    /// x2d' = x3d u1d.
+    #[inline]
+    pub fn from_sample(s: &RefSample, trig: HeadingTrig) -> Self {
+        let x = t1_with(&s.q, trig);
+        let u = velocity_to_chained(x[1], &s.v);
+        let x_dot = chained_rate(&x, &u);
+        let u_dot = Vector2::new(
+            s.v_dot[1],
+            s.v_dot[0] - s.v_dot[1] * x[1] - s.v[1] * x_dot[1],
+        );
+        Self { x, x_dot, u, u_dot }
+    }
+}
+
+/// Both views of the reference at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RefPoint {
+    /// q_d, v_d, v_d'
+    pub sample: RefSample,
+    /// X_d, X_d', u_d, u_d'
+    pub chained: ChainedRef,
+}
+
+/// A desired trajectory for the unicycle.
+pub trait Reference {
+    /// q_d(t), v_d(t), v_d'(t).
+    fn sample(&self, t: f64) -> RefSample;
+
+    /// Both the sample and its chained form. The default transforms [`Reference::sample`] once;
+    /// implementations with a closed-form chained image may override it.
+    #[inline]
+    fn evaluate(&self, t: f64) -> RefPoint {
+        let sample = self.sample(t);
+        let chained = ChainedRef::from_sample(&sample, HeadingTrig::of(sample.q[2]));
+        RefPoint { sample, chained }
+    }
+}

@@ -1,0 +1,306 @@
+//! The closed-loop simulator: plant (29) + reference + planner (17)-(18) + controller
+//! (22)-(23), integrated jointly over the state [q, v, W] (continuous mode, as in the paper).
+
+use crate::chained::HeadingTrig;
+use crate::controller::AdaptiveController;
+use crate::error::{Error, Result};
+use crate::integrate::{Integrator, Method, OdeSystem};
+use crate::log::Log;
+use crate::planner::KinematicPlanner;
+use crate::plant::{Plant, PlantState};
+use crate::reference::Reference;
+use crate::tracker::{Evaluation, Tracker};
+use crate::validate;
+
+/// The plant and the control pipeline as one ODE over y = [x, y, theta, v1, v2, W...].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClosedLoop<P, R, K, C> {
+    /// The true system.
+    pub plant: P,
+    /// Reference, planner and controller.
+    pub tracker: Tracker<R, K, C>,
+}
+
+impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> OdeSystem
+    for ClosedLoop<P, R, K, C>
+{
+    type Output = Evaluation;
+
+    #[inline]
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<Evaluation> {
+        let x = PlantState::from_slice(y).ok_or_else(|| Error::Length {
+            field: "state".into(),
+            expected: PlantState::DIM,
+            got: y.len(),
+        })?;
+        let trig = HeadingTrig::of(x.q[2]);
+        let m = self.plant.measure(t, &x);
+        let mtrig = if m.q[2] == x.q[2] {
+            trig
+        } else {
+            HeadingTrig::of(m.q[2])
+        };
+        let (dx_slot, w_dot) = dy.split_at_mut(PlantState::DIM);
+        let e = self
+            .tracker
+            .evaluate(t, &m, mtrig, &y[PlantState::DIM..], w_dot)?;
+        let mut dx = x;
+        self.plant.derivative(t, &x, trig, &e.output.tau, &mut dx);
+        dx.write_to(dx_slot);
+        Ok(e)
+    }
+}
+
+/// Default bound on |state entries| beyond which a run is declared divergent.
+pub const DEFAULT_DIVERGENCE_BOUND: f64 = 1e8;
+
+/// Number of steps of size `dt` from `t_start` to `t_end`: the nearest integer when `dt` divides
+/// the span (to 1e-9 relative), else the ceiling, with a shortened last step.
+pub fn steps_between(t_start: f64, t_end: f64, dt: f64) -> Result<u64> {
+    validate::positive("dt", dt)?;
+    validate::finite("t_end", t_end)?;
+    if t_end < t_start {
+        return Err(Error::Invalid {
+            field: "t_end".into(),
+            reason: format!("must be >= the current time {t_start}, got {t_end}"),
+        });
+    }
+    let r = (t_end - t_start) / dt;
+    if r > 1e13 {
+        return Err(Error::Invalid {
+            field: "dt".into(),
+            reason: format!("{r:e} steps from t = {t_start} to t_end = {t_end} is too many"),
+        });
+    }
+    let n = if (r - r.round()).abs() <= 1e-9 * r.max(1.0) {
+        r.round()
+    } else {
+        r.ceil()
+    };
+    Ok(n as u64)
+}
+
+/// Number of records a run of `steps` steps writes with `log_every`: one at the start and one
+/// after every `log_every` steps.
+pub fn records_for(steps: u64, log_every: u64) -> Result<u64> {
+    if log_every == 0 {
+        return Err(Error::Invalid {
+            field: "log_every".into(),
+            reason: "must be >= 1, got 0".into(),
+        });
+    }
+    Ok(steps / log_every + 1)
+}
+
+/// The closed-loop simulator.
+///
+/// After construction, [`Simulator::step`] and [`Simulator::run_into`] (with a log whose
+/// capacity suffices, see [`Simulator::new_log`]) never allocate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Simulator<P, R, K, C> {
+    system: ClosedLoop<P, R, K, C>,
+    integrator: Integrator,
+    y: Vec<f64>,
+    y_prev: Vec<f64>,
+    y0: Vec<f64>,
+    t: f64,
+    t0: f64,
+    bound: f64,
+}
+
+impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simulator<P, R, K, C> {
+    /// Compose a simulator starting at `t0` from the plant state `initial` with the controller's
+    /// initial weights.
+    pub fn new(
+        plant: P,
+        tracker: Tracker<R, K, C>,
+        initial: PlantState,
+        t0: f64,
+        method: Method,
+    ) -> Result<Self> {
+        validate::all_finite("q0", initial.q.as_slice())?;
+        validate::all_finite("v0", initial.v.as_slice())?;
+        validate::finite("t0", t0)?;
+        let nw = tracker.controller.weight_len();
+        let mut y0 = vec![0.0; PlantState::DIM + nw];
+        initial.write_to(&mut y0);
+        tracker
+            .controller
+            .initial_weights(&mut y0[PlantState::DIM..]);
+        validate::all_finite("initial_weights", &y0[PlantState::DIM..])?;
+        let integrator = Integrator::new(method, y0.len());
+        Ok(Self {
+            system: ClosedLoop { plant, tracker },
+            integrator,
+            y: y0.clone(),
+            y_prev: y0.clone(),
+            y0,
+            t: t0,
+            t0,
+            bound: DEFAULT_DIVERGENCE_BOUND,
+        })
+    }
+
+    /// Set the bound on |state entries| beyond which a step reports [`Error::Divergence`].
+    pub fn set_divergence_bound(&mut self, bound: f64) -> Result<()> {
+        self.bound = validate::positive("divergence_bound", bound)?;
+        Ok(())
+    }
+
+    /// The divergence bound.
+    pub fn divergence_bound(&self) -> f64 {
+        self.bound
+    }
+
+    /// Current time [s].
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Current plant state q, v.
+    pub fn state(&self) -> PlantState {
+        PlantState::from_slice(&self.y)
+            .unwrap_or_else(|| PlantState::new(Default::default(), Default::default()))
+    }
+
+    /// Current weights W, l x m row-major.
+    pub fn weights(&self) -> &[f64] {
+        &self.y[PlantState::DIM..]
+    }
+
+    /// The joint state [q, v, W].
+    pub fn joint_state(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// Number of weights.
+    pub fn weight_len(&self) -> usize {
+        self.y.len() - PlantState::DIM
+    }
+
+    /// The integration method.
+    pub fn method(&self) -> Method {
+        self.integrator.method()
+    }
+
+    /// The closed loop (plant and tracker), read-only.
+    pub fn system(&self) -> &ClosedLoop<P, R, K, C> {
+        &self.system
+    }
+
+    /// Back to the initial state, weights and time.
+    pub fn reset(&mut self) {
+        self.y.copy_from_slice(&self.y0);
+        self.t = self.t0;
+    }
+
+    /// Evaluate the control law at the current state without stepping.
+    pub fn evaluate(&mut self) -> Result<Evaluation> {
+        self.integrator.evaluate(&mut self.system, self.t, &self.y)
+    }
+
+    /// The derivative of the joint state at the last evaluation or step start.
+    pub fn last_derivative(&self) -> &[f64] {
+        self.integrator.last_derivative()
+    }
+
+    #[inline]
+    fn advance(&mut self, t: f64, h: f64, step: u64) -> Result<Evaluation> {
+        self.y_prev.copy_from_slice(&self.y);
+        let e = self.integrator.step(&mut self.system, t, &mut self.y, h)?;
+        let bound = self.bound;
+        if let Some(i) = self.y.iter().position(|v| !(v.abs() <= bound)) {
+            let value = self.y[i];
+            self.y.copy_from_slice(&self.y_prev);
+            return Err(Error::Divergence {
+                t,
+                step,
+                reason: if value.is_finite() {
+                    format!("state[{i}] = {value:e} exceeds the bound {bound:e}")
+                } else {
+                    format!("state[{i}] became {value}")
+                },
+                last_state: self.y_prev.clone(),
+            });
+        }
+        Ok(e)
+    }
+
+    /// One step of size `dt`; returns the evaluation at the state before the step.
+    pub fn step(&mut self, dt: f64) -> Result<Evaluation> {
+        validate::positive("dt", dt)?;
+        let e = self.advance(self.t, dt, 0)?;
+        self.t += dt;
+        Ok(e)
+    }
+
+    /// A log with exactly the capacity that `run_into(t_end, dt, log_every, ..)` needs from the
+    /// current time.
+    pub fn new_log(&self, t_end: f64, dt: f64, log_every: u64) -> Result<Log> {
+        let n = steps_between(self.t, t_end, dt)?;
+        let records = records_for(n, log_every)?;
+        let row = 16 + self.weight_len();
+        let bytes = records as f64 * row as f64 * 8.0;
+        if bytes > 16.0 * (1u64 << 30) as f64 {
+            return Err(Error::Invalid {
+                field: "log_every".into(),
+                reason: format!(
+                    "the log would need {:.1} GiB for {records} records; raise log_every",
+                    bytes / (1u64 << 30) as f64
+                ),
+            });
+        }
+        Ok(Log::with_capacity(records as usize, self.weight_len()))
+    }
+
+    /// Simulate from the current time to `t_end` with step `dt`, recording every `log_every`
+    /// steps (and the initial state) into `log`, which is cleared first. Allocation-free when
+    /// `log` already has the capacity (see [`Simulator::new_log`]).
+    pub fn run_into(&mut self, t_end: f64, dt: f64, log_every: u64, log: &mut Log) -> Result<()> {
+        self.run_into_with(t_end, dt, log_every, log, u64::MAX, || false)
+    }
+
+    /// As [`Simulator::run_into`], calling `interrupt` every `check_every` steps; when it returns
+    /// true the run stops with [`Error::Interrupted`] (the log keeps what was recorded).
+    pub fn run_into_with(
+        &mut self,
+        t_end: f64,
+        dt: f64,
+        log_every: u64,
+        log: &mut Log,
+        check_every: u64,
+        mut interrupt: impl FnMut() -> bool,
+    ) -> Result<()> {
+        let n = steps_between(self.t, t_end, dt)?;
+        let records = records_for(n, log_every)?;
+        log.clear(self.weight_len());
+        if log.capacity() < records as usize {
+            log.reserve(records as usize);
+        }
+        let t_start = self.t;
+        let check_every = check_every.max(1);
+        for k in 0..n {
+            let t = t_start + k as f64 * dt;
+            let h = if k + 1 == n { t_end - t } else { dt };
+            let e = self.advance(t, h, k)?;
+            self.t = t + h;
+            if k % log_every == 0 {
+                log.push(t, &self.y_prev, &e)?;
+            }
+            if (k + 1) % check_every == 0 && interrupt() {
+                return Err(Error::Interrupted { t: self.t });
+            }
+        }
+        if n % log_every == 0 {
+            self.t = if n == 0 { t_start } else { t_end };
+            let e = self
+                .integrator
+                .evaluate(&mut self.system, self.t, &self.y)?;
+            log.push(self.t, &self.y, &e)?;
+        }
+        if n > 0 {
+            self.t = t_end;
+        }
+        Ok(())
+    }
+}
