@@ -136,8 +136,14 @@ impl Integrator {
                 }
                 sys.rhs(t + h, &self.tmp, &mut self.k4)?;
                 let sixth = h / 6.0;
-                for i in 0..y.len() {
-                    y[i] += sixth * (self.k1[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i]);
+                for ((((yi, a), b), c), d) in y
+                    .iter_mut()
+                    .zip(&self.k1)
+                    .zip(&self.k2)
+                    .zip(&self.k3)
+                    .zip(&self.k4)
+                {
+                    *yi += sixth * (a + 2.0 * (b + c) + d);
                 }
                 Ok(out)
             }

@@ -71,11 +71,7 @@ impl Log {
             self.u.capacity() / 2,
             self.u_star.capacity() / 2,
             self.tau.capacity() / 2,
-            if w == 0 {
-                usize::MAX
-            } else {
-                self.weights.capacity() / w
-            },
+            self.weights.capacity().checked_div(w).unwrap_or(usize::MAX),
             self.psi_max.capacity(),
         ]
         .into_iter()

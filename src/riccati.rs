@@ -129,7 +129,7 @@ fn newton_kleinman(
         let next = DMatrix::from_column_slice(n, n, sol.as_slice());
         let next = (&next + next.transpose()) * 0.5;
         let res = care_residual(a, g, q, &next);
-        if !(res < best) {
+        if res.is_nan() || res >= best {
             break;
         }
         p = next;

@@ -204,32 +204,40 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         self.integrator.last_derivative()
     }
 
-    #[inline]
-    fn advance(&mut self, t: f64, h: f64, step: u64) -> Result<Evaluation> {
-        self.y_prev.copy_from_slice(&self.y);
-        let e = self.integrator.step(&mut self.system, t, &mut self.y, h)?;
+    /// Reject a state with a non-finite entry or one beyond the bound, restoring the last
+    /// finite state (taken at time `t`, before step `step`).
+    fn check_divergence(&mut self, t: f64, step: u64) -> Result<()> {
         let bound = self.bound;
-        if let Some(i) = self.y.iter().position(|v| !(v.abs() <= bound)) {
-            let value = self.y[i];
-            self.y.copy_from_slice(&self.y_prev);
-            return Err(Error::Divergence {
-                t,
-                step,
-                reason: if value.is_finite() {
-                    format!("state[{i}] = {value:e} exceeds the bound {bound:e}")
-                } else {
-                    format!("state[{i}] became {value}")
-                },
-                last_state: self.y_prev.clone(),
-            });
-        }
-        Ok(e)
+        let Some(i) = self.y.iter().position(|v| v.is_nan() || v.abs() > bound) else {
+            return Ok(());
+        };
+        let value = self.y[i];
+        self.y.copy_from_slice(&self.y_prev);
+        self.t = t;
+        Err(Error::Divergence {
+            t,
+            step,
+            reason: if value.is_finite() {
+                format!("state[{i}] = {value:e} exceeds the bound {bound:e}")
+            } else {
+                format!("state[{i}] became {value}")
+            },
+            last_state: self.y_prev.clone(),
+        })
+    }
+
+    #[inline]
+    fn advance(&mut self, t: f64, h: f64) -> Result<Evaluation> {
+        self.y_prev.copy_from_slice(&self.y);
+        self.integrator.step(&mut self.system, t, &mut self.y, h)
     }
 
     /// One step of size `dt`; returns the evaluation at the state before the step.
     pub fn step(&mut self, dt: f64) -> Result<Evaluation> {
         validate::positive("dt", dt)?;
-        let e = self.advance(self.t, dt, 0)?;
+        let t = self.t;
+        let e = self.advance(t, dt)?;
+        self.check_divergence(t, 0)?;
         self.t += dt;
         Ok(e)
     }
@@ -282,11 +290,12 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         for k in 0..n {
             let t = t_start + k as f64 * dt;
             let h = if k + 1 == n { t_end - t } else { dt };
-            let e = self.advance(t, h, k)?;
-            self.t = t + h;
+            let e = self.advance(t, h)?;
             if k % log_every == 0 {
                 log.push(t, &self.y_prev, &e)?;
             }
+            self.check_divergence(t, k)?;
+            self.t = t + h;
             if (k + 1) % check_every == 0 && interrupt() {
                 return Err(Error::Interrupted { t: self.t });
             }
