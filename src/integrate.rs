@@ -10,6 +10,12 @@ pub trait OdeSystem {
     type Output;
     /// Write f(t, y) into `dy` (same length as `y`).
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<Self::Output>;
+
+    /// Called by [`Integrator::step`] after stage `stage` (0-based) with that stage's weight
+    /// `b` in the update y+ = y + h sum_i b_i k_i, so a system can average what it applied
+    /// over the step. The default does nothing.
+    #[inline]
+    fn on_stage(&mut self, _stage: usize, _b: f64, _out: &Self::Output) {}
 }
 
 /// Which fixed-step method to use.
@@ -115,6 +121,7 @@ impl Integrator {
         match self.method {
             Method::Euler => {
                 let out = sys.rhs(t, y, &mut self.k1)?;
+                sys.on_stage(0, 1.0, &out);
                 for (yi, k) in y.iter_mut().zip(&self.k1) {
                     *yi += h * k;
                 }
@@ -123,18 +130,22 @@ impl Integrator {
             Method::Rk4 => {
                 let half = 0.5 * h;
                 let out = sys.rhs(t, y, &mut self.k1)?;
+                sys.on_stage(0, 1.0 / 6.0, &out);
                 for ((s, yi), k) in self.tmp.iter_mut().zip(y.iter()).zip(&self.k1) {
                     *s = yi + half * k;
                 }
-                sys.rhs(t + half, &self.tmp, &mut self.k2)?;
+                let o = sys.rhs(t + half, &self.tmp, &mut self.k2)?;
+                sys.on_stage(1, 1.0 / 3.0, &o);
                 for ((s, yi), k) in self.tmp.iter_mut().zip(y.iter()).zip(&self.k2) {
                     *s = yi + half * k;
                 }
-                sys.rhs(t + half, &self.tmp, &mut self.k3)?;
+                let o = sys.rhs(t + half, &self.tmp, &mut self.k3)?;
+                sys.on_stage(2, 1.0 / 3.0, &o);
                 for ((s, yi), k) in self.tmp.iter_mut().zip(y.iter()).zip(&self.k3) {
                     *s = yi + h * k;
                 }
-                sys.rhs(t + h, &self.tmp, &mut self.k4)?;
+                let o = sys.rhs(t + h, &self.tmp, &mut self.k4)?;
+                sys.on_stage(3, 1.0 / 6.0, &o);
                 let sixth = h / 6.0;
                 for ((((yi, a), b), c), d) in y
                     .iter_mut()

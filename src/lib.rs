@@ -62,3 +62,8 @@ pub use reference::{ChainedRef, Circle, RefPoint, RefSample, Reference};
 pub use signals::Signals;
 pub use sim::Simulator;
 pub use tracker::{Evaluation, Tracker};
+
+/// The README's Rust example, compiled and run by `cargo test`.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

@@ -1,6 +1,8 @@
 //! A preallocated trajectory log: one flat, row-major column per signal, so it can be handed to
 //! numpy (or any consumer) without an element-wise copy.
 
+use nalgebra::Vector2;
+
 use crate::error::{Error, Result};
 use crate::tracker::Evaluation;
 
@@ -20,8 +22,11 @@ pub struct Log {
     pub u: Vec<f64>,
     /// Planner output u*, 2 per record.
     pub u_star: Vec<f64>,
-    /// Torques tau, 2 per record.
+    /// Torques tau of (22) at the recorded state, 2 per record.
     pub tau: Vec<f64>,
+    /// Torque applied over the step that starts at the record (the integrator's stage-weighted
+    /// mean; equal to `tau` for Euler and at the final record), 2 per record.
+    pub tau_applied: Vec<f64>,
     /// Weights W (l x m row-major), `n_weights` per record.
     pub weights: Vec<f64>,
     /// Largest RBF activation at the record, 1 per record.
@@ -40,6 +45,7 @@ impl Log {
             u: Vec::with_capacity(2 * records),
             u_star: Vec::with_capacity(2 * records),
             tau: Vec::with_capacity(2 * records),
+            tau_applied: Vec::with_capacity(2 * records),
             weights: Vec::with_capacity(n_weights * records),
             psi_max: Vec::with_capacity(records),
         }
@@ -71,6 +77,7 @@ impl Log {
             self.u.capacity() / 2,
             self.u_star.capacity() / 2,
             self.tau.capacity() / 2,
+            self.tau_applied.capacity() / 2,
             self.weights.capacity().checked_div(w).unwrap_or(usize::MAX),
             self.psi_max.capacity(),
         ]
@@ -89,6 +96,7 @@ impl Log {
         self.u.clear();
         self.u_star.clear();
         self.tau.clear();
+        self.tau_applied.clear();
         self.weights.clear();
         self.psi_max.clear();
     }
@@ -103,13 +111,20 @@ impl Log {
         self.u.reserve(2 * additional);
         self.u_star.reserve(2 * additional);
         self.tau.reserve(2 * additional);
+        self.tau_applied.reserve(2 * additional);
         self.weights.reserve(w * additional);
         self.psi_max.reserve(additional);
     }
 
-    /// Append one record: time, joint state y = [q, v, W] and the evaluation at (t, y).
-    /// `y` must hold at least 5 + `n_weights` numbers.
-    pub fn push(&mut self, t: f64, y: &[f64], e: &Evaluation) -> Result<()> {
+    /// Append one record: time, joint state y = [q, v, W], the evaluation at (t, y) and the
+    /// torque applied over the following step. `y` must hold at least 5 + `n_weights` numbers.
+    pub fn push(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        e: &Evaluation,
+        applied: &Vector2<f64>,
+    ) -> Result<()> {
         if y.len() < 5 + self.n_weights {
             return Err(Error::Length {
                 field: "state".into(),
@@ -127,6 +142,7 @@ impl Log {
         self.u_star
             .extend_from_slice(e.signals.plan.u_star.as_slice());
         self.tau.extend_from_slice(e.output.tau.as_slice());
+        self.tau_applied.extend_from_slice(applied.as_slice());
         self.psi_max.push(e.output.psi_max);
         Ok(())
     }

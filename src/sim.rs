@@ -1,6 +1,8 @@
 //! The closed-loop simulator: plant (29) + reference + planner (17)-(18) + controller
 //! (22)-(23), integrated jointly over the state [q, v, W] (continuous mode, as in the paper).
 
+use nalgebra::Vector2;
+
 use crate::chained::HeadingTrig;
 use crate::controller::AdaptiveController;
 use crate::error::{Error, Result};
@@ -19,6 +21,9 @@ pub struct ClosedLoop<P, R, K, C> {
     pub plant: P,
     /// Reference, planner and controller.
     pub tracker: Tracker<R, K, C>,
+    /// The torque applied over the last step: sum_i b_i tau_i over the integrator's stages
+    /// (for RK4 with sgn switching this differs from the torque at the step's start).
+    pub applied_tau: Vector2<f64>,
 }
 
 impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> OdeSystem
@@ -48,6 +53,15 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> OdeS
         self.plant.derivative(t, &x, trig, &e.output.tau, &mut dx);
         dx.write_to(dx_slot);
         Ok(e)
+    }
+
+    #[inline]
+    fn on_stage(&mut self, stage: usize, b: f64, out: &Evaluation) {
+        if stage == 0 {
+            self.applied_tau = out.output.tau * b;
+        } else {
+            self.applied_tau += out.output.tau * b;
+        }
     }
 }
 
@@ -130,7 +144,11 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         validate::all_finite("initial_weights", &y0[PlantState::DIM..])?;
         let integrator = Integrator::new(method, y0.len());
         Ok(Self {
-            system: ClosedLoop { plant, tracker },
+            system: ClosedLoop {
+                plant,
+                tracker,
+                applied_tau: Vector2::zeros(),
+            },
             integrator,
             y: y0.clone(),
             y_prev: y0.clone(),
@@ -186,6 +204,20 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
     /// The closed loop (plant and tracker), read-only.
     pub fn system(&self) -> &ClosedLoop<P, R, K, C> {
         &self.system
+    }
+
+    /// Overwrite the plant state, the weights and the time (e.g. to evaluate the control law at a
+    /// chosen point). `weights` must have [`Simulator::weight_len`] entries.
+    pub fn set_state(&mut self, state: PlantState, weights: &[f64], t: f64) -> Result<()> {
+        validate::all_finite("q", state.q.as_slice())?;
+        validate::all_finite("v", state.v.as_slice())?;
+        validate::length("weights", weights.len(), self.weight_len())?;
+        validate::all_finite("weights", weights)?;
+        validate::finite("time", t)?;
+        state.write_to(&mut self.y);
+        self.y[PlantState::DIM..].copy_from_slice(weights);
+        self.t = t;
+        Ok(())
     }
 
     /// Back to the initial state, weights and time.
@@ -292,7 +324,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
             let h = if k + 1 == n { t_end - t } else { dt };
             let e = self.advance(t, h)?;
             if k % log_every == 0 {
-                log.push(t, &self.y_prev, &e)?;
+                log.push(t, &self.y_prev, &e, &self.system.applied_tau)?;
             }
             self.check_divergence(t, k)?;
             self.t = t + h;
@@ -305,7 +337,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
             let e = self
                 .integrator
                 .evaluate(&mut self.system, self.t, &self.y)?;
-            log.push(self.t, &self.y, &e)?;
+            log.push(self.t, &self.y, &e, &e.output.tau)?;
         }
         if n > 0 {
             self.t = t_end;

@@ -113,3 +113,31 @@ fn divergence_is_reported_with_the_last_finite_state() {
         other => panic!("expected divergence, got {other:?}"),
     }
 }
+
+/// The logged applied torque is what the integrator really applied: with no disturbance,
+/// v(t_{k+1}) - v(t_k) = h M1^-1 B1 tau_applied exactly, for RK4 as for Euler.
+#[test]
+fn applied_torque_explains_the_velocity_update() {
+    for method in [Method::Rk4, Method::Euler] {
+        let mut cfg = SimConfig::paper();
+        cfg.method = method;
+        let mut sim = cfg.build().unwrap();
+        let h = 1e-3;
+        let mut log = sim.new_log(3.0, h, 1).unwrap();
+        sim.run_into(3.0, h, 1, &mut log).unwrap();
+        let geometry = nhtrack::Geometry::new(0.1, 1.0).unwrap();
+        let mut worst = 0.0f64;
+        for k in 0..log.len() - 1 {
+            let tau = nalgebra::Vector2::new(log.tau_applied[2 * k], log.tau_applied[2 * k + 1]);
+            let f = geometry.b1_mul(&tau);
+            let dv = [f[0] / 0.5 * h, f[1] / 0.5 * h];
+            for j in 0..2 {
+                worst = worst.max((log.v[2 * (k + 1) + j] - log.v[2 * k + j] - dv[j]).abs());
+            }
+            if method == Method::Euler {
+                assert_eq!(log.tau_applied[2 * k], log.tau[2 * k]);
+            }
+        }
+        assert!(worst < 1e-12, "{method:?}: {worst:e}");
+    }
+}

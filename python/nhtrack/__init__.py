@@ -1,0 +1,31 @@
+"""nhtrack: adaptive neural-network tracking control of uncertain nonholonomic robots.
+
+The closed loop of Wang, Qu, Obeng and Wu ("Approximation Based Adaptive Tracking Control of
+Uncertain Nonholonomic Mechanical Systems") in Rust, driven from Python with numpy::
+
+    import nhtrack
+    sim = nhtrack.Simulator.paper()
+    traj = sim.run(t_end=10.0, dt=1e-3, log_every=1)
+"""
+
+from ._core import (
+    PAPER_CENTERS,
+    DivergenceError,
+    Simulator,
+    State,
+    Trajectory,
+    __version__,
+)
+from .metrics import settling_time, summary, tracking_error
+
+__all__ = [
+    "PAPER_CENTERS",
+    "DivergenceError",
+    "Simulator",
+    "State",
+    "Trajectory",
+    "__version__",
+    "settling_time",
+    "summary",
+    "tracking_error",
+]

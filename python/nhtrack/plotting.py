@@ -1,0 +1,81 @@
+"""Figures 1-4 of the paper from a Trajectory (matplotlib, Agg backend)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._core import Trajectory
+
+INSTALL_HINT = "matplotlib is needed for figures: pip install 'nhtrack[plot]' (or pip install matplotlib)"
+
+
+def _pyplot() -> Any:
+    try:
+        import matplotlib
+    except ImportError as exc:  # pragma: no cover - exercised only without matplotlib
+        raise ImportError(INSTALL_HINT) from exc
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _figure(plt: Any, title: str, ylabel: str) -> tuple[Any, Any]:
+    fig, ax = plt.subplots(figsize=(7.0, 4.0), dpi=120)
+    ax.set_title(title)
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    return fig, ax
+
+
+def write_figures(traj: Trajectory, out: Path) -> list[Path]:
+    """Write fig1.png ... fig4.png into ``out``; returns their paths."""
+    plt = _pyplot()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t = np.asarray(traj.t)
+    e = np.asarray(traj.q) - np.asarray(traj.q_ref)
+    ue = np.asarray(traj.u) - np.asarray(traj.u_star)
+    tau = np.asarray(traj.tau_applied)
+    w = np.asarray(traj.weights)
+    paths = []
+
+    fig, ax = _figure(plt, "Figure 1: tracking errors q - q_d", "error [m, m, rad]")
+    ax.plot(t, e[:, 0], "-", label=r"$x - q_{d1}$ [m]")
+    ax.plot(t, e[:, 1], ":", label=r"$y - q_{d2}$ [m]")
+    ax.plot(t, e[:, 2], "-.", label=r"$\theta - q_{d3}$ [rad]")
+    ax.legend()
+    paths.append(out / "fig1.png")
+    fig.savefig(paths[-1], bbox_inches="tight")
+    plt.close(fig)
+
+    fig, ax = _figure(plt, "Figure 2: tracking errors u - u*", "error [rad/s, m/s]")
+    ax.plot(t, ue[:, 0], "-", lw=0.8, label=r"$u_1 - u_1^*$ [rad/s]")
+    ax.plot(t, ue[:, 1], ":", lw=0.8, label=r"$u_2 - u_2^*$ [m/s]")
+    ax.legend()
+    paths.append(out / "fig2.png")
+    fig.savefig(paths[-1], bbox_inches="tight")
+    plt.close(fig)
+
+    fig, ax = _figure(plt, "Figure 3: the real controls (torque applied over each RK4 step)", r"torque $\tau$ [N m]")
+    ax.plot(t[:-1], tau[:-1, 0], "-", lw=0.8, label=r"$\tau_1$")
+    ax.plot(t[:-1], tau[:-1, 1], ":", lw=0.8, label=r"$\tau_2$")
+    ax.legend()
+    paths.append(out / "fig3.png")
+    fig.savefig(paths[-1], bbox_inches="tight")
+    plt.close(fig)
+
+    fig, ax = _figure(plt, "Figure 4: the boundedness of the NN weights", "weight W [-]")
+    for i in range(w.shape[1]):
+        ax.plot(t, w[:, i, 0], "-", color="C0", lw=0.8, label=r"$W_1$" if i == 0 else None)
+        ax.plot(t, w[:, i, 1], ":", color="C1", lw=0.8, label=r"$W_2$" if i == 0 else None)
+    ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
+    ax.legend()
+    paths.append(out / "fig4.png")
+    fig.savefig(paths[-1], bbox_inches="tight")
+    plt.close(fig)
+    return paths

@@ -1,0 +1,101 @@
+"""Every bad argument raises ValueError naming it."""
+
+import math
+
+import pytest
+
+import nhtrack
+
+CONSTRUCTOR_CASES = [
+    ("mass", 0.0),
+    ("mass", -1.0),
+    ("mass", math.nan),
+    ("inertia", 0.0),
+    ("inertia", math.inf),
+    ("wheel_radius", 0.0),
+    ("half_axle", -0.5),
+    ("radius", 0.0),
+    ("rate", 0.0),
+    ("q1", 0.0),
+    ("r1", -1.0),
+    ("r2", 0.0),
+    ("k1", 0.0),
+    ("k2", -1.0),
+    ("gamma", 0.0),
+    ("leakage", -1.0),
+    ("boundary_layer", 0.0),
+    ("width", 0.0),
+    ("width", math.nan),
+]
+
+
+@pytest.mark.parametrize("field,value", CONSTRUCTOR_CASES)
+def test_constructor_rejects(field, value):
+    with pytest.raises(ValueError, match=field):
+        nhtrack.Simulator(**{field: value})
+
+
+@pytest.mark.parametrize(
+    "field,value",
+    [
+        ("q2", [10.0]),
+        ("q2", [10.0, 0.0]),
+        ("q0", [1.0, 2.0]),
+        ("q0", [1.0, math.nan, 0.0]),
+        ("v0", [1.0, 2.0, 3.0]),
+        ("centers", []),
+        ("centers", [0.0, math.inf]),
+        ("input_map", "nonsense"),
+        ("integrator", "rk45"),
+        ("disturbance_amplitude", [1.0]),
+        ("disturbance_amplitude", [-1.0, 0.0]),
+    ],
+)
+def test_constructor_rejects_arrays_and_names(field, value):
+    # the core names the disturbance "disturbance.amplitude[i]"; "." matches either spelling
+    with pytest.raises(ValueError, match=field.replace("_", ".", 1) if "disturbance" in field else field):
+        nhtrack.Simulator(**{field: value})
+
+
+@pytest.mark.parametrize(
+    "kwargs,field",
+    [
+        (dict(t_end=1.0, dt=0.0), "dt"),
+        (dict(t_end=1.0, dt=-1e-3), "dt"),
+        (dict(t_end=1.0, dt=math.nan), "dt"),
+        (dict(t_end=-1.0), "t_end"),
+        (dict(t_end=math.inf), "t_end"),
+        (dict(t_end=1.0, log_every=0), "log_every"),
+        (dict(t_end=1.0, log_every=-3), "log_every"),
+    ],
+)
+def test_run_rejects(kwargs, field):
+    sim = nhtrack.Simulator.paper()
+    with pytest.raises(ValueError, match=field):
+        sim.run(**kwargs)
+    assert sim.time == 0.0
+
+
+@pytest.mark.parametrize("dt", [0.0, -1.0, math.nan, math.inf])
+def test_step_rejects(dt):
+    sim = nhtrack.Simulator.paper()
+    with pytest.raises(ValueError, match="dt"):
+        sim.step(dt)
+
+
+def test_set_state_rejects():
+    sim = nhtrack.Simulator.paper()
+    with pytest.raises(ValueError, match="q"):
+        sim.set_state(q=[1.0, 2.0], v=[0.0, 0.0])
+    with pytest.raises(ValueError, match="weights"):
+        sim.set_state(q=[1.0, 2.0, 3.0], v=[0.0, 0.0], weights=[[0.0, 0.0]])
+    with pytest.raises(ValueError, match="v"):
+        sim.set_state(q=[1.0, 2.0, 3.0], v=[math.nan, 0.0])
+
+
+def test_divergence_is_an_error_not_nan():
+    sim = nhtrack.Simulator(k1=1e6)
+    with pytest.raises(nhtrack.DivergenceError, match="diverged"):
+        sim.run(t_end=5.0, dt=1e-2)
+    s = sim.state
+    assert all(math.isfinite(x) for x in [*s.q, *s.v])

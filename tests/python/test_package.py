@@ -1,0 +1,52 @@
+"""The stub file lists exactly what the compiled module exports."""
+
+import ast
+import inspect
+from pathlib import Path
+
+import nhtrack
+from nhtrack import _core
+
+STUB = Path(nhtrack.__file__).with_name("_core.pyi")
+
+
+def stub_names():
+    tree = ast.parse(STUB.read_text())
+    top, members = set(), {}
+    for node in tree.body:
+        if isinstance(node, ast.ClassDef):
+            top.add(node.name)
+            members[node.name] = {
+                n.name for n in node.body if isinstance(n, (ast.FunctionDef, ast.AnnAssign))
+            }
+        elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            top.add(node.target.id)
+    return top, members
+
+
+def public(obj):
+    return {n for n in dir(obj) if not n.startswith("_")}
+
+
+def test_stub_top_level_matches_module():
+    top, _ = stub_names()
+    assert top == public(_core) | {"__version__"}
+
+
+def test_stub_members_match_classes():
+    _, members = stub_names()
+    for cls, names in members.items():
+        obj = getattr(_core, cls)
+        if issubclass(obj, BaseException):
+            continue
+        assert {n for n in names if not n.startswith("_")} == public(obj), cls
+
+
+def test_py_typed_is_shipped():
+    assert Path(nhtrack.__file__).with_name("py.typed").exists()
+
+
+def test_version_and_exception_type():
+    assert nhtrack.__version__ == "0.1.0"
+    assert issubclass(nhtrack.DivergenceError, RuntimeError)
+    assert inspect.isclass(nhtrack.Simulator)

@@ -1,0 +1,163 @@
+"""The stepping simulator from Python: shapes, run vs step, convergence, state handling."""
+
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import nhtrack
+
+FIELDS = {
+    "t": (1,),
+    "q": (3,),
+    "q_ref": (3,),
+    "v": (2,),
+    "u": (2,),
+    "u_star": (2,),
+    "tau": (2,),
+    "tau_applied": (2,),
+    "weights": (9, 2),
+    "psi_max": (1,),
+}
+
+
+def test_trajectory_shapes_and_dtypes(paper_traj):
+    n = len(paper_traj)
+    assert n == 10_001
+    for name, tail in FIELDS.items():
+        a = getattr(paper_traj, name)
+        assert isinstance(a, np.ndarray), name
+        assert a.dtype == np.float64, name
+        expect = (n,) if tail == (1,) else (n, *tail)
+        assert a.shape == expect, name
+        assert a.flags["C_CONTIGUOUS"], name
+    assert paper_traj.t[0] == 0.0 and paper_traj.t[-1] == pytest.approx(10.0, abs=1e-12)
+    assert np.allclose(np.diff(paper_traj.t), 1e-3, atol=1e-12)
+
+
+def test_reference_is_the_papers_circle(paper_traj):
+    t = paper_traj.t
+    expect = np.stack([2 * np.sin(t), -2 * np.cos(t), t], axis=1)
+    assert np.max(np.abs(paper_traj.q_ref - expect)) < 1e-12
+
+
+def test_paper_preset_converges(paper_traj):
+    err = np.linalg.norm(paper_traj.q[-1] - paper_traj.q_ref[-1])
+    assert err < 1e-3
+    start = np.linalg.norm(paper_traj.q[0] - paper_traj.q_ref[0])
+    assert start == pytest.approx(np.sqrt(9 + 4 + 0.25))
+
+
+def test_run_equals_the_same_number_of_steps():
+    a = nhtrack.Simulator.paper()
+    traj = a.run(t_end=0.5, dt=1e-3, log_every=1)
+    b = nhtrack.Simulator.paper()
+    for _ in range(500):
+        b.step(1e-3)
+    assert b.time == pytest.approx(0.5, abs=1e-12)
+    sa, sb = a.state, b.state
+    assert np.max(np.abs(sa.q - sb.q)) < 1e-10
+    assert np.max(np.abs(sa.v - sb.v)) < 1e-10
+    assert np.max(np.abs(sa.weights - sb.weights)) < 1e-14
+    assert np.max(np.abs(traj.q[-1] - sb.q)) < 1e-10
+    assert np.array_equal(traj.weights[-1], sa.weights)
+
+
+def test_log_every_decimates():
+    full = nhtrack.Simulator.paper().run(t_end=1.0, dt=1e-3, log_every=1)
+    dec = nhtrack.Simulator.paper().run(t_end=1.0, dt=1e-3, log_every=10)
+    assert len(dec) == 101
+    assert np.array_equal(dec.q, full.q[::10])
+    assert np.array_equal(dec.tau, full.tau[::10])
+
+
+def test_reset_and_state():
+    sim = nhtrack.Simulator.paper()
+    sim.run(t_end=0.2)
+    assert sim.time == pytest.approx(0.2)
+    sim.reset()
+    assert sim.time == 0.0
+    s = sim.state
+    assert np.array_equal(s.q, [3.0, 0.0, 0.5])
+    assert np.array_equal(s.v, [0.0, 0.0])
+    assert s.weights.shape == (9, 2) and not s.weights.any()
+
+
+def test_run_continues_from_the_current_time():
+    sim = nhtrack.Simulator.paper()
+    first = sim.run(t_end=0.3)
+    second = sim.run(t_end=0.6)
+    whole = nhtrack.Simulator.paper().run(t_end=0.6)
+    assert second.t[0] == pytest.approx(0.3)
+    assert np.max(np.abs(second.q[-1] - whole.q[-1])) < 1e-10
+    assert np.array_equal(first.q[-1], second.q[0])
+
+
+def test_keyword_overrides_change_one_number():
+    heavy = nhtrack.Simulator(mass=2.0)
+    assert heavy.config["mass"] == 2.0
+    assert heavy.config["inertia"] == 0.5
+    assert heavy.config == {**nhtrack.Simulator.paper().config, "mass": 2.0}
+    a = nhtrack.Simulator.paper().run(t_end=0.5)
+    b = heavy.run(t_end=0.5)
+    assert np.max(np.abs(a.q[-1] - b.q[-1])) > 1e-3
+
+
+def test_boundary_layer_gives_smooth_torque():
+    traj = nhtrack.Simulator(boundary_layer=0.05).run(t_end=10.0)
+    assert np.linalg.norm(traj.q[-1] - traj.q_ref[-1]) < 1e-3
+    # in steady state the stage-1 and applied torques agree when nothing switches
+    late = slice(8000, -1)
+    assert np.max(np.abs(traj.tau[late] - traj.tau_applied[late])) < 1e-3
+
+
+def test_applied_torque_is_what_moved_the_robot(paper_traj):
+    # with no disturbance: v[k+1] - v[k] = h M1^-1 B1 tau_applied[k]
+    r, l, m0, i0, h = 0.1, 1.0, 0.5, 0.5, 1e-3
+    tau = paper_traj.tau_applied[:-1]
+    force = (tau[:, 0] + tau[:, 1]) / r
+    torque = l * (tau[:, 0] - tau[:, 1]) / r
+    dv = np.diff(paper_traj.v, axis=0)
+    assert np.max(np.abs(dv[:, 0] - h * force / m0)) < 1e-12
+    assert np.max(np.abs(dv[:, 1] - h * torque / i0)) < 1e-12
+
+
+def test_largest_activation_is_the_max_of_the_logged_ones(paper_traj):
+    s = nhtrack.summary(paper_traj)
+    assert s["max_rbf_activation"] == float(np.max(paper_traj.psi_max))
+    assert 0.0 < s["max_rbf_activation"] < 1.0
+
+
+def test_ctrl_c_stops_a_long_run():
+    import _thread
+
+    sim = nhtrack.Simulator.paper()
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    start = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        sim.run(t_end=1e5, dt=1e-3, log_every=1_000_000)
+    timer.cancel()
+    assert time.perf_counter() - start < 30.0
+    assert 0.0 < sim.time < 1e5
+
+
+def test_run_releases_the_gil():
+    sim = nhtrack.Simulator.paper()
+    ticks = []
+    stop = threading.Event()
+
+    def count():
+        while not stop.is_set():
+            ticks.append(1)
+            time.sleep(0.001)
+
+    th = threading.Thread(target=count)
+    th.start()
+    try:
+        sim.run(t_end=500.0, dt=1e-3, log_every=1000)
+    finally:
+        stop.set()
+        th.join()
+    assert len(ticks) > 20
