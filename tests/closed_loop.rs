@@ -131,8 +131,8 @@ fn applied_torque_explains_the_velocity_update() {
             let tau = nalgebra::Vector2::new(log.tau_applied[2 * k], log.tau_applied[2 * k + 1]);
             let f = geometry.b1_mul(&tau);
             let dv = [f[0] / 0.5 * h, f[1] / 0.5 * h];
-            for j in 0..2 {
-                worst = worst.max((log.v[2 * (k + 1) + j] - log.v[2 * k + j] - dv[j]).abs());
+            for (j, dvj) in dv.iter().enumerate() {
+                worst = worst.max((log.v[2 * (k + 1) + j] - log.v[2 * k + j] - dvj).abs());
             }
             if method == Method::Euler {
                 assert_eq!(log.tau_applied[2 * k], log.tau[2 * k]);
