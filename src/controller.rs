@@ -194,19 +194,33 @@ impl AdaptiveController for NeuralAdaptiveController {
 
     #[inline]
     fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
+        let n = self.network.weight_len();
+        if w.len() != n || w_dot.len() != n {
+            return Err(Error::Length {
+                field: if w.len() != n {
+                    "weights"
+                } else {
+                    "weight_rate"
+                }
+                .into(),
+                expected: n,
+                got: if w.len() != n { w.len() } else { w_dot.len() },
+            });
+        }
+        // z and psi were sized at construction
         self.input.fill(s, &mut self.z);
-        let psi_max = self.network.activations(&self.z, &mut self.psi)?;
+        let psi_max = self.network.activations_unchecked(&self.z, &mut self.psi);
         let mut nn = [0.0; 2];
-        self.network.output(&self.psi, w, &mut nn)?;
+        self.network.output_unchecked(&self.psi, w, &mut nn);
         let u_e = s.u_e();
-        self.network.weight_rate(
+        self.network.weight_rate_unchecked(
             &self.psi,
             u_e.as_slice(),
             1.0 / self.gains.gamma,
             self.gains.leakage,
             w,
             w_dot,
-        )?;
+        );
         let g = &self.gains;
         let sw = Vector2::new(g.switching.apply(u_e[0]), g.switching.apply(u_e[1]));
         let f = Vector2::new(nn[0], nn[1]) - u_e * g.k1 - sw * g.k2 - s.plan.cross * 2.0;

@@ -1,7 +1,7 @@
 //! A preallocated trajectory log: one flat, row-major column per signal, so it can be handed to
 //! numpy (or any consumer) without an element-wise copy.
 
-use nalgebra::Vector2;
+use nalgebra::{Vector2, Vector3};
 
 use crate::error::{Error, Result};
 use crate::tracker::Evaluation;
@@ -116,12 +116,14 @@ impl Log {
         self.psi_max.reserve(additional);
     }
 
-    /// Append one record: time, joint state y = [q, v, W], the evaluation at (t, y) and the
-    /// torque applied over the following step. `y` must hold at least 5 + `n_weights` numbers.
+    /// Append one record: time, joint state y = [q, v, W], the reference q_d(t), the
+    /// evaluation at (t, y) and the torque applied over the following step. `y` must hold at
+    /// least 5 + `n_weights` numbers.
     pub fn push(
         &mut self,
         t: f64,
         y: &[f64],
+        q_ref: &Vector3<f64>,
         e: &Evaluation,
         applied: &Vector2<f64>,
     ) -> Result<()> {
@@ -136,8 +138,7 @@ impl Log {
         self.q.extend_from_slice(&y[..3]);
         self.v.extend_from_slice(&y[3..5]);
         self.weights.extend_from_slice(&y[5..5 + self.n_weights]);
-        self.q_ref
-            .extend_from_slice(e.signals.reference.sample.q.as_slice());
+        self.q_ref.extend_from_slice(q_ref.as_slice());
         self.u.extend_from_slice(e.signals.u.as_slice());
         self.u_star
             .extend_from_slice(e.signals.plan.u_star.as_slice());

@@ -15,6 +15,7 @@ use crate::integrate::Method;
 use crate::log::Log;
 use crate::plant::{PlantState, SinusoidalDisturbance};
 use crate::rbf::PAPER_CENTERS;
+use crate::reference::Reference;
 
 create_exception!(
     _core,
@@ -374,7 +375,9 @@ impl Simulator {
         d.set_item("x_e", vec(s.plan.x_e.as_slice()))?;
         d.set_item("p_xe", vec(s.plan.p_xe.as_slice()))?;
         d.set_item("cross", vec(s.plan.cross.as_slice()))?;
-        d.set_item("q_ref", vec(s.reference.sample.q.as_slice()))?;
+        let t = self.inner.time();
+        let q_ref = self.inner.system().tracker.reference.sample(t).q;
+        d.set_item("q_ref", vec(q_ref.as_slice()))?;
         let nodes = self.nodes();
         let deriv = self.inner.last_derivative();
         d.set_item("state_rate", vec(&deriv[..PlantState::DIM]))?;

@@ -2,11 +2,13 @@
 //! psi_i(x) = exp(-(x - mu_i)^T (x - mu_i) / eta_i^2), output W^T psi with W in R^{l x m}.
 
 use crate::error::{Error, Result};
+use crate::fastmath;
 use crate::validate;
 
 /// A Gaussian RBF network with `nodes` centers in R^`dim` and `outputs` columns of weights.
 ///
-/// Centers are stored contiguously (node-major), so the activation loop runs over one slice.
+/// Centers are stored contiguously twice: node-major for users, dimension-major for the
+/// activation loop, whose inner loop then runs over nodes and vectorises.
 /// Weights are not owned here: they live in the integrated state as an l x m row-major block.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RbfNetwork {
@@ -14,6 +16,11 @@ pub struct RbfNetwork {
     nodes: usize,
     outputs: usize,
     centers: Vec<f64>,
+    centers_by_dim: Vec<f64>,
+    /// When every center has all coordinates equal (the paper's layout), those values: then
+    /// |x - c 1|^2 = |x - m 1|^2 + dim (m - c)^2 with m = mean(x), O(dim + l) instead of
+    /// O(dim l), exact in algebra and free of cancellation.
+    diagonal: Option<Vec<f64>>,
     inv_width_sq: Vec<f64>,
 }
 
@@ -67,11 +74,23 @@ impl RbfNetwork {
                 })
             }
         };
+        let mut centers_by_dim = vec![0.0; centers.len()];
+        for (i, c) in centers.chunks_exact(dim).enumerate() {
+            for (j, &cj) in c.iter().enumerate() {
+                centers_by_dim[j * nodes + i] = cj;
+            }
+        }
+        let diagonal = centers
+            .chunks_exact(dim)
+            .all(|c| c.iter().all(|&v| v == c[0]))
+            .then(|| centers.chunks_exact(dim).map(|c| c[0]).collect());
         Ok(Self {
             dim,
             nodes,
             outputs,
             centers,
+            centers_by_dim,
+            diagonal,
             inv_width_sq,
         })
     }
@@ -131,21 +150,34 @@ impl RbfNetwork {
     pub fn activations(&self, x: &[f64], psi: &mut [f64]) -> Result<f64> {
         self.check("x", x.len(), self.dim)?;
         self.check("psi", psi.len(), self.nodes)?;
-        let mut max = 0.0f64;
-        for ((p, c), s) in psi
-            .iter_mut()
-            .zip(self.centers.chunks_exact(self.dim))
-            .zip(&self.inv_width_sq)
-        {
-            let mut d2 = 0.0;
-            for (xi, ci) in x.iter().zip(c) {
-                let d = xi - ci;
-                d2 += d * d;
+        Ok(self.activations_unchecked(x, psi))
+    }
+
+    /// [`RbfNetwork::activations`] without the length checks (callers that sized their buffers
+    /// at construction). Mismatched lengths give wrong numbers, never a panic.
+    #[inline]
+    pub(crate) fn activations_unchecked(&self, x: &[f64], psi: &mut [f64]) -> f64 {
+        if let Some(values) = &self.diagonal {
+            let d = self.dim as f64;
+            let mean = x.iter().sum::<f64>() / d;
+            let spread: f64 = x.iter().map(|xj| (xj - mean) * (xj - mean)).sum();
+            for (p, c) in psi.iter_mut().zip(values) {
+                let off = mean - c;
+                *p = spread + d * off * off;
             }
-            *p = (-d2 * s).exp();
-            max = max.max(*p);
+        } else {
+            psi.fill(0.0);
+            for (xj, col) in x.iter().zip(self.centers_by_dim.chunks_exact(self.nodes)) {
+                for (p, c) in psi.iter_mut().zip(col) {
+                    let d = xj - c;
+                    *p += d * d;
+                }
+            }
         }
-        Ok(max)
+        for (p, s) in psi.iter_mut().zip(&self.inv_width_sq) {
+            *p = fastmath::exp(-*p * s);
+        }
+        psi.iter().fold(0.0, |m, &p| if p > m { p } else { m })
     }
 
     /// y = W^T psi for W stored row-major as l x m in `w`; `y` has length m.
@@ -154,13 +186,18 @@ impl RbfNetwork {
         self.check("psi", psi.len(), self.nodes)?;
         self.check("weights", w.len(), self.weight_len())?;
         self.check("output", y.len(), self.outputs)?;
+        self.output_unchecked(psi, w, y);
+        Ok(())
+    }
+
+    #[inline]
+    pub(crate) fn output_unchecked(&self, psi: &[f64], w: &[f64], y: &mut [f64]) {
         y.fill(0.0);
         for (p, row) in psi.iter().zip(w.chunks_exact(self.outputs)) {
             for (yj, wij) in y.iter_mut().zip(row) {
                 *yj += wij * p;
             }
         }
-        Ok(())
     }
 
     /// Adaptation law (23) with Gamma = gamma I: W_i' = -gamma^-1 psi u_e,i, i.e.
@@ -180,6 +217,20 @@ impl RbfNetwork {
         self.check("u_e", u_e.len(), self.outputs)?;
         self.check("weights", w.len(), self.weight_len())?;
         self.check("weight_rate", w_dot.len(), self.weight_len())?;
+        self.weight_rate_unchecked(psi, u_e, gain, leakage, w, w_dot);
+        Ok(())
+    }
+
+    #[inline]
+    pub(crate) fn weight_rate_unchecked(
+        &self,
+        psi: &[f64],
+        u_e: &[f64],
+        gain: f64,
+        leakage: f64,
+        w: &[f64],
+        w_dot: &mut [f64],
+    ) {
         for ((p, row), wrow) in psi
             .iter()
             .zip(w_dot.chunks_exact_mut(self.outputs))
@@ -189,7 +240,6 @@ impl RbfNetwork {
                 *d = -gain * p * e - leakage * wk;
             }
         }
-        Ok(())
     }
 }
 

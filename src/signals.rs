@@ -7,7 +7,7 @@ use nalgebra::{Vector2, Vector3};
 use crate::chained::{chained_rate, t1_with, velocity_to_chained, HeadingTrig};
 use crate::planner::{KinematicPlanner, Plan};
 use crate::plant::Measurement;
-use crate::reference::RefPoint;
+use crate::reference::ChainedRef;
 
 /// Everything a dynamic controller may use at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -22,8 +22,8 @@ pub struct Signals {
     pub x_dot: Vector3<f64>,
     /// u = T2^-1(q) v
     pub u: Vector2<f64>,
-    /// The reference at this instant.
-    pub reference: RefPoint,
+    /// The reference in chained form at this instant.
+    pub reference: ChainedRef,
     /// The planner's output.
     pub plan: Plan<3>,
 }
@@ -34,13 +34,13 @@ impl Signals {
     pub fn compute<K: KinematicPlanner<3> + ?Sized>(
         m: &Measurement,
         trig: HeadingTrig,
-        reference: RefPoint,
+        reference: ChainedRef,
         planner: &K,
     ) -> Self {
         let x = t1_with(&m.q, trig);
         let u = velocity_to_chained(x[1], &m.v);
         let x_dot = chained_rate(&x, &u);
-        let plan = planner.plan(&x, &x_dot, &reference.chained);
+        let plan = planner.plan(&x, &x_dot, &reference);
         Self {
             q: m.q,
             v: m.v,

@@ -324,7 +324,8 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
             let h = if k + 1 == n { t_end - t } else { dt };
             let e = self.advance(t, h)?;
             if k % log_every == 0 {
-                log.push(t, &self.y_prev, &e, &self.system.applied_tau)?;
+                let q_ref = self.system.tracker.reference.sample(t).q;
+                log.push(t, &self.y_prev, &q_ref, &e, &self.system.applied_tau)?;
             }
             self.check_divergence(t, k)?;
             self.t = t + h;
@@ -337,7 +338,8 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
             let e = self
                 .integrator
                 .evaluate(&mut self.system, self.t, &self.y)?;
-            log.push(self.t, &self.y, &e, &e.output.tau)?;
+            let q_ref = self.system.tracker.reference.sample(self.t).q;
+            log.push(self.t, &self.y, &q_ref, &e, &e.output.tau)?;
         }
         if n > 0 {
             self.t = t_end;

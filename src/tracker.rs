@@ -51,7 +51,7 @@ impl<R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Tracker<R, K, 
         w: &[f64],
         w_dot: &mut [f64],
     ) -> Result<Evaluation> {
-        let reference = self.reference.evaluate(t);
+        let reference = self.reference.chained(t);
         let signals = Signals::compute(m, trig, reference, &self.planner);
         let output = self.controller.control(&signals, w, w_dot)?;
         Ok(Evaluation { signals, output })

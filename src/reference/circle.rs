@@ -2,7 +2,7 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use super::{ChainedRef, RefPoint, RefSample, Reference};
+use super::{ChainedRef, RefSample, Reference};
 use crate::error::{Error, Result};
 use crate::validate;
 
@@ -65,16 +65,13 @@ impl Reference for Circle {
 
     /// Closed form: X_d = [w t, r, 0], X_d' = [w, 0, 0], u_d = [w, 0], u_d' = 0.
     #[inline]
-    fn evaluate(&self, t: f64) -> RefPoint {
+    fn chained(&self, t: f64) -> ChainedRef {
         let w = self.rate;
-        RefPoint {
-            sample: self.sample(t),
-            chained: ChainedRef {
-                x: Vector3::new(w * t, self.radius, 0.0),
-                x_dot: Vector3::new(w, 0.0, 0.0),
-                u: Vector2::new(w, 0.0),
-                u_dot: Vector2::zeros(),
-            },
+        ChainedRef {
+            x: Vector3::new(w * t, self.radius, 0.0),
+            x_dot: Vector3::new(w, 0.0, 0.0),
+            u: Vector2::new(w, 0.0),
+            u_dot: Vector2::zeros(),
         }
     }
 }

@@ -52,26 +52,17 @@ impl ChainedRef<3> {
     }
 }
 
-/// Both views of the reference at one instant.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RefPoint {
-    /// q_d, v_d, v_d'
-    pub sample: RefSample,
-    /// X_d, X_d', u_d, u_d'
-    pub chained: ChainedRef,
-}
-
 /// A desired trajectory for the unicycle.
 pub trait Reference {
     /// q_d(t), v_d(t), v_d'(t).
     fn sample(&self, t: f64) -> RefSample;
 
-    /// Both the sample and its chained form. The default transforms [`Reference::sample`] once;
-    /// implementations with a closed-form chained image may override it.
+    /// The chained form X_d, X_d', u_d, u_d' at `t`. The default transforms
+    /// [`Reference::sample`]; implementations with a closed-form chained image override it
+    /// (the control law needs only this, the log needs `sample`).
     #[inline]
-    fn evaluate(&self, t: f64) -> RefPoint {
-        let sample = self.sample(t);
-        let chained = ChainedRef::from_sample(&sample, HeadingTrig::of(sample.q[2]));
-        RefPoint { sample, chained }
+    fn chained(&self, t: f64) -> ChainedRef {
+        let s = self.sample(t);
+        ChainedRef::from_sample(&s, HeadingTrig::of(s.q[2]))
     }
 }
