@@ -53,15 +53,16 @@ fn rbf(c: &mut Criterion) {
             let net = RbfNetwork::diagonal(dim, 2, &values, 1.0).unwrap();
             let x: Vec<f64> = (0..dim).map(|j| 0.1 * j as f64 - 0.3).collect();
             let w: Vec<f64> = (0..2 * nodes).map(|k| 1e-3 * k as f64).collect();
-            let mut psi = vec![0.0; nodes];
+            let mut psi = vec![0.0; net.padded_nodes()];
             let mut w_dot = vec![0.0; 2 * nodes];
             group.throughput(Throughput::Elements((nodes * dim) as u64));
             group.bench_function(BenchmarkId::new(format!("dim{dim}"), nodes), |b| {
                 b.iter(|| {
-                    net.activations(black_box(&x), &mut psi).unwrap();
+                    net.activations_padded(black_box(&x), &mut psi);
                     let mut y = [0.0; 2];
-                    net.output(&psi, &w, &mut y).unwrap();
-                    net.weight_rate(&psi, &y, 0.1, 0.0, &w, &mut w_dot).unwrap();
+                    net.output(&psi[..nodes], &w, &mut y).unwrap();
+                    net.weight_rate(&psi[..nodes], &y, 0.1, 0.0, &w, &mut w_dot)
+                        .unwrap();
                     black_box(y)
                 })
             });

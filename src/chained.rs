@@ -7,6 +7,7 @@
 
 use nalgebra::{Matrix2, SVector, Vector2, Vector3};
 
+use crate::fastmath;
 use crate::model::{Geometry, Inertia};
 
 /// sin and cos of the heading, computed once per evaluation and shared by every user.
@@ -19,10 +20,10 @@ pub struct HeadingTrig {
 }
 
 impl HeadingTrig {
-    /// sin and cos of `theta` with one `sin_cos` call.
+    /// sin and cos of `theta` with one [`fastmath::sin_cos`] call.
     #[inline]
     pub fn of(theta: f64) -> Self {
-        let (sin, cos) = theta.sin_cos();
+        let (sin, cos) = fastmath::sin_cos(theta);
         Self { sin, cos }
     }
 }

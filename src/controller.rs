@@ -124,6 +124,8 @@ pub struct NeuralAdaptiveController {
     input: InputMap,
     z: Vec<f64>,
     psi: Vec<f64>,
+    /// 1 / gamma
+    adapt_gain: f64,
 }
 
 impl NeuralAdaptiveController {
@@ -144,7 +146,7 @@ impl NeuralAdaptiveController {
             });
         }
         let z = vec![0.0; network.dim()];
-        let psi = vec![0.0; network.nodes()];
+        let psi = vec![0.0; network.padded_nodes()];
         Ok(Self {
             geometry,
             gains,
@@ -152,6 +154,7 @@ impl NeuralAdaptiveController {
             input,
             z,
             psi,
+            adapt_gain: 1.0 / gains.gamma,
         })
     }
 
@@ -183,7 +186,7 @@ impl NeuralAdaptiveController {
 
     /// The activations psi of the last call to `control`.
     pub fn last_activations(&self) -> &[f64] {
-        &self.psi
+        &self.psi[..self.network.nodes()]
     }
 }
 
@@ -209,14 +212,14 @@ impl AdaptiveController for NeuralAdaptiveController {
         }
         // z and psi were sized at construction
         self.input.fill(s, &mut self.z);
-        let psi_max = self.network.activations_unchecked(&self.z, &mut self.psi);
+        let psi_max = self.network.activations_padded(&self.z, &mut self.psi);
         let mut nn = [0.0; 2];
         self.network.output_unchecked(&self.psi, w, &mut nn);
         let u_e = s.u_e();
         self.network.weight_rate_unchecked(
             &self.psi,
             u_e.as_slice(),
-            1.0 / self.gains.gamma,
+            self.adapt_gain,
             self.gains.leakage,
             w,
             w_dot,

@@ -74,6 +74,9 @@ impl RiccatiWeights {
 pub struct RiccatiPlanner<const N: usize = 3> {
     weights: RiccatiWeights,
     p1: f64,
+    /// p1 / r1 and 1 / r2, precomputed
+    gain_x1: f64,
+    inv_r2: f64,
     /// diag{p1, P2} for u1d > 0
     p_pos: SMatrix<f64, N, N>,
     /// diag{p1, P2} for u1d < 0
@@ -98,6 +101,8 @@ impl<const N: usize> RiccatiPlanner<N> {
         let p_pos = Self::assemble(p1, &Self::solve_p2(&weights, 1.0)?);
         let p_neg = Self::assemble(p1, &Self::solve_p2(&weights, -1.0)?);
         Ok(Self {
+            gain_x1: p1 / weights.r1,
+            inv_r2: 1.0 / weights.r2,
             weights,
             p1,
             p_pos,
@@ -190,9 +195,9 @@ impl<const N: usize> KinematicPlanner<N> for RiccatiPlanner<N> {
         let p = self.p(u1d);
         let p_xe = p * x_e;
         let p_xe_dot = p * x_e_dot;
-        let k1 = self.p1 / self.weights.r1;
+        let k1 = self.gain_x1;
         // r2(t)^-1 = |u1d| / r2 and its derivative sign(u1d) u1d' / r2.
-        let g = u1d.abs() / self.weights.r2;
+        let g = u1d.abs() * self.inv_r2;
         let sign = if u1d < 0.0 {
             -1.0
         } else if u1d > 0.0 {
@@ -200,7 +205,7 @@ impl<const N: usize> KinematicPlanner<N> for RiccatiPlanner<N> {
         } else {
             0.0
         };
-        let g_dot = sign * u1d_dot / self.weights.r2;
+        let g_dot = sign * u1d_dot * self.inv_r2;
         let last = N - 1;
         let u_star = Vector2::new(-k1 * x_e[0] + r.u[0], -g * p_xe[last] + r.u[1]);
         let u_star_dot = Vector2::new(

@@ -22,6 +22,12 @@ pub struct RbfNetwork {
     /// O(dim l), exact in algebra and free of cancellation.
     diagonal: Option<Vec<f64>>,
     inv_width_sq: Vec<f64>,
+    /// `inv_width_sq` padded with zeros to a multiple of [`LANES`].
+    inv_width_sq_padded: Vec<f64>,
+    inv_dim: f64,
+    /// Run the activation loop in a copy compiled for AVX2 (detected at construction). The
+    /// arithmetic is the same IEEE operations on wider registers, so results are identical.
+    wide: bool,
 }
 
 impl RbfNetwork {
@@ -80,10 +86,17 @@ impl RbfNetwork {
                 centers_by_dim[j * nodes + i] = cj;
             }
         }
+        let padded = nodes.div_ceil(LANES) * LANES;
         let diagonal = centers
             .chunks_exact(dim)
             .all(|c| c.iter().all(|&v| v == c[0]))
-            .then(|| centers.chunks_exact(dim).map(|c| c[0]).collect());
+            .then(|| {
+                let mut v: Vec<f64> = centers.chunks_exact(dim).map(|c| c[0]).collect();
+                v.resize(padded, 0.0);
+                v
+            });
+        let mut inv_width_sq_padded = inv_width_sq.clone();
+        inv_width_sq_padded.resize(padded, 0.0);
         Ok(Self {
             dim,
             nodes,
@@ -92,6 +105,9 @@ impl RbfNetwork {
             centers_by_dim,
             diagonal,
             inv_width_sq,
+            inv_width_sq_padded,
+            inv_dim: 1.0 / dim as f64,
+            wide: wide_simd_available(),
         })
     }
 
@@ -126,6 +142,12 @@ impl RbfNetwork {
         self.outputs
     }
 
+    /// Length of an activation buffer for [`RbfNetwork::activations_padded`]: l rounded up to a
+    /// multiple of [`LANES`].
+    pub fn padded_nodes(&self) -> usize {
+        self.inv_width_sq_padded.len()
+    }
+
     /// Number of weights l * m.
     pub fn weight_len(&self) -> usize {
         self.nodes * self.outputs
@@ -153,29 +175,74 @@ impl RbfNetwork {
         Ok(self.activations_unchecked(x, psi))
     }
 
-    /// [`RbfNetwork::activations`] without the length checks (callers that sized their buffers
-    /// at construction). Mismatched lengths give wrong numbers, never a panic.
+    /// [`RbfNetwork::activations`] into a buffer of [`RbfNetwork::padded_nodes`] entries (the
+    /// entries past l are set to 0), processed in fixed blocks of [`LANES`] so the exp loop
+    /// vectorises. Returns max_i psi_i. A buffer of another length gives wrong numbers (never a
+    /// panic); the controller sizes it at construction.
     #[inline]
-    pub(crate) fn activations_unchecked(&self, x: &[f64], psi: &mut [f64]) -> f64 {
+    pub fn activations_padded(&self, x: &[f64], psi: &mut [f64]) -> f64 {
+        #[cfg(target_arch = "x86_64")]
+        if self.wide {
+            // SAFETY: `wide` is set only when the CPU reports AVX2.
+            return unsafe { self.activations_avx2(x, psi) };
+        }
+        self.activations_portable(x, psi)
+    }
+
+    #[inline]
+    fn activations_unchecked(&self, x: &[f64], psi: &mut [f64]) -> f64 {
+        let mut padded = [0.0; 64];
+        if self.padded_nodes() <= padded.len() {
+            let buf = &mut padded[..self.padded_nodes()];
+            let m = self.activations_padded(x, buf);
+            psi.copy_from_slice(&buf[..self.nodes]);
+            m
+        } else {
+            let mut buf = vec![0.0; self.padded_nodes()];
+            let m = self.activations_padded(x, &mut buf);
+            psi.copy_from_slice(&buf[..self.nodes]);
+            m
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn activations_avx2(&self, x: &[f64], psi: &mut [f64]) -> f64 {
+        self.activations_portable(x, psi)
+    }
+
+    #[inline(always)]
+    fn activations_portable(&self, x: &[f64], psi: &mut [f64]) -> f64 {
+        let n = self.nodes;
         if let Some(values) = &self.diagonal {
             let d = self.dim as f64;
-            let mean = x.iter().sum::<f64>() / d;
+            let mean = x.iter().sum::<f64>() * self.inv_dim;
             let spread: f64 = x.iter().map(|xj| (xj - mean) * (xj - mean)).sum();
-            for (p, c) in psi.iter_mut().zip(values) {
-                let off = mean - c;
-                *p = spread + d * off * off;
+            for (p, c) in psi.chunks_exact_mut(LANES).zip(values.chunks_exact(LANES)) {
+                for k in 0..LANES {
+                    let off = mean - c[k];
+                    p[k] = spread + d * off * off;
+                }
             }
         } else {
             psi.fill(0.0);
-            for (xj, col) in x.iter().zip(self.centers_by_dim.chunks_exact(self.nodes)) {
+            for (xj, col) in x.iter().zip(self.centers_by_dim.chunks_exact(n)) {
                 for (p, c) in psi.iter_mut().zip(col) {
                     let d = xj - c;
                     *p += d * d;
                 }
             }
         }
-        for (p, s) in psi.iter_mut().zip(&self.inv_width_sq) {
-            *p = fastmath::exp(-*p * s);
+        for (p, s) in psi
+            .chunks_exact_mut(LANES)
+            .zip(self.inv_width_sq_padded.chunks_exact(LANES))
+        {
+            for k in 0..LANES {
+                p[k] = fastmath::exp(-p[k] * s[k]);
+            }
+        }
+        if let Some(pads) = psi.get_mut(n..) {
+            pads.fill(0.0);
         }
         psi.iter().fold(0.0, |m, &p| if p > m { p } else { m })
     }
@@ -192,6 +259,17 @@ impl RbfNetwork {
 
     #[inline]
     pub(crate) fn output_unchecked(&self, psi: &[f64], w: &[f64], y: &mut [f64]) {
+        if self.outputs == 2 && y.len() == 2 {
+            // the unicycle's case, with a chunk size the compiler can see
+            let (mut a, mut b) = (0.0, 0.0);
+            for (p, row) in psi.iter().zip(w.chunks_exact(2)) {
+                a += row[0] * p;
+                b += row[1] * p;
+            }
+            y[0] = a;
+            y[1] = b;
+            return;
+        }
         y.fill(0.0);
         for (p, row) in psi.iter().zip(w.chunks_exact(self.outputs)) {
             for (yj, wij) in y.iter_mut().zip(row) {
@@ -231,6 +309,18 @@ impl RbfNetwork {
         w: &[f64],
         w_dot: &mut [f64],
     ) {
+        if self.outputs == 2 && u_e.len() == 2 {
+            let (e0, e1) = (gain * u_e[0], gain * u_e[1]);
+            for ((p, row), wrow) in psi
+                .iter()
+                .zip(w_dot.chunks_exact_mut(2))
+                .zip(w.chunks_exact(2))
+            {
+                row[0] = -p * e0 - leakage * wrow[0];
+                row[1] = -p * e1 - leakage * wrow[1];
+            }
+            return;
+        }
         for ((p, row), wrow) in psi
             .iter()
             .zip(w_dot.chunks_exact_mut(self.outputs))
@@ -242,6 +332,20 @@ impl RbfNetwork {
         }
     }
 }
+
+fn wide_simd_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Block width of the activation loop (four doubles: one AVX2 register).
+pub const LANES: usize = 4;
 
 /// The nine center values of Section 4.
 pub const PAPER_CENTERS: [f64; 9] = [-0.8, -0.5, -0.2, -0.1, 0.0, 0.1, 0.2, 0.5, 0.8];

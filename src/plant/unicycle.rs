@@ -16,6 +16,8 @@ pub struct UnicycleDynamics {
     inertia: Inertia,
     geometry: Geometry,
     disturbance: SinusoidalDisturbance,
+    /// 1/m0, 1/I0, 1/R, precomputed (divisions sit on the evaluation's critical path)
+    inv: [f64; 3],
 }
 
 impl UnicycleDynamics {
@@ -25,6 +27,11 @@ impl UnicycleDynamics {
             inertia,
             geometry,
             disturbance,
+            inv: [
+                1.0 / inertia.mass,
+                1.0 / inertia.inertia,
+                1.0 / geometry.wheel_radius,
+            ],
         }
     }
 
@@ -56,7 +63,10 @@ impl Plant for UnicycleDynamics {
     ) {
         let v1 = x.v[0];
         dx.q = Vector3::new(v1 * trig.cos, v1 * trig.sin, x.v[1]);
-        let f = self.geometry.b1_mul(tau) - self.disturbance.at(t);
-        dx.v = Vector2::new(f[0] / self.inertia.mass, f[1] / self.inertia.inertia);
+        let [inv_m, inv_i, inv_r] = self.inv;
+        let d = self.disturbance.at(t);
+        let force = (tau[0] + tau[1]) * inv_r - d[0];
+        let torque = self.geometry.half_axle * (tau[0] - tau[1]) * inv_r - d[1];
+        dx.v = Vector2::new(force * inv_m, torque * inv_i);
     }
 }

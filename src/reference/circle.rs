@@ -4,6 +4,7 @@ use nalgebra::{Vector2, Vector3};
 
 use super::{ChainedRef, RefSample, Reference};
 use crate::error::{Error, Result};
+use crate::fastmath;
 use crate::validate;
 
 /// A circle of radius `radius` [m] about the origin, travelled at yaw rate `rate` [rad/s]
@@ -55,7 +56,7 @@ impl Circle {
 impl Reference for Circle {
     #[inline]
     fn sample(&self, t: f64) -> RefSample {
-        let (s, c) = (self.rate * t).sin_cos();
+        let (s, c) = fastmath::sin_cos(self.rate * t);
         RefSample {
             q: Vector3::new(self.radius * s, -self.radius * c, self.rate * t),
             v: Vector2::new(self.radius * self.rate, self.rate),
