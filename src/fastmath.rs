@@ -51,6 +51,47 @@ pub fn exp(x: f64) -> f64 {
     }
 }
 
+/// sum_i f(x_i) with four independent accumulators: a dependency chain of about n/4 + 2
+/// additions instead of n (the control evaluation is latency-bound, not flop-bound).
+#[inline(always)]
+pub fn sum4(xs: &[f64], f: impl Fn(f64) -> f64) -> f64 {
+    let mut acc = [0.0; 4];
+    let mut chunks = xs.chunks_exact(4);
+    for c in &mut chunks {
+        acc[0] += f(c[0]);
+        acc[1] += f(c[1]);
+        acc[2] += f(c[2]);
+        acc[3] += f(c[3]);
+    }
+    for (a, &x) in acc.iter_mut().zip(chunks.remainder()) {
+        *a += f(x);
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
+}
+
+/// max(0, max_i x_i) lane-wise over blocks of four, then across lanes (NaN entries are
+/// skipped). The length need not be a multiple of four.
+#[inline(always)]
+pub fn max4(xs: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let mut chunks = xs.chunks_exact(4);
+    for c in &mut chunks {
+        for k in 0..4 {
+            acc[k] = if c[k] > acc[k] { c[k] } else { acc[k] };
+        }
+    }
+    for (a, &x) in acc.iter_mut().zip(chunks.remainder()) {
+        *a = if x > *a { x } else { *a };
+    }
+    let m01 = if acc[1] > acc[0] { acc[1] } else { acc[0] };
+    let m23 = if acc[3] > acc[2] { acc[3] } else { acc[2] };
+    if m23 > m01 {
+        m23
+    } else {
+        m01
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::exp;
@@ -70,6 +111,21 @@ mod tests {
             worst = worst.max(((a - b) / b).abs());
         }
         assert!(worst < 4.5e-16, "max relative error {worst:e}");
+    }
+
+    #[test]
+    fn four_accumulator_sum_and_max() {
+        for n in 0..13 {
+            let xs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
+            let direct: f64 = xs.iter().map(|x| x * x).sum();
+            assert!(
+                (super::sum4(&xs, |x| x * x) - direct).abs() < 1e-15,
+                "n = {n}"
+            );
+            let m = xs.iter().cloned().fold(0.0, f64::max);
+            assert_eq!(super::max4(&xs), m, "n = {n}");
+        }
+        assert_eq!(super::max4(&[-1.0, f64::NAN, -2.0]), 0.0);
     }
 
     #[test]

@@ -22,7 +22,7 @@ pub struct RbfNetwork {
     /// O(dim l), exact in algebra and free of cancellation.
     diagonal: Option<Vec<f64>>,
     inv_width_sq: Vec<f64>,
-    /// `inv_width_sq` padded with zeros to a multiple of [`LANES`].
+    /// `inv_width_sq` padded with ones to a multiple of [`LANES`].
     inv_width_sq_padded: Vec<f64>,
     inv_dim: f64,
     /// Run the activation loop in a copy compiled for AVX2 (detected at construction). The
@@ -92,11 +92,11 @@ impl RbfNetwork {
             .all(|c| c.iter().all(|&v| v == c[0]))
             .then(|| {
                 let mut v: Vec<f64> = centers.chunks_exact(dim).map(|c| c[0]).collect();
-                v.resize(padded, 0.0);
+                v.resize(padded, PAD_CENTER);
                 v
             });
         let mut inv_width_sq_padded = inv_width_sq.clone();
-        inv_width_sq_padded.resize(padded, 0.0);
+        inv_width_sq_padded.resize(padded, 1.0);
         Ok(Self {
             dim,
             nodes,
@@ -225,7 +225,10 @@ impl RbfNetwork {
                 }
             }
         } else {
-            psi.fill(0.0);
+            // padded lanes start at +inf, so their activation is exactly 0
+            for (i, p) in psi.iter_mut().enumerate() {
+                *p = if i < n { 0.0 } else { f64::INFINITY };
+            }
             for (xj, col) in x.iter().zip(self.centers_by_dim.chunks_exact(n)) {
                 for (p, c) in psi.iter_mut().zip(col) {
                     let d = xj - c;
@@ -233,18 +236,26 @@ impl RbfNetwork {
                 }
             }
         }
+        // the running maximum stays in registers, lane by lane (reading back the stored
+        // activations as scalars would stall on store forwarding)
+        let mut max = [0.0f64; LANES];
         for (p, s) in psi
             .chunks_exact_mut(LANES)
             .zip(self.inv_width_sq_padded.chunks_exact(LANES))
         {
             for k in 0..LANES {
-                p[k] = fastmath::exp(-p[k] * s[k]);
+                let e = fastmath::exp(-p[k] * s[k]);
+                p[k] = e;
+                max[k] = if e > max[k] { e } else { max[k] };
             }
         }
-        if let Some(pads) = psi.get_mut(n..) {
-            pads.fill(0.0);
+        let m01 = if max[1] > max[0] { max[1] } else { max[0] };
+        let m23 = if max[3] > max[2] { max[3] } else { max[2] };
+        if m23 > m01 {
+            m23
+        } else {
+            m01
         }
-        psi.iter().fold(0.0, |m, &p| if p > m { p } else { m })
     }
 
     /// y = W^T psi for W stored row-major as l x m in `w`; `y` has length m.
@@ -343,6 +354,9 @@ fn wide_simd_available() -> bool {
         false
     }
 }
+
+/// Where padded lanes of the diagonal layout sit: far enough that their activation is exactly 0.
+const PAD_CENTER: f64 = 1e300;
 
 /// Block width of the activation loop (four doubles: one AVX2 register).
 pub const LANES: usize = 4;
