@@ -156,7 +156,7 @@ const FAST_TRIG_LIMIT: f64 = 1.0e5;
 /// fdlibm's kernel polynomials); larger arguments use `f64::sin_cos`.
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() <= FAST_TRIG_LIMIT) {
+    if x.is_nan() || x.abs() > FAST_TRIG_LIMIT {
         return x.sin_cos();
     }
     let k = x * INV_PIO2 + ROUNDER;
