@@ -182,10 +182,15 @@ fn kernel_sin(x: f64) -> f64 {
     const S4: f64 = 2.755_731_370_707_006_767_89e-06;
     const S5: f64 = -2.505_076_025_340_686_341_95e-08;
     const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+    // S1 + z S2 + ... + z^5 S6 by Estrin's scheme (shorter dependency chain than Horner)
     let z = x * x;
+    let z2 = z * z;
     let v = z * x;
-    let r = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
-    x + v * (S1 + z * r)
+    let a = S1 + z * S2;
+    let b = S3 + z * S4;
+    let c = S5 + z * S6;
+    let p = (a + z2 * b) + (z2 * z2) * c;
+    x + v * p
 }
 
 /// cos on [-pi/4, pi/4] (fdlibm __kernel_cos coefficients, with its split of 1 - z/2).
@@ -199,7 +204,11 @@ fn kernel_cos(x: f64) -> f64 {
     const C5: f64 = 2.087_572_321_298_174_827_90e-09;
     const C6: f64 = -1.135_964_755_778_819_482_65e-11;
     let z = x * x;
-    let r = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+    let z2 = z * z;
+    let a = C1 + z * C2;
+    let b = C3 + z * C4;
+    let c = C5 + z * C6;
+    let r = z * ((a + z2 * b) + (z2 * z2) * c);
     let hz = 0.5 * z;
     let w = 1.0 - hz;
     w + (((1.0 - w) - hz) + z * r)

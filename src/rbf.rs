@@ -216,8 +216,7 @@ impl RbfNetwork {
         let n = self.nodes;
         if let Some(values) = &self.diagonal {
             let d = self.dim as f64;
-            let mean = x.iter().sum::<f64>() * self.inv_dim;
-            let spread: f64 = x.iter().map(|xj| (xj - mean) * (xj - mean)).sum();
+            let (mean, spread) = mean_and_spread(x, self.inv_dim);
             for (p, c) in psi.chunks_exact_mut(LANES).zip(values.chunks_exact(LANES)) {
                 for k in 0..LANES {
                     let off = mean - c[k];
@@ -272,13 +271,23 @@ impl RbfNetwork {
     pub(crate) fn output_unchecked(&self, psi: &[f64], w: &[f64], y: &mut [f64]) {
         if self.outputs == 2 && y.len() == 2 {
             // the unicycle's case, with a chunk size the compiler can see
-            let (mut a, mut b) = (0.0, 0.0);
-            for (p, row) in psi.iter().zip(w.chunks_exact(2)) {
-                a += row[0] * p;
-                b += row[1] * p;
+            // four accumulators per output: a short dependency chain
+            let n = (w.len() / 2).min(psi.len());
+            let (mut a, mut b) = ([0.0f64; 4], [0.0f64; 4]);
+            let mut pc = psi[..n].chunks_exact(4);
+            let mut wc = w[..2 * n].chunks_exact(8);
+            for (p, ww) in (&mut pc).zip(&mut wc) {
+                for k in 0..4 {
+                    a[k] += ww[2 * k] * p[k];
+                    b[k] += ww[2 * k + 1] * p[k];
+                }
             }
-            y[0] = a;
-            y[1] = b;
+            for (k, (p, ww)) in pc.remainder().iter().zip(wc.remainder().chunks_exact(2)).enumerate() {
+                a[k] += ww[0] * p;
+                b[k] += ww[1] * p;
+            }
+            y[0] = (a[0] + a[1]) + (a[2] + a[3]);
+            y[1] = (b[0] + b[1]) + (b[2] + b[3]);
             return;
         }
         y.fill(0.0);
@@ -342,6 +351,32 @@ impl RbfNetwork {
             }
         }
     }
+}
+
+/// mean(x) and sum_j (x_j - mean)^2 in one pass with four accumulators each (the evaluation
+/// is latency-bound), shifted by x_0 so the one-pass formula does not cancel.
+#[inline(always)]
+fn mean_and_spread(x: &[f64], inv_dim: f64) -> (f64, f64) {
+    let shift = x.first().copied().unwrap_or(0.0);
+    let (mut s, mut s2) = ([0.0f64; 4], [0.0f64; 4]);
+    let mut chunks = x.chunks_exact(4);
+    for c in &mut chunks {
+        for k in 0..4 {
+            let e = c[k] - shift;
+            s[k] += e;
+            s2[k] += e * e;
+        }
+    }
+    for (k, &v) in chunks.remainder().iter().enumerate() {
+        let e = v - shift;
+        s[k] += e;
+        s2[k] += e * e;
+    }
+    let sum = (s[0] + s[1]) + (s[2] + s[3]);
+    let sum2 = (s2[0] + s2[1]) + (s2[2] + s2[3]);
+    let offset = sum * inv_dim;
+    let spread = sum2 - sum * offset;
+    (shift + offset, if spread > 0.0 { spread } else { 0.0 })
 }
 
 fn wide_simd_available() -> bool {
