@@ -23,8 +23,8 @@ fn paper_step(c: &mut Criterion) {
 
 fn paper_run(c: &mut Criterion) {
     let mut group = c.benchmark_group("paper_run_into");
-    group.sample_size(30);
-    for t_end in [10.0, 100.0] {
+    group.sample_size(10);
+    for t_end in [10.0, 100.0, 1000.0] {
         let mut sim = PaperSimulator::paper().unwrap();
         let mut log = sim.new_log(t_end, 1e-3, 1).unwrap();
         group.throughput(Throughput::Elements((t_end / 1e-3) as u64));
@@ -43,14 +43,28 @@ fn paper_run(c: &mut Criterion) {
     group.finish();
 }
 
+/// Activation + W^T psi + weight rate. `rbf_eval` uses general centers (cost ~ l * dim);
+/// `rbf_eval_diagonal` the paper's layout (all coordinates of a center equal; cost ~ l + dim).
 fn rbf(c: &mut Criterion) {
-    let mut group = c.benchmark_group("rbf_eval");
+    rbf_group(c, "rbf_eval", false);
+    rbf_group(c, "rbf_eval_diagonal", true);
+}
+
+fn rbf_group(c: &mut Criterion, name: &str, diagonal: bool) {
+    let mut group = c.benchmark_group(name);
     for dim in [4usize, 10, 16] {
         for nodes in [9usize, 81, 729] {
             let values: Vec<f64> = (0..nodes)
                 .map(|i| -0.8 + 1.6 * i as f64 / nodes as f64)
                 .collect();
-            let net = RbfNetwork::diagonal(dim, 2, &values, 1.0).unwrap();
+            let net = if diagonal {
+                RbfNetwork::diagonal(dim, 2, &values, 1.0).unwrap()
+            } else {
+                let centers = (0..nodes * dim)
+                    .map(|k| values[k / dim] + 0.01 * (k % dim) as f64)
+                    .collect();
+                RbfNetwork::new(dim, 2, centers, &[1.0]).unwrap()
+            };
             let x: Vec<f64> = (0..dim).map(|j| 0.1 * j as f64 - 0.3).collect();
             let w: Vec<f64> = (0..2 * nodes).map(|k| 1e-3 * k as f64).collect();
             let mut psi = vec![0.0; net.padded_nodes()];

@@ -192,7 +192,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--t-end", type=float, default=10.0)
     ap.add_argument("--dt", type=float, default=1e-3)
-    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--repeat", type=int, default=30)
     ap.add_argument("--numpy-repeat", type=int, default=1)
     args = ap.parse_args()
     t_end, dt = args.t_end, args.dt
@@ -214,15 +214,21 @@ def main():
         print(f"  numba  vs nhtrack: max |difference| = {d_nb:.2e}")
         assert d_nb < 1e-6, "numba and nhtrack disagree"
 
-    # 2. speed
-    t_nh = best_of(lambda: nhtrack.Simulator.paper().run(t_end=t_end, dt=dt, log_every=1), args.repeat)
+    # 2. speed: the fast ones interleaved, best of `repeat` rounds each (shared machines are noisy)
+    def nh():
+        nhtrack.Simulator.paper().run(t_end=t_end, dt=dt, log_every=1)
+
+    t_nh = t_numba = math.inf
+    for _ in range(args.repeat):
+        t_nh = min(t_nh, best_of(nh, 1))
+        if run_numba is not None:
+            t_numba = min(t_numba, best_of(lambda: run_numba(t_end, dt), 1))
     t_numpy = best_of(lambda: run_numpy(t_end, dt), args.numpy_repeat)
     rows = [("numpy (vectorised per evaluation)", t_numpy), ("nhtrack", t_nh)]
     if run_numba is not None:
-        t_numba = best_of(lambda: run_numba(t_end, dt), args.repeat)
         rows.insert(1, ("numba (scalar, njit)", t_numba))
     print()
-    print(f"{steps} RK4 steps with a full log, best of {args.repeat} "
+    print(f"{steps} RK4 steps with a full log, best of {args.repeat} interleaved rounds "
           f"(numpy: {args.numpy_repeat}); {os.cpu_count()} cores, {platform.processor() or platform.machine()}")
     print(f"{'implementation':<36}{'time':>12}{'steps/s':>14}{'nhtrack is':>14}")
     for name, sec in rows:

@@ -282,7 +282,12 @@ impl RbfNetwork {
                     b[k] += ww[2 * k + 1] * p[k];
                 }
             }
-            for (k, (p, ww)) in pc.remainder().iter().zip(wc.remainder().chunks_exact(2)).enumerate() {
+            for (k, (p, ww)) in pc
+                .remainder()
+                .iter()
+                .zip(wc.remainder().chunks_exact(2))
+                .enumerate()
+            {
                 a[k] += ww[0] * p;
                 b[k] += ww[1] * p;
             }
