@@ -71,6 +71,7 @@ pub const DEFAULT_DIVERGENCE_BOUND: f64 = 1e8;
 /// Number of steps of size `dt` from `t_start` to `t_end`: the nearest integer when `dt` divides
 /// the span (to 1e-9 relative), else the ceiling, with a shortened last step.
 pub fn steps_between(t_start: f64, t_end: f64, dt: f64) -> Result<u64> {
+    validate::finite("t_start", t_start)?;
     validate::positive("dt", dt)?;
     validate::finite("t_end", t_end)?;
     if t_end < t_start {
@@ -264,9 +265,21 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         self.integrator.step(&mut self.system, t, &mut self.y, h)
     }
 
+    fn check_horizon(&self, t_end: f64) -> Result<()> {
+        let horizon = self.system.tracker.reference.horizon();
+        if t_end > horizon {
+            return Err(Error::Invalid {
+                field: "t_end".into(),
+                reason: format!("{t_end} is beyond the reference's horizon t = {horizon}"),
+            });
+        }
+        Ok(())
+    }
+
     /// One step of size `dt`; returns the evaluation at the state before the step.
     pub fn step(&mut self, dt: f64) -> Result<Evaluation> {
         validate::positive("dt", dt)?;
+        self.check_horizon(self.t + dt)?;
         let t = self.t;
         let e = self.advance(t, dt)?;
         self.check_divergence(t, 0)?;
@@ -313,6 +326,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
     ) -> Result<()> {
         let n = steps_between(self.t, t_end, dt)?;
         let records = records_for(n, log_every)?;
+        self.check_horizon(t_end)?;
         log.clear(self.weight_len());
         if log.capacity() < records as usize {
             log.reserve(records as usize);

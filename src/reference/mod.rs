@@ -57,6 +57,12 @@ pub trait Reference {
     /// q_d(t), v_d(t), v_d'(t).
     fn sample(&self, t: f64) -> RefSample;
 
+    /// The last time at which the reference is defined (a tabulated or precomputed reference
+    /// ends somewhere); the simulator refuses to run past it. Default: forever.
+    fn horizon(&self) -> f64 {
+        f64::INFINITY
+    }
+
     /// The chained form X_d, X_d', u_d, u_d' at `t`. The default transforms
     /// [`Reference::sample`]; implementations with a closed-form chained image override it
     /// (the control law needs only this, the log needs `sample`).
