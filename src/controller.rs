@@ -1,14 +1,17 @@
-//! The adaptive neural controller of Section 3.2, (22)-(23).
+//! The dynamic (torque-level) controllers: the trait, the gains of (22)-(23), and the robust
+//! part of (22) that every controller here shares. The controllers themselves:
+//! [`NeuralAdaptiveController`] (the paper), [`RobustNoNN`] (the same law without the
+//! network) and [`ComputedTorque`] (knows the true model: the upper bound).
 
 use nalgebra::Vector2;
 
-use crate::chained::b2_pinv_mul;
-use crate::error::{Error, Result};
-use crate::input_map::InputMap;
-use crate::model::Geometry;
-use crate::rbf::RbfNetwork;
+use crate::error::Result;
 use crate::signals::Signals;
 use crate::validate;
+
+pub use crate::computed_torque::ComputedTorque;
+pub use crate::neural::NeuralAdaptiveController;
+pub use crate::robust::RobustNoNN;
 
 /// What a controller returns at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -54,8 +57,9 @@ impl Switching {
         })
     }
 
+    /// sgn(e), or tanh(e / width) with a boundary layer.
     #[inline]
-    fn apply(&self, e: f64) -> f64 {
+    pub fn apply(&self, e: f64) -> f64 {
         match *self {
             Switching::Sign => {
                 if e > 0.0 {
@@ -111,125 +115,11 @@ impl NeuralGains {
     }
 }
 
-/// (22)-(23): tau = B2^+ [W^T psi - k1 u_e - k2 sgn(u_e) - 2 (H + G)^T P x_e],
-/// W_i' = -Gamma^-1 psi u_e,i.
-///
-/// The controller knows the wheel geometry (R, L) it needs for B2^+, never the inertial
-/// parameters: the network's W^T psi stands in for h = M2 u*' + C2 u* + G2 of (19).
-#[derive(Debug, Clone, PartialEq)]
-pub struct NeuralAdaptiveController {
-    geometry: Geometry,
-    gains: NeuralGains,
-    network: RbfNetwork,
-    input: InputMap,
-    z: Vec<f64>,
-    psi: Vec<f64>,
-    /// 1 / gamma
-    adapt_gain: f64,
-}
-
-impl NeuralAdaptiveController {
-    /// Validated constructor. The network's input dimension must match the input map's, and
-    /// it must have m = 2 outputs.
-    pub fn new(
-        geometry: Geometry,
-        gains: NeuralGains,
-        network: RbfNetwork,
-        input: InputMap,
-    ) -> Result<Self> {
-        gains.validate()?;
-        validate::length("network.input_dim", network.dim(), input.dim())?;
-        if network.outputs() != 2 {
-            return Err(Error::Invalid {
-                field: "network.outputs".into(),
-                reason: format!("the unicycle has m = 2 inputs, got {}", network.outputs()),
-            });
-        }
-        let z = vec![0.0; network.dim()];
-        let psi = vec![0.0; network.padded_nodes()];
-        Ok(Self {
-            geometry,
-            gains,
-            network,
-            input,
-            z,
-            psi,
-            adapt_gain: 1.0 / gains.gamma,
-        })
-    }
-
-    /// Section 4's controller for the given wheel geometry.
-    pub fn paper(geometry: Geometry) -> Result<Self> {
-        let input = InputMap::Paper;
-        Self::new(
-            geometry,
-            NeuralGains::paper(),
-            RbfNetwork::paper(input.dim())?,
-            input,
-        )
-    }
-
-    /// The gains.
-    pub fn gains(&self) -> &NeuralGains {
-        &self.gains
-    }
-
-    /// The network.
-    pub fn network(&self) -> &RbfNetwork {
-        &self.network
-    }
-
-    /// The input map.
-    pub fn input_map(&self) -> InputMap {
-        self.input
-    }
-
-    /// The activations psi of the last call to `control`.
-    pub fn last_activations(&self) -> &[f64] {
-        &self.psi[..self.network.nodes()]
-    }
-}
-
-impl AdaptiveController for NeuralAdaptiveController {
-    fn weight_len(&self) -> usize {
-        self.network.weight_len()
-    }
-
-    #[inline]
-    fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
-        let n = self.network.weight_len();
-        if w.len() != n || w_dot.len() != n {
-            return Err(Error::Length {
-                field: if w.len() != n {
-                    "weights"
-                } else {
-                    "weight_rate"
-                }
-                .into(),
-                expected: n,
-                got: if w.len() != n { w.len() } else { w_dot.len() },
-            });
-        }
-        // z and psi were sized at construction
-        self.input.fill(s, &mut self.z);
-        let psi_max = self.network.activations_padded(&self.z, &mut self.psi);
-        let mut nn = [0.0; 2];
-        self.network.output_unchecked(&self.psi, w, &mut nn);
-        let u_e = s.u_e();
-        self.network.weight_rate_unchecked(
-            &self.psi,
-            u_e.as_slice(),
-            self.adapt_gain,
-            self.gains.leakage,
-            w,
-            w_dot,
-        );
-        let g = &self.gains;
-        let sw = Vector2::new(g.switching.apply(u_e[0]), g.switching.apply(u_e[1]));
-        let f = Vector2::new(nn[0], nn[1]) - u_e * g.k1 - sw * g.k2 - s.plan.cross * 2.0;
-        Ok(ControlOutput {
-            tau: b2_pinv_mul(&self.geometry, s.x[1], &f),
-            psi_max,
-        })
-    }
+/// The robust part of (22) shared by every controller:
+/// -k1 u_e - k2 sgn(u_e) - 2 (H + G)^T P x_e.
+#[inline]
+pub fn robust_feedback(gains: &NeuralGains, s: &Signals) -> Vector2<f64> {
+    let u_e = s.u_e();
+    let sw = Vector2::new(gains.switching.apply(u_e[0]), gains.switching.apply(u_e[1]));
+    -u_e * gains.k1 - sw * gains.k2 - s.plan.cross * 2.0
 }

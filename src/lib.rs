@@ -26,19 +26,28 @@
 //! ```
 
 pub mod chained;
+pub mod computed_torque;
 pub mod config;
 pub mod controller;
+pub mod dynamic;
 pub mod error;
 pub mod fastmath;
 pub mod input_map;
 pub mod integrate;
+pub mod kanayama;
 pub mod log;
+pub mod metrics;
 pub mod model;
+pub mod neural;
+pub mod noise;
 pub mod planner;
 pub mod plant;
 pub mod rbf;
 pub mod reference;
 pub mod riccati;
+pub mod robust;
+pub mod sampled;
+pub mod scenario;
 pub mod signals;
 pub mod sim;
 pub mod tracker;
@@ -49,17 +58,20 @@ mod python;
 
 pub use config::{PaperSimulator, SimConfig};
 pub use controller::{
-    AdaptiveController, ControlOutput, NeuralAdaptiveController, NeuralGains, Switching,
+    AdaptiveController, ComputedTorque, ControlOutput, NeuralAdaptiveController, NeuralGains,
+    RobustNoNN, Switching,
 };
 pub use error::{Error, Result};
 pub use input_map::InputMap;
 pub use integrate::Method;
+pub use kanayama::KanayamaPlanner;
 pub use log::Log;
 pub use model::{Geometry, Inertia};
 pub use planner::{KinematicPlanner, Plan, RiccatiPlanner, RiccatiWeights};
 pub use plant::{Measurement, Plant, PlantState, SinusoidalDisturbance, UnicycleDynamics};
 pub use rbf::RbfNetwork;
 pub use reference::{ChainedRef, Circle, RefSample, Reference};
+pub use sampled::{SampledController, SampledSimulator};
 pub use signals::Signals;
 pub use sim::Simulator;
 pub use tracker::{Evaluation, Tracker};

@@ -2,20 +2,20 @@
 //! arguments are converted, validated by the core, and results moved into numpy.
 
 use numpy::ndarray::{Array1, Array2, Array3};
-use numpy::{IntoPyArray, PyArray1};
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::config::{PaperSimulator, SimConfig};
+use crate::dynamic::ScenarioSimulator;
 use crate::error::Error;
-use crate::input_map::InputMap;
-use crate::integrate::Method;
 use crate::log::Log;
-use crate::plant::{PlantState, SinusoidalDisturbance};
+use crate::metrics::Metrics;
+use crate::plant::PlantState;
 use crate::rbf::PAPER_CENTERS;
 use crate::reference::Reference;
+use crate::scenario::{PlannerSpec, ReferenceSpec, Scenario, SwitchingSpec};
 
 create_exception!(
     _core,
@@ -146,95 +146,427 @@ impl State {
     }
 }
 
-/// The paper's closed loop (Section 4), every number overridable by keyword.
+/// A scenario: everything a run needs (see the TOML schema in the README).
+#[pyclass(module = "nhtrack._core", name = "Scenario")]
+#[derive(Clone)]
+pub struct PyScenario {
+    inner: Scenario,
+}
+
+fn py_to_toml(v: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
+    if let Ok(b) = v.cast::<pyo3::types::PyBool>() {
+        return Ok(toml::Value::Boolean(b.is_true()));
+    }
+    if let Ok(i) = v.extract::<i64>() {
+        if v.is_instance_of::<pyo3::types::PyInt>() {
+            return Ok(toml::Value::Integer(i));
+        }
+    }
+    if let Ok(s) = v.extract::<String>() {
+        return Ok(toml::Value::String(s));
+    }
+    if let Ok(d) = v.cast::<PyDict>() {
+        let mut t = toml::map::Map::new();
+        for (k, val) in d.iter() {
+            let k: String = k.extract()?;
+            let sub = py_to_toml(&val, &format!("{key}.{k}"))?;
+            t.insert(k, sub);
+        }
+        return Ok(toml::Value::Table(t));
+    }
+    if let Ok(f) = v.extract::<f64>() {
+        return Ok(toml::Value::Float(f));
+    }
+    if let Ok(items) = v.try_iter() {
+        let mut out = Vec::new();
+        for (i, item) in items.enumerate() {
+            out.push(py_to_toml(&item?, &format!("{key}[{i}]"))?);
+        }
+        return Ok(toml::Value::Array(out));
+    }
+    Err(PyValueError::new_err(format!(
+        "{key}: cannot use a value of type {} in a scenario",
+        v.get_type().name()?
+    )))
+}
+
+fn toml_to_py<'py>(py: Python<'py>, v: &toml::Value) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match v {
+        toml::Value::String(s) => s.into_pyobject(py)?.into_any(),
+        toml::Value::Integer(i) => i.into_pyobject(py)?.into_any(),
+        toml::Value::Float(f) => f.into_pyobject(py)?.into_any(),
+        toml::Value::Boolean(b) => pyo3::types::PyBool::new(py, *b).to_owned().into_any(),
+        toml::Value::Datetime(d) => d.to_string().into_pyobject(py)?.into_any(),
+        toml::Value::Array(a) => {
+            let l = pyo3::types::PyList::empty(py);
+            for x in a {
+                l.append(toml_to_py(py, x)?)?;
+            }
+            l.into_any()
+        }
+        toml::Value::Table(t) => {
+            let d = PyDict::new(py);
+            for (k, x) in t {
+                d.set_item(k, toml_to_py(py, x)?)?;
+            }
+            d.into_any()
+        }
+    })
+}
+
+fn scenario_value(s: &Scenario) -> PyResult<toml::Value> {
+    toml::Value::try_from(s).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
+fn scenario_from_value(v: toml::Value) -> PyResult<Scenario> {
+    // through text, so the errors are the same as for a file
+    let text = toml::to_string(&v).map_err(|e| PyValueError::new_err(format!("scenario: {e}")))?;
+    Scenario::from_toml_str(&text).map_err(to_py)
+}
+
+/// Set `value` at the dotted `key` of a scenario table, creating the last level if needed.
+fn set_dotted(root: &mut toml::Value, key: &str, value: toml::Value) -> PyResult<()> {
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut node = root;
+    for (i, part) in parts.iter().enumerate() {
+        let table = node
+            .as_table_mut()
+            .ok_or_else(|| PyValueError::new_err(format!("{key}: {} is not a section", parts[..i].join("."))))?;
+        if i + 1 == parts.len() {
+            table.insert((*part).to_string(), value);
+            return Ok(());
+        }
+        node = table
+            .entry((*part).to_string())
+            .or_insert_with(|| toml::Value::Table(Default::default()));
+    }
+    Ok(())
+}
+
+#[pymethods]
+impl PyScenario {
+    /// An empty constructor is the paper (Section 4).
+    #[new]
+    fn new() -> Self {
+        Self {
+            inner: Scenario::paper(),
+        }
+    }
+
+    /// Section 4 of the paper.
+    #[staticmethod]
+    fn paper() -> Self {
+        Self::new()
+    }
+
+    /// Read a TOML scenario file.
+    #[staticmethod]
+    fn from_toml(path: std::path::PathBuf) -> PyResult<Self> {
+        Ok(Self {
+            inner: Scenario::from_toml_file(&path).map_err(to_py)?,
+        })
+    }
+
+    /// Parse a TOML document.
+    #[staticmethod]
+    fn from_toml_str(text: &str) -> PyResult<Self> {
+        Ok(Self {
+            inner: Scenario::from_toml_str(text).map_err(to_py)?,
+        })
+    }
+
+    /// From a nested dict with the TOML layout.
+    #[staticmethod]
+    fn from_dict(d: &Bound<'_, PyAny>) -> PyResult<Self> {
+        Ok(Self {
+            inner: scenario_from_value(py_to_toml(d, "scenario")?)?,
+        })
+    }
+
+    /// The scenario as TOML text.
+    fn to_toml(&self) -> PyResult<String> {
+        self.inner.to_toml().map_err(to_py)
+    }
+
+    /// The scenario as a nested dict (the TOML layout).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        toml_to_py(py, &scenario_value(&self.inner)?)
+    }
+
+    /// A copy with dotted keys set, e.g. `s.with_values({"robot.mass": 2.0})`.
+    fn with_values(&self, values: &Bound<'_, PyDict>) -> PyResult<Self> {
+        let mut v = scenario_value(&self.inner)?;
+        for (k, x) in values.iter() {
+            let key: String = k.extract()?;
+            set_dotted(&mut v, &key, py_to_toml(&x, &key)?)?;
+        }
+        Ok(Self {
+            inner: scenario_from_value(v)?,
+        })
+    }
+
+    /// The value at a dotted key, e.g. `s.get("robot.mass")`.
+    fn get<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+        let mut node = scenario_value(&self.inner)?;
+        for part in key.split('.') {
+            node = node
+                .get(part)
+                .cloned()
+                .ok_or_else(|| PyValueError::new_err(format!("{key}: no such key")))?;
+        }
+        toml_to_py(py, &node)
+    }
+
+    /// Check every value (builds the simulator once); raises ValueError naming the key.
+    fn validate(&self) -> PyResult<()> {
+        self.inner.build().map(|_| ()).map_err(to_py)
+    }
+
+    fn __eq__(&self, other: &Self) -> bool {
+        self.inner == other.inner
+    }
+
+    fn __repr__(&self) -> String {
+        let kind = match &self.inner.reference {
+            ReferenceSpec::Circle { .. } => "circle",
+            #[allow(unreachable_patterns)]
+            _ => "other",
+        };
+        format!(
+            "Scenario(reference={kind:?}, controller={:?}, t_end={})",
+            self.inner.controller.kind, self.inner.simulation.t_end
+        )
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let cls = py.get_type::<PyScenario>();
+        Ok((cls.getattr("from_toml_str")?, (self.to_toml()?,)))
+    }
+}
+
+/// Apply the Simulator's keyword overrides to a scenario.
+#[allow(clippy::too_many_arguments)]
+fn apply_overrides(
+    s: &mut Scenario,
+    mass: Option<f64>,
+    inertia: Option<f64>,
+    wheel_radius: Option<f64>,
+    half_axle: Option<f64>,
+    radius: Option<f64>,
+    rate: Option<f64>,
+    q1: Option<f64>,
+    q2: Option<Vec<f64>>,
+    r1: Option<f64>,
+    r2: Option<f64>,
+    k1: Option<f64>,
+    k2: Option<f64>,
+    gamma: Option<f64>,
+    leakage: Option<f64>,
+    boundary_layer: Option<f64>,
+    centers: Option<Vec<f64>>,
+    width: Option<f64>,
+    input_map: Option<String>,
+    q0: Option<Vec<f64>>,
+    v0: Option<Vec<f64>>,
+    integrator: Option<String>,
+    disturbance_amplitude: Option<Vec<f64>>,
+    disturbance_frequency: Option<Vec<f64>>,
+    disturbance_phase: Option<Vec<f64>>,
+) -> PyResult<()> {
+    let r = &mut s.robot;
+    if let Some(v) = mass {
+        r.mass = v;
+    }
+    if let Some(v) = inertia {
+        r.inertia = v;
+    }
+    if let Some(v) = wheel_radius {
+        r.wheel_radius = v;
+    }
+    if let Some(v) = half_axle {
+        r.half_axle = v;
+    }
+    if let Some(v) = disturbance_amplitude {
+        r.disturbance.amplitude = fixed("disturbance_amplitude", v)?;
+    }
+    if let Some(v) = disturbance_frequency {
+        r.disturbance.frequency = fixed("disturbance_frequency", v)?;
+    }
+    if let Some(v) = disturbance_phase {
+        r.disturbance.phase = fixed("disturbance_phase", v)?;
+    }
+    if radius.is_some() || rate.is_some() {
+        match &mut s.reference {
+            ReferenceSpec::Circle { radius: rr, rate: ww } => {
+                *rr = radius.unwrap_or(*rr);
+                *ww = rate.unwrap_or(*ww);
+            }
+            #[allow(unreachable_patterns)]
+            _ => return Err(PyValueError::new_err("radius, rate: the scenario's reference is not a circle")),
+        }
+    }
+    if q1.is_some() || q2.is_some() || r1.is_some() || r2.is_some() {
+        match &mut s.planner {
+            PlannerSpec::Riccati {
+                q1: a,
+                q2: b,
+                r1: c,
+                r2: d,
+            } => {
+                *a = q1.unwrap_or(*a);
+                if let Some(v) = q2 {
+                    *b = fixed("q2", v)?;
+                }
+                *c = r1.unwrap_or(*c);
+                *d = r2.unwrap_or(*d);
+            }
+            _ => return Err(PyValueError::new_err("q1, q2, r1, r2: the scenario's planner is not riccati")),
+        }
+    }
+    let c = &mut s.controller;
+    if let Some(v) = k1 {
+        c.k1 = v;
+    }
+    if let Some(v) = k2 {
+        c.k2 = v;
+    }
+    if let Some(v) = gamma {
+        c.gamma = v;
+    }
+    if let Some(v) = leakage {
+        c.leakage = v;
+    }
+    if let Some(v) = boundary_layer {
+        c.switching = SwitchingSpec::Boundary;
+        c.boundary = v;
+    }
+    if let Some(v) = centers {
+        c.network.centers = v;
+    }
+    if let Some(v) = width {
+        c.network.width = v;
+    }
+    if let Some(v) = input_map {
+        c.network.input = v;
+    }
+    if let Some(v) = q0 {
+        s.initial.q = fixed("q0", v)?;
+    }
+    if let Some(v) = v0 {
+        s.initial.v = fixed("v0", v)?;
+    }
+    if let Some(v) = integrator {
+        s.simulation.integrator = v;
+    }
+    Ok(())
+}
+
+/// The closed loop of a scenario (default: the paper's Section 4); keyword arguments override
+/// single numbers of it.
 #[pyclass(module = "nhtrack._core")]
 pub struct Simulator {
-    config: SimConfig,
-    inner: PaperSimulator,
+    scenario: Scenario,
+    inner: ScenarioSimulator,
+}
+
+/// Scenario keys whose Simulator keyword has another name.
+const KEYWORD_NAMES: [(&str, &str); 7] = [
+    ("controller.boundary", "boundary_layer"),
+    ("controller.network.input", "input_map"),
+    ("initial.q", "q0"),
+    ("initial.v", "v0"),
+    ("robot.disturbance.amplitude", "disturbance_amplitude"),
+    ("robot.disturbance.frequency", "disturbance_frequency"),
+    ("robot.disturbance.phase", "disturbance_phase"),
+];
+
+fn build(scenario: Scenario) -> PyResult<Simulator> {
+    let inner = scenario.build().map_err(|e| {
+        if matches!(e, Error::Divergence { .. }) {
+            return to_py(e);
+        }
+        // name the keyword too, for the errors a keyword can cause
+        let msg = e.to_string();
+        for (key, kw) in KEYWORD_NAMES {
+            if msg.starts_with(key) {
+                return PyValueError::new_err(msg.replacen(key, &format!("{kw} ({key})"), 1));
+            }
+        }
+        PyValueError::new_err(msg)
+    })?;
+    Ok(Simulator { scenario, inner })
 }
 
 #[pymethods]
 impl Simulator {
     #[new]
     #[pyo3(signature = (
+        scenario = None,
         *,
-        mass = 0.5,
-        inertia = 0.5,
-        wheel_radius = 0.1,
-        half_axle = 1.0,
-        radius = 2.0,
-        rate = 1.0,
-        q1 = 10.0,
-        q2 = vec![10.0, 10.0],
-        r1 = 0.01,
-        r2 = 0.01,
-        k1 = 10.0,
-        k2 = 10.0,
-        gamma = 10.0,
-        leakage = 0.0,
+        mass = None,
+        inertia = None,
+        wheel_radius = None,
+        half_axle = None,
+        radius = None,
+        rate = None,
+        q1 = None,
+        q2 = None,
+        r1 = None,
+        r2 = None,
+        k1 = None,
+        k2 = None,
+        gamma = None,
+        leakage = None,
         boundary_layer = None,
-        centers = PAPER_CENTERS.to_vec(),
-        width = 1.0,
-        input_map = "paper",
-        q0 = vec![3.0, 0.0, 0.5],
-        v0 = vec![0.0, 0.0],
-        integrator = "rk4",
-        disturbance_amplitude = vec![0.0, 0.0],
-        disturbance_frequency = vec![0.0, 0.0],
-        disturbance_phase = vec![0.0, 0.0],
+        centers = None,
+        width = None,
+        input_map = None,
+        q0 = None,
+        v0 = None,
+        integrator = None,
+        disturbance_amplitude = None,
+        disturbance_frequency = None,
+        disturbance_phase = None,
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        mass: f64,
-        inertia: f64,
-        wheel_radius: f64,
-        half_axle: f64,
-        radius: f64,
-        rate: f64,
-        q1: f64,
-        q2: Vec<f64>,
-        r1: f64,
-        r2: f64,
-        k1: f64,
-        k2: f64,
-        gamma: f64,
-        leakage: f64,
+        scenario: Option<PyRef<'_, PyScenario>>,
+        mass: Option<f64>,
+        inertia: Option<f64>,
+        wheel_radius: Option<f64>,
+        half_axle: Option<f64>,
+        radius: Option<f64>,
+        rate: Option<f64>,
+        q1: Option<f64>,
+        q2: Option<Vec<f64>>,
+        r1: Option<f64>,
+        r2: Option<f64>,
+        k1: Option<f64>,
+        k2: Option<f64>,
+        gamma: Option<f64>,
+        leakage: Option<f64>,
         boundary_layer: Option<f64>,
-        centers: Vec<f64>,
-        width: f64,
-        input_map: &str,
-        q0: Vec<f64>,
-        v0: Vec<f64>,
-        integrator: &str,
-        disturbance_amplitude: Vec<f64>,
-        disturbance_frequency: Vec<f64>,
-        disturbance_phase: Vec<f64>,
+        centers: Option<Vec<f64>>,
+        width: Option<f64>,
+        input_map: Option<String>,
+        q0: Option<Vec<f64>>,
+        v0: Option<Vec<f64>>,
+        integrator: Option<String>,
+        disturbance_amplitude: Option<Vec<f64>>,
+        disturbance_frequency: Option<Vec<f64>>,
+        disturbance_phase: Option<Vec<f64>>,
     ) -> PyResult<Self> {
-        let input_map = match input_map.to_ascii_lowercase().as_str() {
-            "paper" => InputMap::Paper,
-            "error" => InputMap::Error,
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "input_map: unknown value {other:?}; expected \"paper\" or \"error\""
-                )))
-            }
-        };
-        let disturbance = SinusoidalDisturbance::new(
-            fixed("disturbance_amplitude", disturbance_amplitude)?,
-            fixed("disturbance_frequency", disturbance_frequency)?,
-            fixed("disturbance_phase", disturbance_phase)?,
-        )
-        .map_err(to_py)?;
-        let config = SimConfig {
+        let mut s = scenario.map(|p| p.inner.clone()).unwrap_or_default();
+        apply_overrides(
+            &mut s,
             mass,
             inertia,
             wheel_radius,
             half_axle,
-            disturbance,
             radius,
             rate,
             q1,
-            q2: fixed("q2", q2)?,
+            q2,
             r1,
             r2,
             k1,
@@ -245,27 +577,31 @@ impl Simulator {
             centers,
             width,
             input_map,
-            q0: fixed("q0", q0)?,
-            v0: fixed("v0", v0)?,
-            method: Method::parse("integrator", integrator).map_err(to_py)?,
-        };
-        let inner = config.build().map_err(to_py)?;
-        Ok(Self { config, inner })
+            q0,
+            v0,
+            integrator,
+            disturbance_amplitude,
+            disturbance_frequency,
+            disturbance_phase,
+        )?;
+        build(s)
     }
 
     /// The paper's simulation, Section 4.
     #[staticmethod]
     fn paper() -> PyResult<Self> {
-        let config = SimConfig::paper();
-        let inner = config.build().map_err(to_py)?;
-        Ok(Self { config, inner })
+        build(Scenario::paper())
     }
 
-    /// Simulate from the current time to `t_end` [s] with RK4 (or Euler) step `dt`, recording
-    /// every `log_every` steps and the start. The GIL is released; Ctrl-C stops the run.
-    #[pyo3(signature = (t_end, dt = 1e-3, log_every = 1))]
-    fn run(&mut self, py: Python<'_>, t_end: f64, dt: f64, log_every: i64) -> PyResult<Trajectory> {
-        let log_every = log_every_u64(log_every)?;
+    /// Simulate from the current time to `t_end` [s] with step `dt`, recording every
+    /// `log_every` steps and the start (defaults: the scenario's `[simulation]`). The GIL is
+    /// released; Ctrl-C stops the run.
+    #[pyo3(signature = (t_end = None, dt = None, log_every = None))]
+    fn run(&mut self, py: Python<'_>, t_end: Option<f64>, dt: Option<f64>, log_every: Option<i64>) -> PyResult<Trajectory> {
+        let sim = &self.scenario.simulation;
+        let t_end = t_end.unwrap_or(sim.t_end);
+        let dt = dt.unwrap_or(sim.dt);
+        let log_every = log_every_u64(log_every.unwrap_or(sim.log_every as i64))?;
         let mut log = self.inner.new_log(t_end, dt, log_every).map_err(to_py)?;
         let mut pending: Option<PyErr> = None;
         let inner = &mut self.inner;
@@ -281,14 +617,8 @@ impl Simulator {
             })
         });
         match result {
-            Ok(()) => Trajectory::from_log(
-                py,
-                log,
-                self.inner.system().tracker.controller.network().nodes(),
-            ),
-            Err(Error::Interrupted { .. }) => {
-                Err(pending.unwrap_or_else(|| PyRuntimeError::new_err("interrupted")))
-            }
+            Ok(()) => Trajectory::from_log(py, log, self.nodes()),
+            Err(Error::Interrupted { .. }) => Err(pending.unwrap_or_else(|| PyRuntimeError::new_err("interrupted"))),
             Err(e) => Err(to_py(e)),
         }
     }
@@ -314,30 +644,31 @@ impl Simulator {
     #[getter]
     fn state(&self, py: Python<'_>) -> PyResult<State> {
         let s = self.inner.state();
-        let nodes = self.nodes();
         let w = self.inner.weights().to_vec();
         Ok(State {
             q: PyArray1::from_slice(py, s.q.as_slice()).into_any().unbind(),
             v: PyArray1::from_slice(py, s.v.as_slice()).into_any().unbind(),
-            weights: rows(py, w, nodes, 2)?,
+            weights: rows(py, w, self.nodes(), 2)?,
         })
     }
 
-    /// Number of RBF nodes l.
+    /// Number of RBF nodes l (0 for controllers without a network).
     #[getter]
     fn nodes(&self) -> usize {
-        self.inner.system().tracker.controller.network().nodes()
+        self.inner.system().tracker.controller.nodes()
+    }
+
+    /// The scenario this simulator was built from.
+    #[getter]
+    fn scenario(&self) -> PyScenario {
+        PyScenario {
+            inner: self.scenario.clone(),
+        }
     }
 
     /// Overwrite the state (q, v, and optionally weights (l, 2) and time).
     #[pyo3(signature = (q, v, weights = None, time = None))]
-    fn set_state(
-        &mut self,
-        q: Vec<f64>,
-        v: Vec<f64>,
-        weights: Option<Vec<Vec<f64>>>,
-        time: Option<f64>,
-    ) -> PyResult<()> {
+    fn set_state(&mut self, q: Vec<f64>, v: Vec<f64>, weights: Option<Vec<Vec<f64>>>, time: Option<f64>) -> PyResult<()> {
         let q = fixed::<3>("q", q)?;
         let v = fixed::<2>("v", v)?;
         let nodes = self.nodes();
@@ -345,9 +676,7 @@ impl Simulator {
             None => self.inner.weights().to_vec(),
             Some(rows) => {
                 if rows.len() != nodes || rows.iter().any(|r| r.len() != 2) {
-                    return Err(PyValueError::new_err(format!(
-                        "weights must have shape ({nodes}, 2)"
-                    )));
+                    return Err(PyValueError::new_err(format!("weights must have shape ({nodes}, 2)")));
                 }
                 rows.concat()
             }
@@ -359,7 +688,8 @@ impl Simulator {
     }
 
     /// Evaluate the control law at the current state without stepping: a dict with tau,
-    /// weight_rate (l, 2), u, u_star, u_star_dot, x, x_dot, x_e, p_xe, cross, q_ref, psi.
+    /// weight_rate (l, 2), state_rate (5,), u, u_star, u_star_dot, x, x_dot, x_e, p_xe, cross,
+    /// q_ref, psi, psi_max.
     fn evaluate<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let e = self.inner.evaluate().map_err(to_py)?;
         let s = e.signals;
@@ -381,69 +711,66 @@ impl Simulator {
         let nodes = self.nodes();
         let deriv = self.inner.last_derivative();
         d.set_item("state_rate", vec(&deriv[..PlantState::DIM]))?;
-        d.set_item(
-            "weight_rate",
-            rows(py, deriv[PlantState::DIM..].to_vec(), nodes, 2)?,
-        )?;
-        d.set_item(
-            "psi",
-            vec(self.inner.system().tracker.controller.last_activations()),
-        )?;
-        Ok(d)
-    }
-
-    /// The settings this simulator was built with.
-    #[getter]
-    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let c = &self.config;
-        let d = PyDict::new(py);
-        d.set_item("mass", c.mass)?;
-        d.set_item("inertia", c.inertia)?;
-        d.set_item("wheel_radius", c.wheel_radius)?;
-        d.set_item("half_axle", c.half_axle)?;
-        d.set_item("radius", c.radius)?;
-        d.set_item("rate", c.rate)?;
-        d.set_item("q1", c.q1)?;
-        d.set_item("q2", c.q2.to_vec())?;
-        d.set_item("r1", c.r1)?;
-        d.set_item("r2", c.r2)?;
-        d.set_item("k1", c.k1)?;
-        d.set_item("k2", c.k2)?;
-        d.set_item("gamma", c.gamma)?;
-        d.set_item("leakage", c.leakage)?;
-        d.set_item("boundary_layer", c.boundary_layer)?;
-        d.set_item("centers", c.centers.clone())?;
-        d.set_item("width", c.width)?;
-        d.set_item(
-            "input_map",
-            match c.input_map {
-                InputMap::Error => "error",
-                _ => "paper",
-            },
-        )?;
-        d.set_item("q0", c.q0.to_vec())?;
-        d.set_item("v0", c.v0.to_vec())?;
-        d.set_item("integrator", c.method.name())?;
-        d.set_item(
-            "disturbance_amplitude",
-            c.disturbance.amplitude.as_slice().to_vec(),
-        )?;
-        d.set_item(
-            "disturbance_frequency",
-            c.disturbance.frequency.as_slice().to_vec(),
-        )?;
-        d.set_item("disturbance_phase", c.disturbance.phase.as_slice().to_vec())?;
+        d.set_item("weight_rate", rows(py, deriv[PlantState::DIM..].to_vec(), nodes, 2)?)?;
+        d.set_item("psi", vec(self.inner.system().tracker.controller.last_activations()))?;
         Ok(d)
     }
 
     fn __repr__(&self) -> String {
         format!(
-            "Simulator(time={}, nodes={}, integrator={:?})",
+            "Simulator(time={}, nodes={}, controller={:?})",
             self.inner.time(),
             self.nodes(),
-            self.config.method.name()
+            self.scenario.controller.kind
         )
     }
+}
+
+/// Metrics of a trajectory's columns (see `nhtrack.metrics`).
+#[pyfunction]
+#[pyo3(signature = (t, q, q_ref, tau, tau_applied, thresholds))]
+fn metrics<'py>(
+    py: Python<'py>,
+    t: PyReadonlyArray1<'py, f64>,
+    q: PyReadonlyArray1<'py, f64>,
+    q_ref: PyReadonlyArray1<'py, f64>,
+    tau: PyReadonlyArray1<'py, f64>,
+    tau_applied: PyReadonlyArray1<'py, f64>,
+    thresholds: Vec<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    fn sl<'a>(a: &'a PyReadonlyArray1<'_, f64>, name: &str) -> PyResult<&'a [f64]> {
+        a.as_slice()
+            .map_err(|_| PyValueError::new_err(format!("{name} must be a contiguous float64 array")))
+    }
+    let m = Metrics::compute(
+        sl(&t, "t")?,
+        sl(&q, "q")?,
+        sl(&q_ref, "q_ref")?,
+        sl(&tau, "tau")?,
+        sl(&tau_applied, "tau_applied")?,
+        &thresholds,
+    )
+    .map_err(to_py)?;
+    let d = PyDict::new(py);
+    d.set_item("duration", m.duration)?;
+    for (name, e) in [("position", m.position), ("heading", m.heading)] {
+        let sub = PyDict::new(py);
+        sub.set_item("iae", e.iae)?;
+        sub.set_item("ise", e.ise)?;
+        sub.set_item("itae", e.itae)?;
+        sub.set_item("rms", e.rms)?;
+        sub.set_item("final", e.last)?;
+        sub.set_item("max", e.max)?;
+        d.set_item(name, sub)?;
+    }
+    let st = PyDict::new(py);
+    for (th, ts) in &m.settling {
+        st.set_item(th.to_string(), *ts)?;
+    }
+    d.set_item("settling_time", st)?;
+    d.set_item("peak_torque", m.peak_torque)?;
+    d.set_item("control_energy", m.control_energy)?;
+    Ok(d)
 }
 
 #[pymodule]
@@ -452,6 +779,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("PAPER_CENTERS", PAPER_CENTERS.to_vec())?;
     m.add("DivergenceError", m.py().get_type::<DivergenceError>())?;
     m.add_class::<Simulator>()?;
+    m.add_class::<PyScenario>()?;
+    m.add_function(wrap_pyfunction!(metrics, m)?)?;
     m.add_class::<Trajectory>()?;
     m.add_class::<State>()?;
     Ok(())

@@ -121,6 +121,56 @@ impl RbfNetwork {
         Self::new(dim, outputs, centers, &[width])
     }
 
+    /// A tensor grid: `points` values per input, evenly spaced on [lo, hi] (the midpoint when
+    /// `points` = 1), every combination a node: l = points^dim nodes (at most 1,000,000).
+    pub fn grid(
+        dim: usize,
+        outputs: usize,
+        points: usize,
+        lo: f64,
+        hi: f64,
+        width: f64,
+    ) -> Result<Self> {
+        validate::finite("network.grid_min", lo)?;
+        validate::finite("network.grid_max", hi)?;
+        if points == 0 {
+            return Err(Error::Invalid {
+                field: "network.grid_points".into(),
+                reason: "must be >= 1".into(),
+            });
+        }
+        if hi < lo {
+            return Err(Error::Invalid {
+                field: "network.grid_max".into(),
+                reason: format!("must be >= grid_min = {lo}, got {hi}"),
+            });
+        }
+        let nodes = (points as f64).powi(dim as i32);
+        if nodes > 1e6 {
+            return Err(Error::Invalid {
+                field: "network.grid_points".into(),
+                reason: format!("{points}^{dim} = {nodes:e} nodes is more than 1,000,000"),
+            });
+        }
+        let nodes = nodes as usize;
+        let value = |k: usize| {
+            if points == 1 {
+                0.5 * (lo + hi)
+            } else {
+                lo + (hi - lo) * k as f64 / (points - 1) as f64
+            }
+        };
+        let mut centers = Vec::with_capacity(nodes * dim);
+        for i in 0..nodes {
+            let mut rest = i;
+            for _ in 0..dim {
+                centers.push(value(rest % points));
+                rest /= points;
+            }
+        }
+        Self::new(dim, outputs, centers, &[width])
+    }
+
     /// Section 4: l = 9 nodes at {-0.8, -0.5, -0.2, -0.1, 0, 0.1, 0.2, 0.5, 0.8} on the diagonal,
     /// width eta = 1, for an input of dimension `dim` and m = 2 outputs.
     pub fn paper(dim: usize) -> Result<Self> {

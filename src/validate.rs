@@ -42,18 +42,18 @@ pub fn non_negative(field: &str, value: f64) -> Result<f64> {
 
 /// Every entry of `values` must be finite; the error names `field[i]`.
 pub fn all_finite(field: &str, values: &[f64]) -> Result<()> {
-    for (i, &v) in values.iter().enumerate() {
-        finite(&format!("{field}[{i}]"), v)?;
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => finite(&format!("{field}[{i}]"), values[i]).map(|_| ()),
     }
-    Ok(())
 }
 
 /// Every entry of `values` must be finite and positive; the error names `field[i]`.
 pub fn all_positive(field: &str, values: &[f64]) -> Result<()> {
-    for (i, &v) in values.iter().enumerate() {
-        positive(&format!("{field}[{i}]"), v)?;
+    match values.iter().position(|&v| !(v.is_finite() && v > 0.0)) {
+        None => Ok(()),
+        Some(i) => positive(&format!("{field}[{i}]"), values[i]).map(|_| ()),
     }
-    Ok(())
 }
 
 /// `values` must have exactly `expected` entries.

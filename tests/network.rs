@@ -94,3 +94,28 @@ fn torque_restates_22() {
     );
     assert_eq!(ctrl.weight_len(), 18);
 }
+
+#[test]
+fn tensor_grid_layout() {
+    let net = RbfNetwork::grid(2, 2, 3, -1.0, 1.0, 0.5).unwrap();
+    assert_eq!(net.nodes(), 9);
+    let c = net.centers();
+    let mut seen: Vec<(i32, i32)> = c
+        .chunks(2)
+        .map(|p| ((p[0] * 10.0) as i32, (p[1] * 10.0) as i32))
+        .collect();
+    seen.sort();
+    seen.dedup();
+    assert_eq!(seen.len(), 9);
+    assert!(c.iter().all(|&v| v == -1.0 || v == 0.0 || v == 1.0));
+    assert!(RbfNetwork::grid(10, 2, 5, -1.0, 1.0, 1.0).is_err()); // 5^10 nodes
+    assert!(RbfNetwork::grid(2, 2, 0, -1.0, 1.0, 1.0).is_err());
+    // activations of a grid network equal the direct formula
+    let x = [0.3, -0.4];
+    let mut psi = vec![0.0; 9];
+    net.activations(&x, &mut psi).unwrap();
+    for (i, p) in psi.iter().enumerate() {
+        let d2 = (x[0] - c[2 * i]).powi(2) + (x[1] - c[2 * i + 1]).powi(2);
+        assert!((p - (-d2 / 0.25).exp()).abs() < 1e-14);
+    }
+}

@@ -11,20 +11,23 @@ Uncertain Nonholonomic Mechanical Systems") in Rust, driven from Python with num
 from ._core import (
     PAPER_CENTERS,
     DivergenceError,
+    Scenario,
     Simulator,
     State,
     Trajectory,
     __version__,
 )
-from .metrics import settling_time, summary, tracking_error
+from .metrics import metrics, settling_time, summary, tracking_error
 
 __all__ = [
     "PAPER_CENTERS",
     "DivergenceError",
+    "Scenario",
     "Simulator",
     "State",
     "Trajectory",
     "__version__",
+    "metrics",
     "settling_time",
     "summary",
     "tracking_error",

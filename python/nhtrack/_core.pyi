@@ -1,6 +1,7 @@
 """Type stubs for the compiled module nhtrack._core."""
 
-from typing import Any, Optional, Sequence
+import os
+from typing import Any, Mapping, Optional, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -56,40 +57,63 @@ class State:
     @property
     def weights(self) -> npt.NDArray[np.float64]: ...
 
+class Scenario:
+    """Everything a run needs; the TOML schema of the README. ``Scenario()`` is the paper."""
+
+    def __init__(self) -> None: ...
+    @staticmethod
+    def paper() -> "Scenario": ...
+    @staticmethod
+    def from_toml(path: Union[str, "os.PathLike[str]"]) -> "Scenario": ...
+    @staticmethod
+    def from_toml_str(text: str) -> "Scenario": ...
+    @staticmethod
+    def from_dict(d: Mapping[str, Any]) -> "Scenario": ...
+    def to_toml(self) -> str: ...
+    def to_dict(self) -> dict[str, Any]: ...
+    def with_values(self, values: Mapping[str, Any]) -> "Scenario": ...
+    def get(self, key: str) -> Any: ...
+    def validate(self) -> None: ...
+    def __eq__(self, other: object) -> bool: ...
+
 class Simulator:
-    """The paper's closed loop (Section 4); every number overridable by keyword."""
+    """The closed loop of a scenario (default: the paper's Section 4); keyword arguments
+    override single numbers of it."""
 
     def __init__(
         self,
+        scenario: Optional[Scenario] = None,
         *,
-        mass: float = 0.5,
-        inertia: float = 0.5,
-        wheel_radius: float = 0.1,
-        half_axle: float = 1.0,
-        radius: float = 2.0,
-        rate: float = 1.0,
-        q1: float = 10.0,
-        q2: Sequence[float] = (10.0, 10.0),
-        r1: float = 0.01,
-        r2: float = 0.01,
-        k1: float = 10.0,
-        k2: float = 10.0,
-        gamma: float = 10.0,
-        leakage: float = 0.0,
+        mass: Optional[float] = None,
+        inertia: Optional[float] = None,
+        wheel_radius: Optional[float] = None,
+        half_axle: Optional[float] = None,
+        radius: Optional[float] = None,
+        rate: Optional[float] = None,
+        q1: Optional[float] = None,
+        q2: Optional[Sequence[float]] = None,
+        r1: Optional[float] = None,
+        r2: Optional[float] = None,
+        k1: Optional[float] = None,
+        k2: Optional[float] = None,
+        gamma: Optional[float] = None,
+        leakage: Optional[float] = None,
         boundary_layer: Optional[float] = None,
-        centers: Sequence[float] = ...,
-        width: float = 1.0,
-        input_map: str = "paper",
-        q0: Sequence[float] = (3.0, 0.0, 0.5),
-        v0: Sequence[float] = (0.0, 0.0),
-        integrator: str = "rk4",
-        disturbance_amplitude: Sequence[float] = (0.0, 0.0),
-        disturbance_frequency: Sequence[float] = (0.0, 0.0),
-        disturbance_phase: Sequence[float] = (0.0, 0.0),
+        centers: Optional[Sequence[float]] = None,
+        width: Optional[float] = None,
+        input_map: Optional[str] = None,
+        q0: Optional[Sequence[float]] = None,
+        v0: Optional[Sequence[float]] = None,
+        integrator: Optional[str] = None,
+        disturbance_amplitude: Optional[Sequence[float]] = None,
+        disturbance_frequency: Optional[Sequence[float]] = None,
+        disturbance_phase: Optional[Sequence[float]] = None,
     ) -> None: ...
     @staticmethod
     def paper() -> "Simulator": ...
-    def run(self, t_end: float, dt: float = 1e-3, log_every: int = 1) -> Trajectory: ...
+    def run(
+        self, t_end: Optional[float] = None, dt: Optional[float] = None, log_every: Optional[int] = None
+    ) -> Trajectory: ...
     def step(self, dt: float = 1e-3) -> None: ...
     def reset(self) -> None: ...
     @property
@@ -98,6 +122,8 @@ class Simulator:
     def state(self) -> State: ...
     @property
     def nodes(self) -> int: ...
+    @property
+    def scenario(self) -> Scenario: ...
     def set_state(
         self,
         q: Sequence[float],
@@ -106,5 +132,13 @@ class Simulator:
         time: Optional[float] = None,
     ) -> None: ...
     def evaluate(self) -> dict[str, Any]: ...
-    @property
-    def config(self) -> dict[str, Any]: ...
+
+def metrics(
+    t: npt.NDArray[np.float64],
+    q: npt.NDArray[np.float64],
+    q_ref: npt.NDArray[np.float64],
+    tau: npt.NDArray[np.float64],
+    tau_applied: npt.NDArray[np.float64],
+    thresholds: Sequence[float],
+) -> dict[str, Any]:
+    """Metrics of flattened trajectory columns (use ``nhtrack.metrics(traj)``)."""

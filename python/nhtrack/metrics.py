@@ -2,34 +2,58 @@
 
 from __future__ import annotations
 
-from typing import Any, Optional
+from typing import Any, Optional, Sequence
 
 import numpy as np
 
+from . import _core
 from ._core import Trajectory
 
 
+def _flat(a: Any) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64).ravel()
+
+
 def tracking_error(traj: Trajectory) -> np.ndarray:
-    """(N, 3) q - q_d per record: x - q_d1 [m], y - q_d2 [m], theta - q_d3 [rad]."""
+    """(N, 3) q - q_d per record: x - q_d1 [m], y - q_d2 [m], theta - q_d3 [rad] (unwrapped)."""
     return np.asarray(traj.q) - np.asarray(traj.q_ref)
 
 
 def settling_time(t: np.ndarray, err: np.ndarray, threshold: float) -> Optional[float]:
     """First recorded time from which ``err`` stays below ``threshold`` to the end of the run.
 
-    0.0 if it is below from the start, None if it is not below at the last record.
+    The first time if it is below from the start, None if it is not below at the last record.
     """
-    above = np.flatnonzero(np.asarray(err) >= threshold)
+    above = np.flatnonzero(~(np.asarray(err) < threshold))
     if above.size == 0:
-        return 0.0
+        return float(t[0])
     last = int(above[-1])
     if last + 1 >= len(t):
         return None
     return float(t[last + 1])
 
 
+def metrics(traj: Trajectory, thresholds: Sequence[float] = (0.1, 0.01)) -> dict[str, Any]:
+    """IAE, ISE, ITAE, RMS, final and max of the position error sqrt(ex^2 + ey^2) [m] and of the
+    heading error (wrapped to (-pi, pi]) [rad]; settling times of the tracking norm
+    sqrt(position^2 + heading^2) to each threshold; peak commanded torque [N m]; control energy
+    = integral of |tau_applied|^2 dt [N^2 m^2 s]. Computed in Rust (``nhtrack._core.metrics``).
+    """
+    if len(traj) == 0:
+        raise ValueError("traj: the trajectory is empty")
+    return _core.metrics(
+        _flat(traj.t),
+        _flat(traj.q),
+        _flat(traj.q_ref),
+        _flat(traj.tau),
+        _flat(traj.tau_applied),
+        [float(x) for x in thresholds],
+    )
+
+
 def summary(traj: Trajectory, thresholds: tuple[float, ...] = (0.1, 0.01)) -> dict[str, Any]:
-    """Final errors, settling times of ||q - q_d||, peak torques, largest RBF activation."""
+    """Final errors, settling times of ||q - q_d||, peak torques, largest RBF activation (the
+    numbers `reproduce` reports; the heading error here is not wrapped, as in Figure 1)."""
     if len(traj) == 0:
         raise ValueError("traj: the trajectory is empty")
     e = tracking_error(traj)
@@ -49,6 +73,6 @@ def summary(traj: Trajectory, thresholds: tuple[float, ...] = (0.1, 0.01)) -> di
         "max_abs_tau": float(np.abs(tau).max()),
         "max_abs_tau_per_wheel": [float(x) for x in np.abs(tau).max(axis=0)],
         "max_rbf_activation": float(np.max(traj.psi_max)),
-        "max_abs_weight": float(np.abs(w).max()),
-        "final_weight_norm": float(np.linalg.norm(w[-1])),
+        "max_abs_weight": float(np.abs(w).max()) if w.size else 0.0,
+        "final_weight_norm": float(np.linalg.norm(w[-1])) if w.size else 0.0,
     }

@@ -25,7 +25,7 @@ def reproduce(out: Path, t_end: float = 10.0, dt: float = 1e-3, figures: bool = 
     result["dt"] = dt
     result["integrator"] = "rk4"
     result["wall_time_s"] = elapsed
-    result["config"] = sim.config
+    result["scenario"] = sim.scenario.to_dict()
     (out / "summary.json").write_text(json.dumps(result, indent=2) + "\n")
     files = [out / "summary.json"]
     if figures:

@@ -4,9 +4,11 @@
 //! sees a plant's parameters: the simulator hands it only the measured `q` and `v`.
 
 mod disturbance;
+mod noise;
 mod unicycle;
 
 pub use disturbance::SinusoidalDisturbance;
+pub use noise::{BandLimitedNoise, SensorNoise, NOISE_TERMS};
 pub use unicycle::UnicycleDynamics;
 
 use nalgebra::{Vector2, Vector3};

@@ -1,21 +1,31 @@
-//! The unicycle wheeled robot of Section 4, model (29).
+//! The unicycle wheeled robot of Section 4, model (29), with optional real-world effects.
 
 use nalgebra::{Vector2, Vector3};
 
-use super::{Plant, PlantState, SinusoidalDisturbance};
+use super::{BandLimitedNoise, Measurement, Plant, PlantState, SensorNoise, SinusoidalDisturbance};
 use crate::chained::HeadingTrig;
+use crate::error::Result;
 use crate::model::{Geometry, Inertia};
+use crate::validate;
 
 /// The true unicycle dynamics (29):
 ///
 /// x' = v1 cos(theta), y' = v1 sin(theta), theta' = v2,
-/// M1 v' + C1 v + G1 + d1(t) = B1 tau, with M1 = diag(m0, I0), C1 = 0, G1 = 0,
+/// M1 v' + C1 v + G1 + d1(t) = B1 sat(tau) - D v, with M1 = diag(m0, I0), C1 = 0, G1 = 0,
 /// B1 = 1/R [[1, 1], [L, -L]].
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// The paper's plant has no friction (D = 0), no torque limit and exact sensors; each of those
+/// is an option here: viscous friction D = diag(d1, d2), a symmetric limit on each wheel's
+/// torque, a sinusoidal and a band-limited random disturbance d1(t), and sensor noise.
+#[derive(Debug, Clone, PartialEq)]
 pub struct UnicycleDynamics {
     inertia: Inertia,
     geometry: Geometry,
     disturbance: SinusoidalDisturbance,
+    noise: Option<BandLimitedNoise>,
+    friction: Vector2<f64>,
+    torque_limit: Option<f64>,
+    sensor: Option<SensorNoise>,
     /// 1/m0, 1/I0, 1/R, precomputed (divisions sit on the evaluation's critical path)
     inv: [f64; 3],
 }
@@ -27,12 +37,42 @@ impl UnicycleDynamics {
             inertia,
             geometry,
             disturbance,
+            noise: None,
+            friction: Vector2::zeros(),
+            torque_limit: None,
+            sensor: None,
             inv: [
                 1.0 / inertia.mass,
                 1.0 / inertia.inertia,
                 1.0 / geometry.wheel_radius,
             ],
         }
+    }
+
+    /// Viscous friction D = diag(d1 [N s/m], d2 [N m s/rad]), both >= 0.
+    pub fn with_friction(mut self, friction: [f64; 2]) -> Result<Self> {
+        validate::non_negative("friction[0]", friction[0])?;
+        validate::non_negative("friction[1]", friction[1])?;
+        self.friction = friction.into();
+        Ok(self)
+    }
+
+    /// Each wheel's torque is clipped to [-limit, limit] [N m] (limit > 0).
+    pub fn with_torque_limit(mut self, limit: f64) -> Result<Self> {
+        self.torque_limit = Some(validate::positive("torque_limit", limit)?);
+        Ok(self)
+    }
+
+    /// Add a band-limited random disturbance to d1(t).
+    pub fn with_noise_disturbance(mut self, noise: BandLimitedNoise) -> Self {
+        self.noise = Some(noise);
+        self
+    }
+
+    /// Corrupt what the controller reads.
+    pub fn with_sensor_noise(mut self, sensor: SensorNoise) -> Self {
+        self.sensor = if sensor.is_zero() { None } else { Some(sensor) };
+        self
     }
 
     /// The true inertial parameters (for baselines that are allowed to know them, and tests).
@@ -45,9 +85,38 @@ impl UnicycleDynamics {
         &self.geometry
     }
 
-    /// The disturbance d1(t).
+    /// The sinusoidal part of d1(t).
     pub fn disturbance(&self) -> &SinusoidalDisturbance {
         &self.disturbance
+    }
+
+    /// Viscous friction coefficients.
+    pub fn friction(&self) -> Vector2<f64> {
+        self.friction
+    }
+
+    /// The wheel torque limit, if any.
+    pub fn torque_limit(&self) -> Option<f64> {
+        self.torque_limit
+    }
+
+    /// The torque the wheels really apply for a command `tau` (after saturation).
+    #[inline]
+    pub fn saturate(&self, tau: &Vector2<f64>) -> Vector2<f64> {
+        match self.torque_limit {
+            None => *tau,
+            Some(l) => Vector2::new(tau[0].clamp(-l, l), tau[1].clamp(-l, l)),
+        }
+    }
+
+    /// d1(t): the sinusoid plus the band-limited noise.
+    #[inline]
+    pub fn total_disturbance(&self, t: f64) -> Vector2<f64> {
+        let d = self.disturbance.at(t);
+        match &self.noise {
+            None => d,
+            Some(n) => d + n.at(t),
+        }
     }
 }
 
@@ -64,9 +133,19 @@ impl Plant for UnicycleDynamics {
         let v1 = x.v[0];
         dx.q = Vector3::new(v1 * trig.cos, v1 * trig.sin, x.v[1]);
         let [inv_m, inv_i, inv_r] = self.inv;
-        let d = self.disturbance.at(t);
-        let force = (tau[0] + tau[1]) * inv_r - d[0];
-        let torque = self.geometry.half_axle * (tau[0] - tau[1]) * inv_r - d[1];
+        let tau = self.saturate(tau);
+        let d = self.total_disturbance(t);
+        let force = (tau[0] + tau[1]) * inv_r - d[0] - self.friction[0] * x.v[0];
+        let torque =
+            self.geometry.half_axle * (tau[0] - tau[1]) * inv_r - d[1] - self.friction[1] * x.v[1];
         dx.v = Vector2::new(force * inv_m, torque * inv_i);
+    }
+
+    #[inline]
+    fn measure(&self, t: f64, x: &PlantState) -> Measurement {
+        match &self.sensor {
+            None => Measurement { q: x.q, v: x.v },
+            Some(s) => s.measure(t, x),
+        }
     }
 }

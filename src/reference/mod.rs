@@ -2,6 +2,12 @@
 //! image in chained form: X_d = T1(q_d), u_d = T2^-1(q_d) v_d, (8) and (12).
 
 mod circle;
+mod arc;
+mod path;
+mod profile;
+pub use arc::Arc;
+pub use path::PathSpline;
+pub use profile::{Sines, SpeedProfile};
 
 pub use circle::Circle;
 

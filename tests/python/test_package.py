@@ -21,6 +21,8 @@ def stub_names():
             }
         elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
             top.add(node.target.id)
+        elif isinstance(node, ast.FunctionDef):
+            top.add(node.name)
     return top, members
 
 

@@ -96,9 +96,9 @@ def test_run_continues_from_the_current_time():
 
 def test_keyword_overrides_change_one_number():
     heavy = nhtrack.Simulator(mass=2.0)
-    assert heavy.config["mass"] == 2.0
-    assert heavy.config["inertia"] == 0.5
-    assert heavy.config == {**nhtrack.Simulator.paper().config, "mass": 2.0}
+    assert heavy.scenario.get("robot.mass") == 2.0
+    assert heavy.scenario.get("robot.inertia") == 0.5
+    assert heavy.scenario == nhtrack.Scenario.paper().with_values({"robot.mass": 2.0})
     a = nhtrack.Simulator.paper().run(t_end=0.5)
     b = heavy.run(t_end=0.5)
     assert np.max(np.abs(a.q[-1] - b.q[-1])) > 1e-3

@@ -1,0 +1,79 @@
+//! The baseline that knows the model: computed torque in chained coordinates.
+
+use nalgebra::{Matrix2, Vector2};
+
+use crate::chained::{b2_pinv_mul, c2, m2};
+use crate::controller::{robust_feedback, AdaptiveController, ControlOutput, NeuralGains};
+use crate::error::{Error, Result};
+use crate::model::{Geometry, Inertia};
+use crate::signals::Signals;
+use crate::validate;
+
+/// tau = B2^+ [M2 u*' + C2 u* + D2 u - k1 u_e - k2 sgn(u_e) - 2 (H + G)^T P x_e]
+///
+/// with the model's M2, C2 of (7) and the friction D2 = T2^T D T2 in chained form: the exact
+/// h of (19) replaces the network's estimate W^T psi, so with the true model this is the upper
+/// bound on what adaptation can reach. Built with nominal (wrong) numbers it is the classic
+/// model-based controller with a model error. No weights.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ComputedTorque {
+    geometry: Geometry,
+    inertia: Inertia,
+    friction: Vector2<f64>,
+    gains: NeuralGains,
+}
+
+impl ComputedTorque {
+    /// Validated constructor: the model the controller uses (inertia, geometry, viscous
+    /// friction D = diag(friction)) and the gains of the robust part.
+    pub fn new(
+        geometry: Geometry,
+        inertia: Inertia,
+        friction: [f64; 2],
+        gains: NeuralGains,
+    ) -> Result<Self> {
+        gains.validate()?;
+        validate::non_negative("friction[0]", friction[0])?;
+        validate::non_negative("friction[1]", friction[1])?;
+        Ok(Self {
+            geometry,
+            inertia,
+            friction: friction.into(),
+            gains,
+        })
+    }
+
+    /// The model's inertia.
+    pub fn inertia(&self) -> &Inertia {
+        &self.inertia
+    }
+}
+
+impl AdaptiveController for ComputedTorque {
+    fn weight_len(&self) -> usize {
+        0
+    }
+
+    #[inline]
+    fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
+        if !w.is_empty() || !w_dot.is_empty() {
+            return Err(Error::Length {
+                field: "weights".into(),
+                expected: 0,
+                got: w.len().max(w_dot.len()),
+            });
+        }
+        let x2 = s.x[1];
+        let x2_dot = s.x_dot[1];
+        let (d1, d2) = (self.friction[0], self.friction[1]);
+        let friction = Matrix2::new(x2 * x2 * d1 + d2, x2 * d1, x2 * d1, d1);
+        let h = m2(&self.inertia, x2) * s.plan.u_star_dot
+            + c2(&self.inertia, x2, x2_dot) * s.plan.u_star
+            + friction * s.u;
+        let f = h + robust_feedback(&self.gains, s);
+        Ok(ControlOutput {
+            tau: b2_pinv_mul(&self.geometry, x2, &f),
+            psi_max: 0.0,
+        })
+    }
+}

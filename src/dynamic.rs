@@ -1,0 +1,130 @@
+//! Run-time choice of reference, planner and controller, for scenario files and Python: enums
+//! that implement the same traits by dispatching to the concrete types (one `match` per
+//! evaluation; the concrete types stay available for Rust users who want monomorphic code).
+
+use crate::computed_torque::ComputedTorque;
+use crate::controller::{AdaptiveController, ControlOutput};
+use crate::error::Result;
+use crate::kanayama::KanayamaPlanner;
+use crate::neural::NeuralAdaptiveController;
+use crate::planner::{KinematicPlanner, Plan, RiccatiPlanner};
+use crate::plant::UnicycleDynamics;
+use crate::reference::{ChainedRef, Circle, RefSample, Reference};
+use crate::robust::RobustNoNN;
+use crate::signals::Signals;
+use crate::sim::Simulator;
+use nalgebra::Vector3;
+
+/// The simulator a [`crate::scenario::Scenario`] builds.
+pub type ScenarioSimulator = Simulator<UnicycleDynamics, AnyReference, AnyPlanner, AnyController>;
+
+/// Any of the crate's references.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum AnyReference {
+    /// The paper's circle (or any circle about the origin).
+    Circle(Circle),
+}
+
+macro_rules! each_reference {
+    ($self:ident, $r:ident => $e:expr) => {
+        match $self {
+            AnyReference::Circle($r) => $e,
+        }
+    };
+}
+
+impl Reference for AnyReference {
+    #[inline]
+    fn sample(&self, t: f64) -> RefSample {
+        each_reference!(self, r => r.sample(t))
+    }
+
+    #[inline]
+    fn horizon(&self) -> f64 {
+        each_reference!(self, r => r.horizon())
+    }
+
+    #[inline]
+    fn chained(&self, t: f64) -> ChainedRef {
+        each_reference!(self, r => r.chained(t))
+    }
+}
+
+/// Any of the crate's kinematic planners.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum AnyPlanner {
+    /// (17)-(18).
+    Riccati(RiccatiPlanner<3>),
+    /// Kanayama's law.
+    Kanayama(KanayamaPlanner),
+}
+
+impl KinematicPlanner<3> for AnyPlanner {
+    #[inline]
+    fn plan(&self, x: &Vector3<f64>, x_dot: &Vector3<f64>, r: &ChainedRef<3>) -> Plan<3> {
+        match self {
+            AnyPlanner::Riccati(p) => p.plan(x, x_dot, r),
+            AnyPlanner::Kanayama(p) => p.plan(x, x_dot, r),
+        }
+    }
+}
+
+/// Any of the crate's torque-level controllers.
+#[allow(clippy::large_enum_variant)] // one per simulator; boxing would add an indirection per call
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum AnyController {
+    /// (22)-(23).
+    Neural(NeuralAdaptiveController),
+    /// (22) without the network.
+    Robust(RobustNoNN),
+    /// Computed torque with a model.
+    ComputedTorque(ComputedTorque),
+}
+
+impl AnyController {
+    /// The RBF activations of the last evaluation (empty without a network).
+    pub fn last_activations(&self) -> &[f64] {
+        match self {
+            AnyController::Neural(c) => c.last_activations(),
+            _ => &[],
+        }
+    }
+
+    /// Number of RBF nodes (0 without a network).
+    pub fn nodes(&self) -> usize {
+        match self {
+            AnyController::Neural(c) => c.network().nodes(),
+            _ => 0,
+        }
+    }
+}
+
+impl AdaptiveController for AnyController {
+    fn weight_len(&self) -> usize {
+        match self {
+            AnyController::Neural(c) => c.weight_len(),
+            AnyController::Robust(c) => c.weight_len(),
+            AnyController::ComputedTorque(c) => c.weight_len(),
+        }
+    }
+
+    fn initial_weights(&self, w: &mut [f64]) {
+        match self {
+            AnyController::Neural(c) => c.initial_weights(w),
+            AnyController::Robust(c) => c.initial_weights(w),
+            AnyController::ComputedTorque(c) => c.initial_weights(w),
+        }
+    }
+
+    #[inline]
+    fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
+        match self {
+            AnyController::Neural(c) => c.control(s, w, w_dot),
+            AnyController::Robust(c) => c.control(s, w, w_dot),
+            AnyController::ComputedTorque(c) => c.control(s, w, w_dot),
+        }
+    }
+}

@@ -1,0 +1,171 @@
+//! Numbers that summarise a run: integral error measures, settling times, peak torque and
+//! control energy, computed from a log's columns.
+
+use crate::error::{Error, Result};
+
+/// Integral measures of one error signal e(t) >= 0.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ErrorIntegrals {
+    /// integral of |e| dt
+    pub iae: f64,
+    /// integral of e^2 dt
+    pub ise: f64,
+    /// integral of t |e| dt
+    pub itae: f64,
+    /// sqrt(ISE / duration)
+    pub rms: f64,
+    /// e at the last record
+    pub last: f64,
+    /// max of e over the records
+    pub max: f64,
+}
+
+/// Summary of a run. Position error is sqrt((x - x_d)^2 + (y - y_d)^2); heading error is
+/// theta - theta_d wrapped to (-pi, pi] (a full turn is no error); the tracking norm is
+/// sqrt(position^2 + heading^2).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Metrics {
+    /// duration covered by the records [s]
+    pub duration: f64,
+    /// position error measures [m]
+    pub position: ErrorIntegrals,
+    /// |heading error| measures [rad]
+    pub heading: ErrorIntegrals,
+    /// (threshold, first time after which the tracking norm stays below it; None if it is not
+    /// below at the end)
+    pub settling: Vec<(f64, Option<f64>)>,
+    /// max over records and wheels of |tau| commanded by the law [N m]
+    pub peak_torque: f64,
+    /// integral of |tau_applied|^2 dt [N^2 m^2 s]
+    pub control_energy: f64,
+}
+
+/// theta wrapped to (-pi, pi].
+#[inline]
+pub fn wrap_angle(a: f64) -> f64 {
+    let tau = std::f64::consts::TAU;
+    let w = a - tau * (a / tau).round();
+    if w <= -std::f64::consts::PI {
+        w + tau
+    } else {
+        w
+    }
+}
+
+/// First time from which `err` stays below `threshold` to the end (0 if always below, None if
+/// it is not below at the last record).
+pub fn settling_time(t: &[f64], err: &[f64], threshold: f64) -> Option<f64> {
+    match err.iter().rposition(|&e| e.is_nan() || e >= threshold) {
+        None => Some(t.first().copied().unwrap_or(0.0)),
+        Some(k) if k + 1 < t.len() => Some(t[k + 1]),
+        Some(_) => None,
+    }
+}
+
+fn integrals(t: &[f64], e: &[f64]) -> ErrorIntegrals {
+    let (mut iae, mut ise, mut itae) = (0.0, 0.0, 0.0);
+    for k in 1..t.len() {
+        let h = t[k] - t[k - 1];
+        let (a, b) = (e[k - 1].abs(), e[k].abs());
+        iae += 0.5 * h * (a + b);
+        ise += 0.5 * h * (a * a + b * b);
+        itae += 0.5 * h * (t[k - 1] * a + t[k] * b);
+    }
+    let duration = t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
+    ErrorIntegrals {
+        iae,
+        ise,
+        itae,
+        rms: if duration > 0.0 { (ise / duration).sqrt() } else { e.first().map_or(0.0, |x| x.abs()) },
+        last: e.last().map_or(0.0, |x| x.abs()),
+        max: e.iter().fold(0.0, |m, x| m.max(x.abs())),
+    }
+}
+
+impl Metrics {
+    /// From columns: t (N), q and q_ref (N x 3, row-major), tau and tau_applied (N x 2).
+    pub fn compute(
+        t: &[f64],
+        q: &[f64],
+        q_ref: &[f64],
+        tau: &[f64],
+        tau_applied: &[f64],
+        thresholds: &[f64],
+    ) -> Result<Self> {
+        let n = t.len();
+        if n == 0 {
+            return Err(Error::Invalid {
+                field: "trajectory".into(),
+                reason: "is empty".into(),
+            });
+        }
+        crate::validate::length("q", q.len(), 3 * n)?;
+        crate::validate::length("q_ref", q_ref.len(), 3 * n)?;
+        crate::validate::length("tau", tau.len(), 2 * n)?;
+        crate::validate::length("tau_applied", tau_applied.len(), 2 * n)?;
+        for (i, th) in thresholds.iter().enumerate() {
+            crate::validate::positive(&format!("thresholds[{i}]"), *th)?;
+        }
+        let mut pos = Vec::with_capacity(n);
+        let mut head = Vec::with_capacity(n);
+        let mut norm = Vec::with_capacity(n);
+        for k in 0..n {
+            let ex = q[3 * k] - q_ref[3 * k];
+            let ey = q[3 * k + 1] - q_ref[3 * k + 1];
+            let eth = wrap_angle(q[3 * k + 2] - q_ref[3 * k + 2]);
+            let p = (ex * ex + ey * ey).sqrt();
+            pos.push(p);
+            head.push(eth);
+            norm.push((p * p + eth * eth).sqrt());
+        }
+        let mut energy = 0.0;
+        for k in 0..n - 1 {
+            let h = t[k + 1] - t[k];
+            energy += h * (tau_applied[2 * k].powi(2) + tau_applied[2 * k + 1].powi(2));
+        }
+        Ok(Self {
+            duration: t[n - 1] - t[0],
+            position: integrals(t, &pos),
+            heading: integrals(t, &head),
+            settling: thresholds.iter().map(|&th| (th, settling_time(t, &norm, th))).collect(),
+            peak_torque: tau.iter().fold(0.0, |m, x| m.max(x.abs())),
+            control_energy: energy,
+        })
+    }
+
+    /// From a log.
+    pub fn from_log(log: &crate::log::Log, thresholds: &[f64]) -> Result<Self> {
+        Self::compute(&log.t, &log.q, &log.q_ref, &log.tau, &log.tau_applied, thresholds)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn integrals_of_known_signals() {
+        let t: Vec<f64> = (0..=1000).map(|k| k as f64 * 1e-3).collect();
+        let n = t.len();
+        // position error e(t) = t along x, heading 0
+        let mut q = vec![0.0; 3 * n];
+        for k in 0..n {
+            q[3 * k] = t[k];
+        }
+        let zeros3 = vec![0.0; 3 * n];
+        let tau = vec![1.0; 2 * n];
+        let m = Metrics::compute(&t, &q, &zeros3, &tau, &tau, &[0.5]).unwrap();
+        assert!((m.position.iae - 0.5).abs() < 1e-9);
+        assert!((m.position.ise - 1.0 / 3.0).abs() < 1e-6);
+        assert!((m.position.itae - 1.0 / 3.0).abs() < 1e-6);
+        assert!((m.position.rms - (1.0f64 / 3.0).sqrt()).abs() < 1e-6);
+        assert_eq!(m.settling, vec![(0.5, None)]);
+        assert!((m.control_energy - 2.0).abs() < 1e-9);
+        assert_eq!(m.peak_torque, 1.0);
+        assert!((wrap_angle(2.0 * std::f64::consts::TAU + 0.1) - 0.1).abs() < 1e-12);
+        assert_eq!(wrap_angle(-std::f64::consts::PI), std::f64::consts::PI);
+        assert_eq!(settling_time(&[0.0, 1.0, 2.0], &[1.0, 0.1, 0.01], 0.5), Some(1.0));
+        assert_eq!(settling_time(&[0.0, 1.0], &[0.1, 0.1], 0.5), Some(0.0));
+        assert!(Metrics::compute(&[], &[], &[], &[], &[], &[]).is_err());
+    }
+}

@@ -1,0 +1,134 @@
+//! The adaptive neural controller of Section 3.2, (22)-(23).
+
+use nalgebra::Vector2;
+
+use crate::chained::b2_pinv_mul;
+use crate::controller::{robust_feedback, AdaptiveController, ControlOutput, NeuralGains};
+use crate::error::{Error, Result};
+use crate::input_map::{InputMap, NetworkInput};
+use crate::model::Geometry;
+use crate::rbf::RbfNetwork;
+use crate::signals::Signals;
+use crate::validate;
+
+/// (22)-(23): tau = B2^+ [W^T psi - k1 u_e - k2 sgn(u_e) - 2 (H + G)^T P x_e],
+/// W_i' = -Gamma^-1 psi u_e,i.
+///
+/// The controller knows the wheel geometry (R, L) it needs for B2^+, never the inertial
+/// parameters: the network's W^T psi stands in for h = M2 u*' + C2 u* + G2 of (19).
+#[derive(Debug, Clone, PartialEq)]
+pub struct NeuralAdaptiveController {
+    geometry: Geometry,
+    gains: NeuralGains,
+    network: RbfNetwork,
+    input: NetworkInput,
+    z: Vec<f64>,
+    psi: Vec<f64>,
+    /// 1 / gamma
+    adapt_gain: f64,
+}
+
+impl NeuralAdaptiveController {
+    /// Validated constructor. The network's input dimension must match the input map's, and
+    /// it must have m = 2 outputs.
+    pub fn new(
+        geometry: Geometry,
+        gains: NeuralGains,
+        network: RbfNetwork,
+        input: impl Into<NetworkInput>,
+    ) -> Result<Self> {
+        let input = input.into();
+        gains.validate()?;
+        validate::length("network.input_dim", network.dim(), input.dim())?;
+        if network.outputs() != 2 {
+            return Err(Error::Invalid {
+                field: "network.outputs".into(),
+                reason: format!("the unicycle has m = 2 inputs, got {}", network.outputs()),
+            });
+        }
+        let z = vec![0.0; network.dim()];
+        let psi = vec![0.0; network.padded_nodes()];
+        Ok(Self {
+            geometry,
+            gains,
+            network,
+            input,
+            z,
+            psi,
+            adapt_gain: 1.0 / gains.gamma,
+        })
+    }
+
+    /// Section 4's controller for the given wheel geometry.
+    pub fn paper(geometry: Geometry) -> Result<Self> {
+        let input = InputMap::Paper;
+        Self::new(
+            geometry,
+            NeuralGains::paper(),
+            RbfNetwork::paper(input.dim())?,
+            input,
+        )
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> &NeuralGains {
+        &self.gains
+    }
+
+    /// The network.
+    pub fn network(&self) -> &RbfNetwork {
+        &self.network
+    }
+
+    /// The network input.
+    pub fn input(&self) -> &NetworkInput {
+        &self.input
+    }
+
+    /// The activations psi of the last call to `control`.
+    pub fn last_activations(&self) -> &[f64] {
+        &self.psi[..self.network.nodes()]
+    }
+}
+
+impl AdaptiveController for NeuralAdaptiveController {
+    fn weight_len(&self) -> usize {
+        self.network.weight_len()
+    }
+
+    #[inline]
+    fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
+        let n = self.network.weight_len();
+        if w.len() != n || w_dot.len() != n {
+            return Err(Error::Length {
+                field: if w.len() != n {
+                    "weights"
+                } else {
+                    "weight_rate"
+                }
+                .into(),
+                expected: n,
+                got: if w.len() != n { w.len() } else { w_dot.len() },
+            });
+        }
+        // z and psi were sized at construction
+        self.input.fill(s, &mut self.z);
+        let psi_max = self.network.activations_padded(&self.z, &mut self.psi);
+        let mut nn = [0.0; 2];
+        self.network.output_unchecked(&self.psi, w, &mut nn);
+        let u_e = s.u_e();
+        self.network.weight_rate_unchecked(
+            &self.psi,
+            u_e.as_slice(),
+            self.adapt_gain,
+            self.gains.leakage,
+            w,
+            w_dot,
+        );
+        let f = Vector2::new(nn[0], nn[1]) + robust_feedback(&self.gains, s);
+        Ok(ControlOutput {
+            tau: b2_pinv_mul(&self.geometry, s.x[1], &f),
+            psi_max,
+        })
+    }
+}

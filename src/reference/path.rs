@@ -1,0 +1,388 @@
+//! A reference from a user's planar path: the position is the flat output of the unicycle, so
+//! splines x(t), y(t) through the given points determine q_d, v_d and v_d' in closed form.
+
+use std::f64::consts::{PI, TAU};
+use std::fmt;
+
+use nalgebra::{Vector2, Vector3};
+
+use super::{RefSample, Reference};
+use crate::error::{Error, Result};
+use crate::validate;
+
+/// Sign-check and unwrapping grid: this many steps per segment (even, so that the midpoint is a
+/// grid point).
+const GRID_STEPS: usize = 50;
+/// Within one segment the heading may turn by at most this much either side of its value at
+/// the segment's midpoint (the branch of atan2 is chosen nearest that value).
+const MAX_HALF_TURN: f64 = 0.9 * PI;
+/// Relative tolerance of the non-vanishing test of x' y'' - y' x''.
+const CURVATURE_TOL: f64 = 1e-12;
+
+/// One cubic segment on [t_i, t_{i+1}]: p(s) = c0 + c1 s + c2 s^2 + c3 s^3 with s = t - t_i.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Segment {
+    x: [f64; 4],
+    y: [f64; 4],
+    /// unwrapped heading at the segment's midpoint
+    heading: f64,
+}
+
+/// p, p', p'', p''' of a cubic at s.
+#[inline]
+fn cubic(c: &[f64; 4], s: f64) -> [f64; 4] {
+    [
+        c[0] + s * (c[1] + s * (c[2] + s * c[3])),
+        c[1] + s * (2.0 * c[2] + s * 3.0 * c[3]),
+        2.0 * c[2] + s * 6.0 * c[3],
+        6.0 * c[3],
+    ]
+}
+
+/// A reference through a planar path given at times t_0 < ... < t_{n-1} (n >= 4): x(t), y(t)
+/// are C2 cubic splines with not-a-knot end conditions (the third derivative is continuous at
+/// t_1 and t_{n-2}; natural end conditions would force zero curvature, hence w_d = 0, at both
+/// ends, against Assumption 3), and from the flat outputs
+///
+/// ```text
+/// theta_d = atan2(y', x')                              (unwrapped continuously)
+/// v1d     = sqrt(x'^2 + y'^2)
+/// v2d     = (x' y'' - y' x'') / v1d^2
+/// v1d'    = (x' x'' + y' y'') / v1d
+/// v2d'    = ((x' y''' - y' x''') v1d^2 - (x' y'' - y' x'') 2 (x' x'' + y' y'')) / v1d^4
+/// ```
+///
+/// which satisfy q_d' = S(q_d) v_d exactly. theta_d starts at atan2(y', x') in (-pi, pi] at
+/// t_0. x''' is piecewise constant, so v2d' jumps at the knots; everything else is continuous.
+/// Samples before t_0 or after t_{n-1} are clamped; the horizon is t_{n-1}.
+///
+/// ```
+/// use nhtrack::reference::{PathSpline, Reference};
+/// let t: Vec<f64> = (0..=40).map(|k| 0.25 * k as f64).collect();
+/// let x: Vec<f64> = t.iter().map(|t| 2.0 * t.sin()).collect();
+/// let y: Vec<f64> = t.iter().map(|t| -2.0 * t.cos()).collect();
+/// let path = PathSpline::new(&t, &x, &y).unwrap();
+/// let s = path.sample(5.0);
+/// assert!((s.q[2] - 5.0).abs() < 1e-3 && (s.v[0] - 2.0).abs() < 1e-3);
+/// ```
+#[derive(Clone, PartialEq)]
+pub struct PathSpline {
+    times: Vec<f64>,
+    segments: Vec<Segment>,
+}
+
+impl PathSpline {
+    /// Validated constructor from the times `t` [s] (finite, strictly increasing, at least 4)
+    /// and the positions `x`, `y` [m] (finite, as many as `t`).
+    ///
+    /// The path must keep moving and keep turning one way (Assumption 3: u1d = v2d must not
+    /// vanish or change sign): x' y'' - y' x'' is a quadratic on each segment, and it must stay
+    /// away from zero (relative to 1e-12 of its own size and of v^2 / segment length) with the
+    /// sign it has at t_0; it is checked in closed form and on a grid of 51 points per segment.
+    /// The heading may turn by at most about 0.9 pi either side of its value at a segment's
+    /// midpoint (add points otherwise). Errors name `t`, `x`, `y`, or `path` with the time at
+    /// which the path stops or stops turning.
+    pub fn new(t: &[f64], x: &[f64], y: &[f64]) -> Result<Self> {
+        if t.len() < 4 {
+            return Err(Error::Invalid {
+                field: "t".into(),
+                reason: format!("needs at least 4 points, got {}", t.len()),
+            });
+        }
+        validate::length("x", x.len(), t.len())?;
+        validate::length("y", y.len(), t.len())?;
+        validate::all_finite("t", t)?;
+        validate::all_finite("x", x)?;
+        validate::all_finite("y", y)?;
+        for (i, pair) in t.windows(2).enumerate() {
+            if !(pair[1] - pair[0] > 0.0) {
+                return Err(Error::Invalid {
+                    field: "t".into(),
+                    reason: format!(
+                        "must be strictly increasing: t[{}] = {} <= t[{i}] = {}",
+                        i + 1,
+                        pair[1],
+                        pair[0]
+                    ),
+                });
+            }
+        }
+        let cx = not_a_knot(t, x);
+        let cy = not_a_knot(t, y);
+        if cx.iter().chain(&cy).flatten().any(|c| !c.is_finite()) {
+            return Err(Error::Invalid {
+                field: "t".into(),
+                reason: "the spline fit is not finite (points too close together in time)".into(),
+            });
+        }
+
+        let mut segments = Vec::with_capacity(cx.len());
+        let start = cubic(&cx[0], 0.0);
+        let start_y = cubic(&cy[0], 0.0);
+        let sign = (2.0 * (start[1] * start_y[2] - start_y[1] * start[2])).signum();
+        let mut heading = start_y[1].atan2(start[1]);
+        for (i, (sx, sy)) in cx.iter().zip(&cy).enumerate() {
+            let (t0, h) = (t[i], t[i + 1] - t[i]);
+            check_segment(sx, sy, t0, h, sign)?;
+            let (mid, end) = unwrap_segment(sx, sy, h, sign, heading);
+            if (mid - heading).abs() > MAX_HALF_TURN || (end - mid).abs() > MAX_HALF_TURN {
+                return Err(Error::Invalid {
+                    field: "path".into(),
+                    reason: format!(
+                        "the heading turns by {:.3} rad between t = {t0} s and t = {} s, more \
+                         than {:.3} rad either side of the segment's midpoint: add points",
+                        (end - heading).abs(),
+                        t[i + 1],
+                        MAX_HALF_TURN
+                    ),
+                });
+            }
+            segments.push(Segment {
+                x: *sx,
+                y: *sy,
+                heading: mid,
+            });
+            heading = end;
+        }
+        Ok(Self {
+            times: t.to_vec(),
+            segments,
+        })
+    }
+
+    /// The knot times t_0..t_{n-1} [s].
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+}
+
+/// The time span and the number of points (not every coefficient).
+impl fmt::Debug for PathSpline {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("PathSpline")
+            .field("start", &self.times[0])
+            .field("horizon", &self.horizon())
+            .field("points", &self.times.len())
+            .finish()
+    }
+}
+
+/// Not-a-knot cubic spline through (t_i, v_i): per segment the coefficients [a, b, c, d] of
+/// a + b s + c s^2 + d s^3, s = t - t_i. Needs n >= 4 strictly increasing finite t.
+///
+/// The second derivatives M_i solve the C2 conditions
+/// h_{i-1} M_{i-1} + 2 (h_{i-1} + h_i) M_i + h_i M_{i+1} = 6 (delta_i - delta_{i-1}), i = 1..n-2,
+/// with M_0 and M_{n-1} eliminated by the not-a-knot conditions (M_1 - M_0) / h_0 =
+/// (M_2 - M_1) / h_1 and its mirror; the reduced system is tridiagonal and strictly diagonally
+/// dominant, so the Thomas algorithm needs no pivoting.
+fn not_a_knot(t: &[f64], v: &[f64]) -> Vec<[f64; 4]> {
+    let n = t.len();
+    let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    let delta: Vec<f64> = v
+        .windows(2)
+        .zip(&h)
+        .map(|(w, &hi)| (w[1] - w[0]) / hi)
+        .collect();
+    // unknowns M_1..M_{n-2}: row r = i - 1
+    let m = n - 2;
+    let mut sub = vec![0.0; m];
+    let mut diag = vec![0.0; m];
+    let mut sup = vec![0.0; m];
+    let mut rhs = vec![0.0; m];
+    for r in 0..m {
+        let i = r + 1;
+        sub[r] = h[i - 1];
+        diag[r] = 2.0 * (h[i - 1] + h[i]);
+        sup[r] = h[i];
+        rhs[r] = 6.0 * (delta[i] - delta[i - 1]);
+    }
+    let (h0, h1) = (h[0], h[1]);
+    diag[0] = (h0 + h1) * (h0 + 2.0 * h1) / h1;
+    sup[0] = (h1 - h0) * (h1 + h0) / h1;
+    sub[0] = 0.0;
+    let (p, q) = (h[n - 3], h[n - 2]);
+    diag[m - 1] = (p + q) * (2.0 * p + q) / p;
+    sub[m - 1] = (p - q) * (p + q) / p;
+    sup[m - 1] = 0.0;
+    // Thomas algorithm
+    for r in 1..m {
+        let f = sub[r] / diag[r - 1];
+        diag[r] -= f * sup[r - 1];
+        rhs[r] -= f * rhs[r - 1];
+    }
+    let mut second = vec![0.0; n];
+    second[m] = rhs[m - 1] / diag[m - 1];
+    for r in (0..m - 1).rev() {
+        second[r + 1] = (rhs[r] - sup[r] * second[r + 2]) / diag[r];
+    }
+    second[0] = ((h0 + h1) * second[1] - h0 * second[2]) / h1;
+    second[n - 1] = ((p + q) * second[n - 2] - q * second[n - 3]) / p;
+
+    (0..n - 1)
+        .map(|i| {
+            let (a, b) = (second[i], second[i + 1]);
+            [
+                v[i],
+                delta[i] - h[i] * (2.0 * a + b) / 6.0,
+                0.5 * a,
+                (b - a) / (6.0 * h[i]),
+            ]
+        })
+        .collect()
+}
+
+/// The path stops (speed 0) near `t`.
+fn stops(t: f64) -> Error {
+    Error::Invalid {
+        field: "path".into(),
+        reason: format!(
+            "the path stops near t = {t:.3} s: heading undefined (the speed |(x', y')| must stay \
+             > 0)"
+        ),
+    }
+}
+
+/// The path stops turning, or turns the other way, near `t`.
+fn straightens(t: f64) -> Error {
+    Error::Invalid {
+        field: "path".into(),
+        reason: format!(
+            "u1d = w_d vanishes or changes sign near t = {t:.3} s (Assumption 3): the path must \
+             turn the same way throughout, with no straight stretch or inflection"
+        ),
+    }
+}
+
+/// Check one segment: speed > 0 on the grid, and sign * (x' y'' - y' x'') bounded away from 0
+/// on [0, h] (in closed form, the expression being a quadratic in s).
+fn check_segment(cx: &[f64; 4], cy: &[f64; 4], t0: f64, h: f64, sign: f64) -> Result<()> {
+    // x' y'' - y' x'' = a + b s + c s^2
+    let a = 2.0 * (cx[1] * cy[2] - cy[1] * cx[2]);
+    let b = 6.0 * (cx[1] * cy[3] - cy[1] * cx[3]);
+    let c = 6.0 * (cx[2] * cy[3] - cy[2] * cx[3]);
+    let speed2 = |s: f64| {
+        let (dx, dy) = (cubic(cx, s)[1], cubic(cy, s)[1]);
+        dx * dx + dy * dy
+    };
+    let grid = |j: usize| h * j as f64 / GRID_STEPS as f64;
+    let mut max_speed2 = 0.0f64;
+    for j in 0..=GRID_STEPS {
+        let v2 = speed2(grid(j));
+        if !(v2 > 0.0) {
+            return Err(stops(t0 + grid(j)));
+        }
+        max_speed2 = max_speed2.max(v2);
+    }
+    let tol = CURVATURE_TOL * (max_speed2 / h + a.abs() + b.abs() * h + c.abs() * h * h);
+    // g(s) = sign (a + b s + c s^2) - tol must stay > 0 on [0, h]
+    let g = |s: f64| sign * (a + s * (b + s * c)) - tol;
+    let vertex = if c != 0.0 { -b / (2.0 * c) } else { f64::NAN };
+    let mut lowest = g(0.0).min(g(h));
+    if vertex > 0.0 && vertex < h {
+        lowest = lowest.min(g(vertex));
+    }
+    if lowest > 0.0 {
+        return Ok(());
+    }
+    // where: the first grid point with g <= 0, else the first root in (0, h), else the vertex
+    let s = (0..=GRID_STEPS)
+        .map(grid)
+        .find(|&s| !(g(s) > 0.0))
+        .or_else(|| first_root(sign * c, sign * b, sign * a - tol, h))
+        .unwrap_or(if vertex.is_finite() { vertex } else { 0.0 });
+    if speed2(s) <= 1e-12 * max_speed2 {
+        Err(stops(t0 + s))
+    } else {
+        Err(straightens(t0 + s))
+    }
+}
+
+/// The smallest root of c s^2 + b s + a in (0, h], if any.
+fn first_root(c: f64, b: f64, a: f64, h: f64) -> Option<f64> {
+    let mut roots = [f64::NAN; 2];
+    if c == 0.0 {
+        if b != 0.0 {
+            roots[0] = -a / b;
+        }
+    } else {
+        let disc = b * b - 4.0 * a * c;
+        if disc >= 0.0 {
+            let q = -0.5 * (b + b.signum() * disc.sqrt());
+            roots[0] = q / c;
+            if q != 0.0 {
+                roots[1] = a / q;
+            }
+        }
+    }
+    roots
+        .into_iter()
+        .filter(|&r| r > 0.0 && r <= h)
+        .min_by(|p, q| p.total_cmp(q))
+}
+
+/// Follow the heading along one segment from its unwrapped start value `heading`: returns the
+/// unwrapped heading at the midpoint and at the end. The heading is monotone on the segment
+/// (checked by [`check_segment`]), so a grid step whose signed angle has the wrong sign
+/// wrapped around by 2 pi.
+fn unwrap_segment(cx: &[f64; 4], cy: &[f64; 4], h: f64, sign: f64, heading: f64) -> (f64, f64) {
+    let tangent = |j: usize| {
+        let s = h * j as f64 / GRID_STEPS as f64;
+        (cubic(cx, s)[1], cubic(cy, s)[1])
+    };
+    let mut theta = heading;
+    let mut mid = heading;
+    let mut prev = tangent(0);
+    for j in 1..=GRID_STEPS {
+        let next = tangent(j);
+        let cross = prev.0 * next.1 - prev.1 * next.0;
+        let dot = prev.0 * next.0 + prev.1 * next.1;
+        let mut step = cross.atan2(dot);
+        if sign * step < -1e-6 {
+            step += sign * TAU;
+        }
+        theta += step;
+        if j == GRID_STEPS / 2 {
+            mid = theta;
+        }
+        prev = next;
+    }
+    (mid, theta)
+}
+
+impl Reference for PathSpline {
+    /// t is clamped to [t_0, t_{n-1}].
+    #[inline]
+    fn sample(&self, t: f64) -> RefSample {
+        let (first, last) = (self.times[0], self.times[self.times.len() - 1]);
+        let t = t.clamp(first, last);
+        let i = self
+            .times
+            .partition_point(|&tk| tk <= t)
+            .saturating_sub(1)
+            .min(self.segments.len() - 1);
+        let seg = &self.segments[i];
+        let s = t - self.times[i];
+        let [x, x1, x2, x3] = cubic(&seg.x, s);
+        let [y, y1, y2, y3] = cubic(&seg.y, s);
+        let raw = y1.atan2(x1);
+        let theta = raw + TAU * ((seg.heading - raw) / TAU).round();
+        let speed2 = x1 * x1 + y1 * y1;
+        let speed = speed2.sqrt();
+        let turn = x1 * y2 - y1 * x2;
+        let turn_dot = x1 * y3 - y1 * x3;
+        let along = x1 * x2 + y1 * y2;
+        RefSample {
+            q: Vector3::new(x, y, theta),
+            v: Vector2::new(speed, turn / speed2),
+            v_dot: Vector2::new(
+                along / speed,
+                (turn_dot * speed2 - 2.0 * turn * along) / (speed2 * speed2),
+            ),
+        }
+    }
+
+    /// t_{n-1}.
+    fn horizon(&self) -> f64 {
+        self.times[self.times.len() - 1]
+    }
+}

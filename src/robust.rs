@@ -1,0 +1,49 @@
+//! The baseline "no network": (22) with W^T psi removed.
+
+use crate::chained::b2_pinv_mul;
+use crate::controller::{robust_feedback, AdaptiveController, ControlOutput, NeuralGains};
+use crate::error::{Error, Result};
+use crate::model::Geometry;
+use crate::signals::Signals;
+
+/// tau = B2^+ [-k1 u_e - k2 sgn(u_e) - 2 (H + G)^T P x_e]: the paper's law with the network
+/// switched off. It has no weights.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustNoNN {
+    geometry: Geometry,
+    gains: NeuralGains,
+}
+
+impl RobustNoNN {
+    /// Validated constructor (the adaptation gain and leakage are ignored).
+    pub fn new(geometry: Geometry, gains: NeuralGains) -> Result<Self> {
+        gains.validate()?;
+        Ok(Self { geometry, gains })
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> &NeuralGains {
+        &self.gains
+    }
+}
+
+impl AdaptiveController for RobustNoNN {
+    fn weight_len(&self) -> usize {
+        0
+    }
+
+    #[inline]
+    fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
+        if !w.is_empty() || !w_dot.is_empty() {
+            return Err(Error::Length {
+                field: "weights".into(),
+                expected: 0,
+                got: w.len().max(w_dot.len()),
+            });
+        }
+        Ok(ControlOutput {
+            tau: b2_pinv_mul(&self.geometry, s.x[1], &robust_feedback(&self.gains, s)),
+            psi_max: 0.0,
+        })
+    }
+}

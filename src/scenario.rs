@@ -1,0 +1,707 @@
+//! Scenario files: one TOML schema for everything a run needs, read by Rust (serde) and Python.
+//! Every key has a default (Section 4 of the paper), unknown keys are rejected, and every
+//! invalid value is reported with its key, e.g. `robot.mass must be > 0, got -1`.
+//!
+//! ```toml
+//! [robot]            # the true plant
+//! mass = 0.5
+//! [nominal]          # what the controller believes (each key defaults to the robot's)
+//! wheel_radius = 0.1
+//! [reference]
+//! kind = "circle"    # circle | arc | profile | path
+//! [controller]
+//! kind = "neural"    # neural | robust | computed_torque
+//! [simulation]
+//! t_end = 10.0
+//! ```
+
+use nalgebra::{Vector2, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::computed_torque::ComputedTorque;
+use crate::controller::{NeuralGains, Switching};
+use crate::dynamic::{AnyController, AnyPlanner, AnyReference, ScenarioSimulator};
+use crate::error::{Error, Result};
+use crate::input_map::{InputMap, NetworkInput};
+use crate::integrate::Method;
+use crate::kanayama::KanayamaPlanner;
+use crate::model::{Geometry, Inertia};
+use crate::neural::NeuralAdaptiveController;
+use crate::planner::{RiccatiPlanner, RiccatiWeights};
+use crate::plant::{
+    BandLimitedNoise, PlantState, SensorNoise, SinusoidalDisturbance, UnicycleDynamics,
+};
+use crate::rbf::{RbfNetwork, PAPER_CENTERS};
+use crate::reference::Circle;
+use crate::robust::RobustNoNN;
+use crate::sim::Simulator;
+use crate::tracker::Tracker;
+
+/// A complete run description. `Scenario::default()` is Section 4 of the paper.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    /// The true plant.
+    pub robot: Robot,
+    /// What the controller believes about the plant.
+    pub nominal: Nominal,
+    /// The desired trajectory.
+    pub reference: ReferenceSpec,
+    /// Initial state.
+    pub initial: Initial,
+    /// The kinematic planner.
+    pub planner: PlannerSpec,
+    /// The torque-level controller.
+    pub controller: ControllerSpec,
+    /// How to run it.
+    pub simulation: Simulation,
+}
+
+/// `[robot]`: the true plant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Robot {
+    /// m0 [kg]
+    pub mass: f64,
+    /// I0 [kg m^2]
+    pub inertia: f64,
+    /// R [m]
+    pub wheel_radius: f64,
+    /// L [m]
+    pub half_axle: f64,
+    /// viscous friction on v1 [N s/m] and v2 [N m s/rad]
+    pub friction: [f64; 2],
+    /// symmetric limit on each wheel torque [N m]; absent: none
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub torque_limit: Option<f64>,
+    /// `[robot.disturbance]`
+    pub disturbance: DisturbanceSpec,
+    /// `[robot.sensor]`
+    pub sensor: SensorSpec,
+}
+
+impl Default for Robot {
+    fn default() -> Self {
+        Self {
+            mass: 0.5,
+            inertia: 0.5,
+            wheel_radius: 0.1,
+            half_axle: 1.0,
+            friction: [0.0, 0.0],
+            torque_limit: None,
+            disturbance: DisturbanceSpec::default(),
+            sensor: SensorSpec::default(),
+        }
+    }
+}
+
+/// `[robot.disturbance]`: d1(t) = a sin(w t + phi) + band-limited noise, per channel
+/// (force [N], yaw torque [N m]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DisturbanceSpec {
+    /// sinusoid amplitudes
+    pub amplitude: [f64; 2],
+    /// sinusoid angular frequencies [rad/s]
+    pub frequency: [f64; 2],
+    /// sinusoid phases [rad]
+    pub phase: [f64; 2],
+    /// bound of the band-limited noise per channel (0: none)
+    pub noise_amplitude: [f64; 2],
+    /// bandwidth of the noise [Hz]
+    pub noise_bandwidth: f64,
+}
+
+impl Default for DisturbanceSpec {
+    fn default() -> Self {
+        Self {
+            amplitude: [0.0; 2],
+            frequency: [0.0; 2],
+            phase: [0.0; 2],
+            noise_amplitude: [0.0; 2],
+            noise_bandwidth: 5.0,
+        }
+    }
+}
+
+/// `[robot.sensor]`: Gaussian noise on the measured q and v, redrawn at `rate` Hz.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorSpec {
+    /// standard deviations of x, y [m], theta [rad]
+    pub q_std: [f64; 3],
+    /// standard deviations of v1 [m/s], v2 [rad/s]
+    pub v_std: [f64; 2],
+    /// sample rate [Hz]
+    pub rate: f64,
+}
+
+impl Default for SensorSpec {
+    fn default() -> Self {
+        Self {
+            q_std: [0.0; 3],
+            v_std: [0.0; 2],
+            rate: 1000.0,
+        }
+    }
+}
+
+/// `[nominal]`: the model the controller believes; each key defaults to the robot's value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Nominal {
+    /// m0 the controller believes (used by `computed_torque` with `model = "nominal"`)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mass: Option<f64>,
+    /// I0 the controller believes
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inertia: Option<f64>,
+    /// R the controller uses in B2^+
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wheel_radius: Option<f64>,
+    /// L the controller uses in B2^+
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub half_axle: Option<f64>,
+    /// friction the controller believes
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub friction: Option<[f64; 2]>,
+}
+
+/// `[reference]`, selected by `kind`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ReferenceSpec {
+    /// q_d = [r sin(w t), -r cos(w t), w t]
+    Circle {
+        /// r [m]
+        #[serde(default = "two")]
+        radius: f64,
+        /// w [rad/s]
+        #[serde(default = "one")]
+        rate: f64,
+    },
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn two() -> f64 {
+    2.0
+}
+
+impl Default for ReferenceSpec {
+    fn default() -> Self {
+        ReferenceSpec::Circle {
+            radius: 2.0,
+            rate: 1.0,
+        }
+    }
+}
+
+/// `[initial]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Initial {
+    /// q(0) = [x, y, theta]
+    pub q: [f64; 3],
+    /// v(0) = [v1, v2]
+    pub v: [f64; 2],
+}
+
+impl Default for Initial {
+    fn default() -> Self {
+        Self {
+            q: [3.0, 0.0, 0.5],
+            v: [0.0, 0.0],
+        }
+    }
+}
+
+/// `[planner]`, selected by `kind`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PlannerSpec {
+    /// (17)-(18) with Q = diag{q1, Q2}, R = diag{r1, r2}
+    Riccati {
+        /// q1
+        #[serde(default = "ten")]
+        q1: f64,
+        /// diag(Q2)
+        #[serde(default = "ten_ten")]
+        q2: [f64; 2],
+        /// r1
+        #[serde(default = "hundredth")]
+        r1: f64,
+        /// r2
+        #[serde(default = "hundredth")]
+        r2: f64,
+    },
+    /// Kanayama's law
+    Kanayama {
+        /// kx [1/s]
+        #[serde(default = "ten")]
+        kx: f64,
+        /// ky [1/m^2]
+        #[serde(default = "sixty_four")]
+        ky: f64,
+        /// ktheta [1/m]
+        #[serde(default = "sixteen")]
+        ktheta: f64,
+    },
+}
+
+fn ten() -> f64 {
+    10.0
+}
+fn ten_ten() -> [f64; 2] {
+    [10.0, 10.0]
+}
+fn hundredth() -> f64 {
+    0.01
+}
+fn sixty_four() -> f64 {
+    64.0
+}
+fn sixteen() -> f64 {
+    16.0
+}
+
+impl Default for PlannerSpec {
+    fn default() -> Self {
+        PlannerSpec::Riccati {
+            q1: 10.0,
+            q2: [10.0, 10.0],
+            r1: 0.01,
+            r2: 0.01,
+        }
+    }
+}
+
+/// Which torque-level controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// (22)-(23), the paper
+    #[default]
+    Neural,
+    /// (22) without the network
+    Robust,
+    /// computed torque with a model
+    ComputedTorque,
+}
+
+/// Which model a computed-torque controller uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelChoice {
+    /// the robot's true parameters (the upper bound)
+    #[default]
+    True,
+    /// the `[nominal]` parameters
+    Nominal,
+}
+
+/// How sgn(u_e) is realised.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SwitchingSpec {
+    /// sgn as written
+    #[default]
+    Sign,
+    /// tanh(u_e / boundary)
+    Boundary,
+}
+
+/// `[controller]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerSpec {
+    /// neural | robust | computed_torque
+    pub kind: ControllerKind,
+    /// k1
+    pub k1: f64,
+    /// k2
+    pub k2: f64,
+    /// sign | boundary
+    pub switching: SwitchingSpec,
+    /// boundary-layer width (with `switching = "boundary"`)
+    pub boundary: f64,
+    /// Gamma = gamma I
+    pub gamma: f64,
+    /// sigma-modification
+    pub leakage: f64,
+    /// computed torque: true | nominal
+    pub model: ModelChoice,
+    /// `[controller.network]`
+    pub network: NetworkSpec,
+}
+
+impl Default for ControllerSpec {
+    fn default() -> Self {
+        Self {
+            kind: ControllerKind::Neural,
+            k1: 10.0,
+            k2: 10.0,
+            switching: SwitchingSpec::Sign,
+            boundary: 0.05,
+            gamma: 10.0,
+            leakage: 0.0,
+            model: ModelChoice::True,
+            network: NetworkSpec::default(),
+        }
+    }
+}
+
+/// Center layout of the network.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum LayoutSpec {
+    /// node i has every coordinate equal to `centers[i]` (the paper)
+    #[default]
+    Diagonal,
+    /// `grid_points` values per input on [grid_min, grid_max], every combination
+    Grid,
+}
+
+/// `[controller.network]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NetworkSpec {
+    /// paper ([X, X', u*, u*']) | error ([x_e, x_e', u*, u*'])
+    pub input: String,
+    /// a subset of the input's signals by name (empty: all ten)
+    pub signals: Vec<String>,
+    /// per-signal scale (empty: 1)
+    pub scale: Vec<f64>,
+    /// per-signal offset (empty: 0)
+    pub offset: Vec<f64>,
+    /// diagonal | grid
+    pub layout: LayoutSpec,
+    /// diagonal center values
+    pub centers: Vec<f64>,
+    /// grid: points per input
+    pub grid_points: usize,
+    /// grid: lowest value
+    pub grid_min: f64,
+    /// grid: highest value
+    pub grid_max: f64,
+    /// eta of (10)
+    pub width: f64,
+}
+
+impl Default for NetworkSpec {
+    fn default() -> Self {
+        Self {
+            input: "paper".into(),
+            signals: Vec::new(),
+            scale: Vec::new(),
+            offset: Vec::new(),
+            layout: LayoutSpec::Diagonal,
+            centers: PAPER_CENTERS.to_vec(),
+            grid_points: 3,
+            grid_min: -1.0,
+            grid_max: 1.0,
+            width: 1.0,
+        }
+    }
+}
+
+/// Continuous (the paper's) or sampled-data control.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ModeSpec {
+    /// the controller inside every integration stage, W integrated with the plant
+    #[default]
+    Continuous,
+    /// the controller at `control_period`, torque held in between
+    Sampled,
+}
+
+/// `[simulation]`
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Simulation {
+    /// end time [s]
+    pub t_end: f64,
+    /// integration step [s]
+    pub dt: f64,
+    /// rk4 | euler
+    pub integrator: String,
+    /// record every this many steps (continuous) or ticks (sampled)
+    pub log_every: u64,
+    /// seed of every random effect
+    pub seed: u64,
+    /// continuous | sampled
+    pub mode: ModeSpec,
+    /// control period [s] in sampled mode
+    pub control_period: f64,
+}
+
+impl Default for Simulation {
+    fn default() -> Self {
+        Self {
+            t_end: 10.0,
+            dt: 1e-3,
+            integrator: "rk4".into(),
+            log_every: 1,
+            seed: 0,
+            mode: ModeSpec::Continuous,
+            control_period: 1e-3,
+        }
+    }
+}
+
+/// Prefix an error's field with the TOML section it came from.
+pub(crate) fn within(section: &str, e: Error) -> Error {
+    let p = |f: String| format!("{section}.{f}");
+    match e {
+        Error::NonFinite { field, value } => Error::NonFinite {
+            field: p(field),
+            value,
+        },
+        Error::NonPositive { field, value } => Error::NonPositive {
+            field: p(field),
+            value,
+        },
+        Error::Negative { field, value } => Error::Negative {
+            field: p(field),
+            value,
+        },
+        Error::Length {
+            field,
+            expected,
+            got,
+        } => Error::Length {
+            field: p(field),
+            expected,
+            got,
+        },
+        Error::Invalid { field, reason } => Error::Invalid {
+            field: p(field),
+            reason,
+        },
+        other => other,
+    }
+}
+
+impl Scenario {
+    /// Section 4 of the paper.
+    pub fn paper() -> Self {
+        Self::default()
+    }
+
+    /// Parse a TOML document (unknown keys are errors).
+    pub fn from_toml_str(text: &str) -> Result<Self> {
+        toml::from_str(text).map_err(|e| Error::Invalid {
+            field: "scenario".into(),
+            reason: e.to_string().trim_end().to_string(),
+        })
+    }
+
+    /// Read a TOML file.
+    pub fn from_toml_file(path: &std::path::Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Invalid {
+            field: "scenario".into(),
+            reason: format!("cannot read {}: {e}", path.display()),
+        })?;
+        Self::from_toml_str(&text)
+    }
+
+    /// The scenario as TOML.
+    pub fn to_toml(&self) -> Result<String> {
+        toml::to_string(self).map_err(|e| Error::Invalid {
+            field: "scenario".into(),
+            reason: e.to_string(),
+        })
+    }
+
+    /// The true plant.
+    pub fn plant(&self) -> Result<UnicycleDynamics> {
+        let r = &self.robot;
+        let w = |e| within("robot", e);
+        let inertia = Inertia::new(r.mass, r.inertia).map_err(w)?;
+        let geometry = Geometry::new(r.wheel_radius, r.half_axle).map_err(w)?;
+        let d = &r.disturbance;
+        let sine = SinusoidalDisturbance::new(d.amplitude, d.frequency, d.phase).map_err(w)?;
+        let mut plant = UnicycleDynamics::new(inertia, geometry, sine)
+            .with_friction(r.friction)
+            .map_err(w)?;
+        if let Some(limit) = r.torque_limit {
+            plant = plant.with_torque_limit(limit).map_err(w)?;
+        }
+        if d.noise_amplitude != [0.0, 0.0] {
+            let noise =
+                BandLimitedNoise::new(d.noise_amplitude, d.noise_bandwidth, self.simulation.seed)
+                    .map_err(w)?;
+            plant = plant.with_noise_disturbance(noise);
+        }
+        let s = &r.sensor;
+        let sensor = SensorNoise::new(s.q_std, s.v_std, s.rate, self.simulation.seed).map_err(w)?;
+        Ok(plant.with_sensor_noise(sensor))
+    }
+
+    /// The model the controller believes: `[nominal]` with the robot's values as defaults.
+    pub fn nominal_model(&self) -> Result<(Inertia, Geometry, [f64; 2])> {
+        let (r, n) = (&self.robot, &self.nominal);
+        let w = |e| within("nominal", e);
+        let inertia =
+            Inertia::new(n.mass.unwrap_or(r.mass), n.inertia.unwrap_or(r.inertia)).map_err(w)?;
+        let geometry = Geometry::new(
+            n.wheel_radius.unwrap_or(r.wheel_radius),
+            n.half_axle.unwrap_or(r.half_axle),
+        )
+        .map_err(w)?;
+        Ok((inertia, geometry, n.friction.unwrap_or(r.friction)))
+    }
+
+    /// The reference.
+    pub fn reference(&self) -> Result<AnyReference> {
+        let w = |e| within("reference", e);
+        Ok(match &self.reference {
+            ReferenceSpec::Circle { radius, rate } => {
+                AnyReference::Circle(Circle::new(*radius, *rate).map_err(w)?)
+            }
+        })
+    }
+
+    /// The planner.
+    pub fn planner(&self) -> Result<AnyPlanner> {
+        let w = |e| within("planner", e);
+        Ok(match &self.planner {
+            PlannerSpec::Riccati { q1, q2, r1, r2 } => AnyPlanner::Riccati(
+                RiccatiPlanner::<3>::new(RiccatiWeights {
+                    q1: *q1,
+                    r1: *r1,
+                    q2: q2.to_vec(),
+                    r2: *r2,
+                })
+                .map_err(w)?,
+            ),
+            PlannerSpec::Kanayama { kx, ky, ktheta } => {
+                AnyPlanner::Kanayama(KanayamaPlanner::new(*kx, *ky, *ktheta).map_err(w)?)
+            }
+        })
+    }
+
+    /// The controller's gains.
+    pub fn gains(&self) -> Result<NeuralGains> {
+        let c = &self.controller;
+        let switching = match c.switching {
+            SwitchingSpec::Sign => Switching::Sign,
+            SwitchingSpec::Boundary => {
+                Switching::boundary_layer(c.boundary).map_err(|_| Error::NonPositive {
+                    field: "controller.boundary".into(),
+                    value: c.boundary,
+                })?
+            }
+        };
+        let g = NeuralGains {
+            k1: c.k1,
+            k2: c.k2,
+            gamma: c.gamma,
+            leakage: c.leakage,
+            switching,
+        };
+        g.validate().map_err(|e| within("controller", e))?;
+        Ok(g)
+    }
+
+    /// The network of a neural controller.
+    pub fn network(&self) -> Result<(RbfNetwork, NetworkInput)> {
+        let n = &self.controller.network;
+        let w = |e| within("controller.network", e);
+        let map = InputMap::parse("input", &n.input).map_err(w)?;
+        let input = NetworkInput::new(map, &n.signals, &n.scale, &n.offset)
+            .map_err(|e| within("controller", e))?;
+        let net = match n.layout {
+            LayoutSpec::Diagonal => {
+                RbfNetwork::diagonal(input.dim(), 2, &n.centers, n.width).map_err(w)?
+            }
+            LayoutSpec::Grid => RbfNetwork::grid(
+                input.dim(),
+                2,
+                n.grid_points,
+                n.grid_min,
+                n.grid_max,
+                n.width,
+            )
+            .map_err(|e| within("controller", e))?,
+        };
+        Ok((net, input))
+    }
+
+    /// The torque-level controller.
+    pub fn controller(&self) -> Result<AnyController> {
+        let (inertia, geometry, friction) = self.nominal_model()?;
+        let gains = self.gains()?;
+        Ok(match self.controller.kind {
+            ControllerKind::Neural => {
+                let (net, input) = self.network()?;
+                AnyController::Neural(
+                    NeuralAdaptiveController::new(geometry, gains, net, input)
+                        .map_err(|e| within("controller", e))?,
+                )
+            }
+            ControllerKind::Robust => AnyController::Robust(
+                RobustNoNN::new(geometry, gains).map_err(|e| within("controller", e))?,
+            ),
+            ControllerKind::ComputedTorque => {
+                let (inertia, friction) = match self.controller.model {
+                    ModelChoice::Nominal => (inertia, friction),
+                    ModelChoice::True => (
+                        Inertia::new(self.robot.mass, self.robot.inertia)
+                            .map_err(|e| within("robot", e))?,
+                        self.robot.friction,
+                    ),
+                };
+                AnyController::ComputedTorque(
+                    ComputedTorque::new(geometry, inertia, friction, gains)
+                        .map_err(|e| within("controller", e))?,
+                )
+            }
+        })
+    }
+
+    /// The initial plant state.
+    pub fn initial_state(&self) -> Result<PlantState> {
+        let i = &self.initial;
+        crate::validate::all_finite("initial.q", &i.q)?;
+        crate::validate::all_finite("initial.v", &i.v)?;
+        Ok(PlantState::new(Vector3::from(i.q), Vector2::from(i.v)))
+    }
+
+    /// The integration method.
+    pub fn method(&self) -> Result<Method> {
+        Method::parse("simulation.integrator", &self.simulation.integrator)
+    }
+
+    /// Check the `[simulation]` numbers.
+    pub fn check_simulation(&self) -> Result<()> {
+        let s = &self.simulation;
+        crate::validate::positive("simulation.dt", s.dt)?;
+        crate::validate::positive("simulation.t_end", s.t_end)?;
+        crate::validate::positive("simulation.control_period", s.control_period)?;
+        if s.dt > s.t_end {
+            return Err(Error::Invalid {
+                field: "simulation.dt".into(),
+                reason: format!("{} is longer than t_end = {}", s.dt, s.t_end),
+            });
+        }
+        if s.log_every == 0 {
+            return Err(Error::Invalid {
+                field: "simulation.log_every".into(),
+                reason: "must be >= 1, got 0".into(),
+            });
+        }
+        self.method().map(|_| ())
+    }
+
+    /// Validate everything and build the continuous-mode simulator.
+    pub fn build(&self) -> Result<ScenarioSimulator> {
+        self.check_simulation()?;
+        let plant = self.plant()?;
+        let tracker = Tracker::new(self.reference()?, self.planner()?, self.controller()?);
+        Simulator::new(plant, tracker, self.initial_state()?, 0.0, self.method()?)
+    }
+}

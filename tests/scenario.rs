@@ -1,0 +1,185 @@
+//! Scenario files: round trip, named errors, and every controller/planner on the nominal plant.
+
+use nhtrack::scenario::{ControllerKind, ModelChoice, PlannerSpec, Scenario, SwitchingSpec};
+use nhtrack::PaperSimulator;
+
+fn final_error(s: &Scenario, t_end: f64) -> f64 {
+    let mut sim = s.build().unwrap();
+    let mut log = sim.new_log(t_end, s.simulation.dt, 1000).unwrap();
+    sim.run_into(t_end, s.simulation.dt, 1000, &mut log)
+        .unwrap();
+    let k = log.len() - 1;
+    // heading error wrapped to (-pi, pi]: a law built on sin(e_theta) may settle a full turn away
+    let e = |j: usize| log.q[3 * k + j] - log.q_ref[3 * k + j];
+    let eth = e(2) - std::f64::consts::TAU * (e(2) / std::f64::consts::TAU).round();
+    (e(0).powi(2) + e(1).powi(2) + eth.powi(2)).sqrt()
+}
+
+#[test]
+fn paper_scenario_is_the_paper_preset_bit_for_bit() {
+    let mut a = Scenario::paper().build().unwrap();
+    let mut b = PaperSimulator::paper().unwrap();
+    let mut la = a.new_log(10.0, 1e-3, 1).unwrap();
+    let mut lb = b.new_log(10.0, 1e-3, 1).unwrap();
+    a.run_into(10.0, 1e-3, 1, &mut la).unwrap();
+    b.run_into(10.0, 1e-3, 1, &mut lb).unwrap();
+    assert_eq!(la, lb);
+}
+
+#[test]
+fn toml_round_trip() {
+    let text = r#"
+[robot]
+mass = 2.0
+friction = [0.1, 0.05]
+torque_limit = 50.0
+[robot.disturbance]
+amplitude = [0.5, 0.1]
+frequency = [1.0, 2.0]
+noise_amplitude = [0.2, 0.0]
+[robot.sensor]
+q_std = [0.001, 0.001, 0.0]
+[nominal]
+mass = 0.5
+[planner]
+kind = "kanayama"
+ky = 30.0
+[controller]
+kind = "computed_torque"
+model = "nominal"
+switching = "boundary"
+boundary = 0.1
+[controller.network]
+layout = "grid"
+grid_points = 2
+signals = ["x2", "x3"]
+[simulation]
+t_end = 5.0
+seed = 42
+"#;
+    let s = Scenario::from_toml_str(text).unwrap();
+    assert_eq!(s.robot.mass, 2.0);
+    assert_eq!(s.robot.inertia, 0.5);
+    assert_eq!(s.nominal.mass, Some(0.5));
+    assert_eq!(s.controller.kind, ControllerKind::ComputedTorque);
+    assert_eq!(s.controller.model, ModelChoice::Nominal);
+    assert_eq!(s.controller.switching, SwitchingSpec::Boundary);
+    assert!(matches!(s.planner, PlannerSpec::Kanayama { ky, kx, .. } if ky == 30.0 && kx == 10.0));
+    let again = Scenario::from_toml_str(&s.to_toml().unwrap()).unwrap();
+    assert_eq!(again, s);
+    assert_eq!(
+        Scenario::from_toml_str(&Scenario::paper().to_toml().unwrap()).unwrap(),
+        Scenario::paper()
+    );
+    assert_eq!(Scenario::from_toml_str("").unwrap(), Scenario::paper());
+    s.build().unwrap();
+}
+
+#[test]
+fn errors_name_the_key() {
+    let e = Scenario::from_toml_str("[robot]\nmas = 1.0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("mas") && e.contains("mass"), "{e}");
+    let e = Scenario::from_toml_str("[robots]\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("robots"), "{e}");
+    let e = Scenario::from_toml_str("[reference]\nkind = \"square\"\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("square"), "{e}");
+    let bad = |text: &str| {
+        Scenario::from_toml_str(text)
+            .unwrap()
+            .build()
+            .unwrap_err()
+            .to_string()
+    };
+    assert!(bad("[robot]\nmass = -1.0\n").starts_with("robot.mass must be > 0"));
+    assert!(bad("[nominal]\nwheel_radius = 0.0\n").starts_with("nominal.wheel_radius"));
+    assert!(bad("[planner]\nkind = \"riccati\"\nr2 = 0.0\n").starts_with("planner.r2"));
+    assert!(bad("[controller]\nk1 = 0.0\n").starts_with("controller.k1"));
+    assert!(
+        bad("[controller]\nswitching = \"boundary\"\nboundary = 0.0\n")
+            .starts_with("controller.boundary")
+    );
+    assert!(bad("[controller.network]\nwidth = 0.0\n").starts_with("controller.network.width"));
+    assert!(bad("[controller.network]\nsignals = [\"x9\"]\n")
+        .starts_with("controller.network.signals[0]"));
+    assert!(bad("[simulation]\ndt = 0.0\n").starts_with("simulation.dt"));
+    assert!(bad("[simulation]\ndt = 20.0\n").starts_with("simulation.dt"));
+    assert!(bad("[simulation]\nintegrator = \"rk45\"\n").starts_with("simulation.integrator"));
+    assert!(bad("[robot]\ntorque_limit = 0.0\n").starts_with("robot.torque_limit"));
+    assert!(bad("[robot.sensor]\nq_std = [0.0, -1.0, 0.0]\n").starts_with("robot.sensor.q_std[1]"));
+    assert!(bad("[reference]\nkind = \"circle\"\nrate = 0.0\n").contains("Assumption 3"));
+}
+
+#[test]
+fn every_controller_and_planner_converges_on_the_nominal_plant() {
+    for kind in [
+        ControllerKind::Neural,
+        ControllerKind::Robust,
+        ControllerKind::ComputedTorque,
+    ] {
+        let mut s = Scenario::paper();
+        s.controller.kind = kind;
+        let e = final_error(&s, 10.0);
+        assert!(e < 1e-3, "{kind:?}: ||q - q_d|| = {e:e}");
+    }
+    let mut s = Scenario::paper();
+    s.planner = PlannerSpec::Kanayama {
+        kx: 10.0,
+        ky: 64.0,
+        ktheta: 16.0,
+    };
+    let e = final_error(&s, 10.0);
+    assert!(e < 1e-3, "Kanayama: {e:e}");
+}
+
+#[test]
+fn computed_torque_converges_on_a_four_times_heavier_plant() {
+    let mut s = Scenario::paper();
+    s.robot.mass = 2.0;
+    s.robot.inertia = 2.0;
+    s.nominal.mass = Some(0.5);
+    s.nominal.inertia = Some(0.5);
+    s.controller.kind = ControllerKind::ComputedTorque;
+    s.controller.model = ModelChoice::True;
+    let e = final_error(&s, 10.0);
+    assert!(e < 1e-3, "computed torque, 4x plant: {e:e}");
+}
+
+#[test]
+fn seeded_effects_are_reproducible_and_bounded() {
+    let text = "[robot.disturbance]\nnoise_amplitude = [1.0, 0.5]\n[robot.sensor]\nq_std = [0.01, 0.01, 0.01]\n[simulation]\nseed = 7\n";
+    let s = Scenario::from_toml_str(text).unwrap();
+    let run = |s: &Scenario| {
+        let mut sim = s.build().unwrap();
+        let mut log = sim.new_log(2.0, 1e-3, 100).unwrap();
+        sim.run_into(2.0, 1e-3, 100, &mut log).unwrap();
+        log
+    };
+    assert_eq!(run(&s), run(&s));
+    let mut other = s.clone();
+    other.simulation.seed = 8;
+    assert_ne!(run(&s).q, run(&other).q);
+    let plant = s.plant().unwrap();
+    for k in 0..10_000 {
+        let d = plant.total_disturbance(k as f64 * 1e-3);
+        assert!(d[0].abs() <= 1.0 + 1e-12 && d[1].abs() <= 0.5 + 1e-12);
+    }
+}
+
+#[test]
+fn torque_limit_and_friction_act_on_the_plant() {
+    let mut s = Scenario::paper();
+    s.robot.torque_limit = Some(5.0);
+    let mut sim = s.build().unwrap();
+    let mut log = sim.new_log(1.0, 1e-3, 1).unwrap();
+    sim.run_into(1.0, 1e-3, 1, &mut log).unwrap();
+    // the commanded torque exceeds the limit at the start, the velocity change does not
+    assert!(log.tau.iter().any(|t| t.abs() > 5.0));
+    let dv1 = (log.v[2] - log.v[0]) / 1e-3;
+    assert!(dv1.abs() <= 2.0 * 5.0 / 0.1 / 0.5 + 1e-6, "dv1/dt = {dv1}");
+}
