@@ -76,7 +76,11 @@ fn integrals(t: &[f64], e: &[f64]) -> ErrorIntegrals {
         iae,
         ise,
         itae,
-        rms: if duration > 0.0 { (ise / duration).sqrt() } else { e.first().map_or(0.0, |x| x.abs()) },
+        rms: if duration > 0.0 {
+            (ise / duration).sqrt()
+        } else {
+            e.first().map_or(0.0, |x| x.abs())
+        },
         last: e.last().map_or(0.0, |x| x.abs()),
         max: e.iter().fold(0.0, |m, x| m.max(x.abs())),
     }
@@ -127,7 +131,10 @@ impl Metrics {
             duration: t[n - 1] - t[0],
             position: integrals(t, &pos),
             heading: integrals(t, &head),
-            settling: thresholds.iter().map(|&th| (th, settling_time(t, &norm, th))).collect(),
+            settling: thresholds
+                .iter()
+                .map(|&th| (th, settling_time(t, &norm, th)))
+                .collect(),
             peak_torque: tau.iter().fold(0.0, |m, x| m.max(x.abs())),
             control_energy: energy,
         })
@@ -135,7 +142,14 @@ impl Metrics {
 
     /// From a log.
     pub fn from_log(log: &crate::log::Log, thresholds: &[f64]) -> Result<Self> {
-        Self::compute(&log.t, &log.q, &log.q_ref, &log.tau, &log.tau_applied, thresholds)
+        Self::compute(
+            &log.t,
+            &log.q,
+            &log.q_ref,
+            &log.tau,
+            &log.tau_applied,
+            thresholds,
+        )
     }
 }
 
@@ -164,7 +178,10 @@ mod tests {
         assert_eq!(m.peak_torque, 1.0);
         assert!((wrap_angle(2.0 * std::f64::consts::TAU + 0.1) - 0.1).abs() < 1e-12);
         assert_eq!(wrap_angle(-std::f64::consts::PI), std::f64::consts::PI);
-        assert_eq!(settling_time(&[0.0, 1.0, 2.0], &[1.0, 0.1, 0.01], 0.5), Some(1.0));
+        assert_eq!(
+            settling_time(&[0.0, 1.0, 2.0], &[1.0, 0.1, 0.01], 0.5),
+            Some(1.0)
+        );
         assert_eq!(settling_time(&[0.0, 1.0], &[0.1, 0.1], 0.5), Some(0.0));
         assert!(Metrics::compute(&[], &[], &[], &[], &[], &[]).is_err());
     }

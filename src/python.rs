@@ -91,7 +91,7 @@ impl Trajectory {
     fn from_log(py: Python<'_>, log: Log, nodes: usize) -> PyResult<Self> {
         let n = log.len();
         let nw = log.n_weights();
-        let outputs = nw.checked_div(nodes).unwrap_or(0);
+        let outputs = nw.checked_div(nodes).unwrap_or(2);
         let weights = Array3::from_shape_vec((n, nodes, outputs), log.weights)
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         Ok(Self {
@@ -229,9 +229,9 @@ fn set_dotted(root: &mut toml::Value, key: &str, value: toml::Value) -> PyResult
     let parts: Vec<&str> = key.split('.').collect();
     let mut node = root;
     for (i, part) in parts.iter().enumerate() {
-        let table = node
-            .as_table_mut()
-            .ok_or_else(|| PyValueError::new_err(format!("{key}: {} is not a section", parts[..i].join("."))))?;
+        let table = node.as_table_mut().ok_or_else(|| {
+            PyValueError::new_err(format!("{key}: {} is not a section", parts[..i].join(".")))
+        })?;
         if i + 1 == parts.len() {
             table.insert((*part).to_string(), value);
             return Ok(());
@@ -397,12 +397,19 @@ fn apply_overrides(
     }
     if radius.is_some() || rate.is_some() {
         match &mut s.reference {
-            ReferenceSpec::Circle { radius: rr, rate: ww } => {
+            ReferenceSpec::Circle {
+                radius: rr,
+                rate: ww,
+            } => {
                 *rr = radius.unwrap_or(*rr);
                 *ww = rate.unwrap_or(*ww);
             }
             #[allow(unreachable_patterns)]
-            _ => return Err(PyValueError::new_err("radius, rate: the scenario's reference is not a circle")),
+            _ => {
+                return Err(PyValueError::new_err(
+                    "radius, rate: the scenario's reference is not a circle",
+                ))
+            }
         }
     }
     if q1.is_some() || q2.is_some() || r1.is_some() || r2.is_some() {
@@ -420,7 +427,11 @@ fn apply_overrides(
                 *c = r1.unwrap_or(*c);
                 *d = r2.unwrap_or(*d);
             }
-            _ => return Err(PyValueError::new_err("q1, q2, r1, r2: the scenario's planner is not riccati")),
+            _ => {
+                return Err(PyValueError::new_err(
+                    "q1, q2, r1, r2: the scenario's planner is not riccati",
+                ))
+            }
         }
     }
     let c = &mut s.controller;
@@ -597,8 +608,19 @@ impl Simulator {
     /// `log_every` steps and the start (defaults: the scenario's `[simulation]`). The GIL is
     /// released; Ctrl-C stops the run.
     #[pyo3(signature = (t_end = None, dt = None, log_every = None))]
-    fn run(&mut self, py: Python<'_>, t_end: Option<f64>, dt: Option<f64>, log_every: Option<i64>) -> PyResult<Trajectory> {
+    fn run(
+        &mut self,
+        py: Python<'_>,
+        t_end: Option<f64>,
+        dt: Option<f64>,
+        log_every: Option<i64>,
+    ) -> PyResult<Trajectory> {
         let sim = &self.scenario.simulation;
+        if sim.mode == crate::scenario::ModeSpec::Sampled {
+            return Err(PyValueError::new_err(
+                "simulation.mode = \"sampled\": Simulator runs the continuous loop; use nhtrack.run_scenario(scenario)",
+            ));
+        }
         let t_end = t_end.unwrap_or(sim.t_end);
         let dt = dt.unwrap_or(sim.dt);
         let log_every = log_every_u64(log_every.unwrap_or(sim.log_every as i64))?;
@@ -618,7 +640,9 @@ impl Simulator {
         });
         match result {
             Ok(()) => Trajectory::from_log(py, log, self.nodes()),
-            Err(Error::Interrupted { .. }) => Err(pending.unwrap_or_else(|| PyRuntimeError::new_err("interrupted"))),
+            Err(Error::Interrupted { .. }) => {
+                Err(pending.unwrap_or_else(|| PyRuntimeError::new_err("interrupted")))
+            }
             Err(e) => Err(to_py(e)),
         }
     }
@@ -668,7 +692,13 @@ impl Simulator {
 
     /// Overwrite the state (q, v, and optionally weights (l, 2) and time).
     #[pyo3(signature = (q, v, weights = None, time = None))]
-    fn set_state(&mut self, q: Vec<f64>, v: Vec<f64>, weights: Option<Vec<Vec<f64>>>, time: Option<f64>) -> PyResult<()> {
+    fn set_state(
+        &mut self,
+        q: Vec<f64>,
+        v: Vec<f64>,
+        weights: Option<Vec<Vec<f64>>>,
+        time: Option<f64>,
+    ) -> PyResult<()> {
         let q = fixed::<3>("q", q)?;
         let v = fixed::<2>("v", v)?;
         let nodes = self.nodes();
@@ -676,7 +706,9 @@ impl Simulator {
             None => self.inner.weights().to_vec(),
             Some(rows) => {
                 if rows.len() != nodes || rows.iter().any(|r| r.len() != 2) {
-                    return Err(PyValueError::new_err(format!("weights must have shape ({nodes}, 2)")));
+                    return Err(PyValueError::new_err(format!(
+                        "weights must have shape ({nodes}, 2)"
+                    )));
                 }
                 rows.concat()
             }
@@ -711,8 +743,14 @@ impl Simulator {
         let nodes = self.nodes();
         let deriv = self.inner.last_derivative();
         d.set_item("state_rate", vec(&deriv[..PlantState::DIM]))?;
-        d.set_item("weight_rate", rows(py, deriv[PlantState::DIM..].to_vec(), nodes, 2)?)?;
-        d.set_item("psi", vec(self.inner.system().tracker.controller.last_activations()))?;
+        d.set_item(
+            "weight_rate",
+            rows(py, deriv[PlantState::DIM..].to_vec(), nodes, 2)?,
+        )?;
+        d.set_item(
+            "psi",
+            vec(self.inner.system().tracker.controller.last_activations()),
+        )?;
         Ok(d)
     }
 
@@ -724,6 +762,16 @@ impl Simulator {
             self.scenario.controller.kind
         )
     }
+}
+
+/// Run a scenario as its `[simulation]` section says (continuous or sampled-data mode), with
+/// the GIL released.
+#[pyfunction]
+fn run_scenario(py: Python<'_>, scenario: PyRef<'_, PyScenario>) -> PyResult<Trajectory> {
+    let s = scenario.inner.clone();
+    let log = py.detach(|| s.run()).map_err(to_py)?;
+    let nodes = s.controller().map_err(to_py)?.nodes();
+    Trajectory::from_log(py, log, nodes)
 }
 
 /// Metrics of a trajectory's columns (see `nhtrack.metrics`).
@@ -739,8 +787,9 @@ fn metrics<'py>(
     thresholds: Vec<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     fn sl<'a>(a: &'a PyReadonlyArray1<'_, f64>, name: &str) -> PyResult<&'a [f64]> {
-        a.as_slice()
-            .map_err(|_| PyValueError::new_err(format!("{name} must be a contiguous float64 array")))
+        a.as_slice().map_err(|_| {
+            PyValueError::new_err(format!("{name} must be a contiguous float64 array"))
+        })
     }
     let m = Metrics::compute(
         sl(&t, "t")?,
@@ -781,6 +830,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Simulator>()?;
     m.add_class::<PyScenario>()?;
     m.add_function(wrap_pyfunction!(metrics, m)?)?;
+    m.add_function(wrap_pyfunction!(run_scenario, m)?)?;
     m.add_class::<Trajectory>()?;
     m.add_class::<State>()?;
     Ok(())

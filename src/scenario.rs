@@ -25,6 +25,7 @@ use crate::error::{Error, Result};
 use crate::input_map::{InputMap, NetworkInput};
 use crate::integrate::Method;
 use crate::kanayama::KanayamaPlanner;
+use crate::log::Log;
 use crate::model::{Geometry, Inertia};
 use crate::neural::NeuralAdaptiveController;
 use crate::planner::{RiccatiPlanner, RiccatiWeights};
@@ -34,8 +35,13 @@ use crate::plant::{
 use crate::rbf::{RbfNetwork, PAPER_CENTERS};
 use crate::reference::Circle;
 use crate::robust::RobustNoNN;
+use crate::sampled::SampledSimulator;
 use crate::sim::Simulator;
 use crate::tracker::Tracker;
+
+/// The sampled-data simulator a scenario builds.
+pub type SampledScenarioSimulator =
+    SampledSimulator<UnicycleDynamics, AnyReference, AnyPlanner, AnyController>;
 
 /// A complete run description. `Scenario::default()` is Section 4 of the paper.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
@@ -695,6 +701,36 @@ impl Scenario {
             });
         }
         self.method().map(|_| ())
+    }
+
+    /// Validate everything and build the sampled-data simulator: the controller at
+    /// `control_period`, torque held, the plant integrated with ceil(control_period / dt)
+    /// substeps per tick.
+    pub fn build_sampled(&self) -> Result<SampledScenarioSimulator> {
+        let sim = self.build()?;
+        let s = &self.simulation;
+        let substeps = (s.control_period / s.dt).ceil().max(1.0) as usize;
+        SampledSimulator::from_simulator(&sim, s.control_period, substeps)
+            .map_err(|e| within("simulation", e))
+    }
+
+    /// Run the scenario as its `[simulation]` section says (either mode) and return the log.
+    pub fn run(&self) -> Result<Log> {
+        let s = &self.simulation;
+        match s.mode {
+            ModeSpec::Continuous => {
+                let mut sim = self.build()?;
+                let mut log = sim.new_log(s.t_end, s.dt, s.log_every)?;
+                sim.run_into(s.t_end, s.dt, s.log_every, &mut log)?;
+                Ok(log)
+            }
+            ModeSpec::Sampled => {
+                let mut sim = self.build_sampled()?;
+                let mut log = sim.new_log(s.t_end, s.log_every)?;
+                sim.run_into(s.t_end, s.log_every, &mut log)?;
+                Ok(log)
+            }
+        }
     }
 
     /// Validate everything and build the continuous-mode simulator.

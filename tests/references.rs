@@ -289,12 +289,11 @@ fn speed_profile_matches_an_independent_rk4_integration() {
         if (step + 1) % steps_per_second == 0 {
             let t = (step + 1) as f64 * dt;
             let s = profile.sample(t);
-            for i in 0..3 {
+            for (i, &rk4) in q.iter().enumerate() {
                 assert!(
-                    (s.q[i] - q[i]).abs() < 1e-9,
-                    "t = {t}: q_d[{i}] = {} vs RK4 {}",
-                    s.q[i],
-                    q[i]
+                    (s.q[i] - rk4).abs() < 1e-9,
+                    "t = {t}: q_d[{i}] = {} vs RK4 {rk4}",
+                    s.q[i]
                 );
             }
             assert!((s.v[0] - v(t)).abs() < 1e-14 && (s.v[1] - w(t)).abs() < 1e-14);
@@ -520,14 +519,21 @@ fn path_spline_validates_its_input() {
     // points too close in time for the fit
     let t = [0.0, 1e-310, 2e-310, 3e-310, 1.0];
     assert!(PathSpline::new(&t, &[0.0, 1.0, 0.0, 1.0, 0.0], &xs).is_err());
-    // the heading turns too far within one segment: a circle with only 6 points per turn
-    let t = grid(0.0, 4.0 * PI, 6);
-    let x: Vec<f64> = t.iter().map(|t| t.cos()).collect();
-    let y: Vec<f64> = t.iter().map(|t| t.sin()).collect();
-    let e = PathSpline::new(&t, &x, &y);
-    if let Err(e) = &e {
-        assert_eq!(field(e), "path", "{e}");
-    }
+    // the heading turns too far within one segment: (x, y) = (s^2 / 2, s^3 / 3 - 0.01 s) turns
+    // left throughout, by 1.94 pi between s = -9.9 and 9.9 (a cubic, so fitted exactly)
+    let t = [-10.0, -9.9, 9.9, 10.0];
+    let x = t.map(|s: f64| s * s / 2.0);
+    let y = t.map(|s: f64| s * s * s / 3.0 - 0.01 * s);
+    let e = PathSpline::new(&t, &x, &y).unwrap_err();
+    assert_eq!(field(&e), "path");
+    assert!(e.to_string().contains("add points"), "{e}");
+    // with a knot at the vertex it is fine
+    let t = [-10.0, -9.9, 0.0, 9.9, 10.0];
+    let x = t.map(|s: f64| s * s / 2.0);
+    let y = t.map(|s: f64| s * s * s / 3.0 - 0.01 * s);
+    let path = PathSpline::new(&t, &x, &y).unwrap();
+    let turn = path.sample(9.9).q[2] - path.sample(-9.9).q[2];
+    assert!((turn - 1.94 * PI).abs() < 0.01 * PI, "turn {turn}");
 }
 
 #[test]
@@ -563,42 +569,4 @@ fn samples_never_panic_on_odd_times() {
     }
     assert_eq!(profile.sample(f64::INFINITY), profile.sample(20.0));
     assert_eq!(path.sample(f64::NEG_INFINITY), path.sample(0.0));
-}
-
-#[test]
-fn zz_scratch() {
-    let v = Sines::constant(1.0).unwrap();
-    for w in [Sines::new(0.5, &[1.0], &[1.0], &[0.0]).unwrap(), Sines::new(1.0, &[1.0], &[1.0], &[0.0]).unwrap(), Sines::new(0.0, &[1.0], &[1.0], &[0.0]).unwrap()] {
-        println!("{}", SpeedProfile::new(0.0, 0.0, 0.0, v.clone(), w, 10.0).unwrap_err());
-    }
-    let t = grid(0.0, 10.0, 10);
-    let y: Vec<f64> = t.iter().map(|t| 2.0 * t).collect();
-    println!("{}", PathSpline::new(&t, &t, &y).unwrap_err());
-    let t = grid(0.0, 10.0, 100);
-    let y: Vec<f64> = t.iter().map(|t| (t + 1.0).sin()).collect();
-    println!("{}", PathSpline::new(&t, &t, &y).unwrap_err());
-    let t = grid(0.0, 10.0, 40);
-    let x: Vec<f64> = t.iter().map(|t| (t - 5.0).powi(3)).collect();
-    let y: Vec<f64> = t.iter().map(|t| (t - 5.0).powi(2)).collect();
-    println!("{}", PathSpline::new(&t, &x, &y).unwrap_err());
-    for n in [3, 4, 5, 6, 8] {
-        let t = grid(0.0, 4.0 * PI, n);
-        let x: Vec<f64> = t.iter().map(|t| t.cos()).collect();
-        let y: Vec<f64> = t.iter().map(|t| t.sin()).collect();
-        println!("{n}: {:?}", PathSpline::new(&t, &x, &y).map(|p| p.sample(1.0)));
-    }
-    println!("{}", PathSpline::new(&[0.0, 1.0, 1.0, 2.0, 3.0], &[0.0;5], &[0.0;5]).unwrap_err());
-    println!("{}", PathSpline::new(&[0.0, 1e-310, 2e-310, 3e-310, 1.0], &[0.0, 1.0, 0.0, 1.0, 0.0], &[0.0;5]).unwrap_err());
-    println!("{:?}", wavy_profile());
-    println!("{:?}", ellipse().1);
-    println!("{}", SpeedProfile::new(0.0, 0.0, 0.0, v.clone(), Sines::constant(1.0).unwrap(), 1e6).unwrap_err());
-    let (c, a) = (SpeedProfile::new(0.3, -0.7, 0.5, Sines::constant(2.0).unwrap(), Sines::constant(1.0).unwrap(), 10.0).unwrap(), Arc::new(0.3, -0.7, 0.5, 2.0, 1.0).unwrap());
-    let worst = grid(0.0, 10.0, 10000).iter().map(|&t| (c.sample(t).q - a.sample(t).q).amax()).fold(0.0, f64::max);
-    println!("profile vs arc worst {worst:e}");
-    let t0 = std::time::Instant::now();
-    let p = wavy_profile();
-    println!("build {:?}", t0.elapsed());
-    let t0 = std::time::Instant::now();
-    let mut acc = 0.0; for k in 0..100000 { acc += p.sample(k as f64 * 2e-4).q[0]; }
-    println!("100k samples {:?} {acc}", t0.elapsed());
 }

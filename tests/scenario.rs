@@ -183,3 +183,24 @@ fn torque_limit_and_friction_act_on_the_plant() {
     let dv1 = (log.v[2] - log.v[0]) / 1e-3;
     assert!(dv1.abs() <= 2.0 * 5.0 / 0.1 / 0.5 + 1e-6, "dv1/dt = {dv1}");
 }
+
+#[test]
+fn run_follows_the_simulation_section_in_both_modes() {
+    let mut s = Scenario::paper();
+    s.simulation.t_end = 10.0;
+    s.simulation.log_every = 10;
+    let log = s.run().unwrap();
+    assert_eq!(log.len(), 1001);
+    let mut sampled = s.clone();
+    sampled.simulation.mode = nhtrack::scenario::ModeSpec::Sampled;
+    sampled.simulation.control_period = 1e-3;
+    sampled.simulation.log_every = 10;
+    let slog = sampled.run().unwrap();
+    let k = slog.len() - 1;
+    let e: f64 = (0..2)
+        .map(|j| (slog.q[3 * k + j] - slog.q_ref[3 * k + j]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(e < 1e-2, "sampled-data paper preset at 1 kHz: {e:e}");
+    assert!((slog.t[k] - 10.0).abs() < 1e-9);
+}

@@ -16,6 +16,7 @@ from ._core import (
     State,
     Trajectory,
     __version__,
+    run_scenario,
 )
 from .metrics import metrics, settling_time, summary, tracking_error
 
@@ -28,6 +29,7 @@ __all__ = [
     "Trajectory",
     "__version__",
     "metrics",
+    "run_scenario",
     "settling_time",
     "summary",
     "tracking_error",

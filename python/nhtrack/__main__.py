@@ -1,4 +1,4 @@
-"""Command line: ``python -m nhtrack reproduce --out DIR``."""
+"""Command line: ``python -m nhtrack reproduce --out DIR`` and ``python -m nhtrack run FILE --out DIR``."""
 
 from __future__ import annotations
 
@@ -11,17 +11,35 @@ from typing import Optional, Sequence
 def _reproduce(args: argparse.Namespace) -> int:
     from .reproduce import format_table, reproduce
 
+    figures = _have_matplotlib()
+    result = reproduce(Path(args.out), t_end=args.t_end, dt=args.dt, figures=figures)
+    print(format_table(result))
+    print()
+    print("wrote:")
+    for f in result["files"]:
+        print(f"  {f}")
+    return 0 if figures else 2
+
+
+def _have_matplotlib() -> bool:
     try:
         import matplotlib  # noqa: F401
 
-        figures = True
+        return True
     except ImportError:
         from .plotting import INSTALL_HINT
 
         print(INSTALL_HINT, file=sys.stderr)
-        figures = False
-    result = reproduce(Path(args.out), t_end=args.t_end, dt=args.dt, figures=figures)
-    print(format_table(result))
+        return False
+
+
+def _run(args: argparse.Namespace) -> int:
+    from .run import format_metrics, run_file
+
+    figures = _have_matplotlib()
+    result = run_file(Path(args.file), Path(args.out), figures=figures)
+    print(f"{args.file}: {result['wall_time_s'] * 1e3:.1f} ms")
+    print(format_metrics(result["metrics"]))
     print()
     print("wrote:")
     for f in result["files"]:
@@ -37,6 +55,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     rep.add_argument("--t-end", type=float, default=10.0, help="end time [s] (default 10)")
     rep.add_argument("--dt", type=float, default=1e-3, help="RK4 step [s] (default 1e-3)")
     rep.set_defaults(func=_reproduce)
+    run = sub.add_parser("run", help="run a scenario file; write trajectory.npz, metrics.json, figures")
+    run.add_argument("file", help="scenario TOML file")
+    run.add_argument("--out", required=True, help="output directory")
+    run.set_defaults(func=_run)
     args = parser.parse_args(argv)
     try:
         return int(args.func(args))

@@ -133,6 +133,9 @@ class Simulator:
     ) -> None: ...
     def evaluate(self) -> dict[str, Any]: ...
 
+def run_scenario(scenario: Scenario) -> Trajectory:
+    """Run a scenario as its [simulation] section says (continuous or sampled-data)."""
+
 def metrics(
     t: npt.NDArray[np.float64],
     q: npt.NDArray[np.float64],

@@ -73,8 +73,12 @@ def write_figures(traj: Trajectory, out: Path) -> list[Path]:
     for i in range(w.shape[1]):
         ax.plot(t, w[:, i, 0], "-", color="C0", lw=0.8, label=r"$W_1$" if i == 0 else None)
         ax.plot(t, w[:, i, 1], ":", color="C1", lw=0.8, label=r"$W_2$" if i == 0 else None)
-    ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
-    ax.legend()
+    if w.shape[1] == 0:
+        ax.text(0.5, 0.5, "this controller has no network", ha="center", va="center",
+                transform=ax.transAxes)
+    else:
+        ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
+        ax.legend()
     paths.append(out / "fig4.png")
     fig.savefig(paths[-1], bbox_inches="tight")
     plt.close(fig)

@@ -8,8 +8,8 @@ use crate::error::{Error, Result};
 use crate::fastmath;
 use crate::validate;
 
-/// An arc travelled at constant speed `speed` = v [m/s] and constant yaw rate `rate` = w
-/// [rad/s] from the start pose (x0, y0, theta0):
+/// An arc travelled at constant speed `speed` = v (m/s) and constant yaw rate `rate` = w
+/// (rad/s) from the start pose (x0, y0, theta0):
 ///
 /// ```text
 /// theta_d = theta0 + w t
@@ -70,17 +70,17 @@ impl Arc {
         Vector3::new(self.x0, self.y0, self.theta0)
     }
 
-    /// Speed along the heading v [m/s].
+    /// Speed along the heading v (m/s).
     pub fn speed(&self) -> f64 {
         self.speed
     }
 
-    /// Yaw rate w [rad/s].
+    /// Yaw rate w (rad/s).
     pub fn rate(&self) -> f64 {
         self.rate
     }
 
-    /// Signed radius v / w [m] (positive when turning left while driving forwards).
+    /// Signed radius v / w (m) (positive when turning left while driving forwards).
     pub fn radius(&self) -> f64 {
         self.speed / self.rate
     }

@@ -1,8 +1,8 @@
 //! Desired trajectories q_d(t) satisfying the nonholonomic constraint (Assumption 1), and their
 //! image in chained form: X_d = T1(q_d), u_d = T2^-1(q_d) v_d, (8) and (12).
 
-mod circle;
 mod arc;
+mod circle;
 mod path;
 mod profile;
 pub use arc::Arc;

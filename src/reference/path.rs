@@ -10,12 +10,12 @@ use super::{RefSample, Reference};
 use crate::error::{Error, Result};
 use crate::validate;
 
-/// Sign-check and unwrapping grid: this many steps per segment (even, so that the midpoint is a
-/// grid point).
+/// Sign-check and unwrapping grid: this many steps per segment.
 const GRID_STEPS: usize = 50;
-/// Within one segment the heading may turn by at most this much either side of its value at
-/// the segment's midpoint (the branch of atan2 is chosen nearest that value).
-const MAX_HALF_TURN: f64 = 0.9 * PI;
+/// Within one segment the heading may turn by at most this much (the branch of atan2 is chosen
+/// nearest the mean of the heading's values at the segment's ends, and the heading is monotone,
+/// so a turn below 2 pi is unambiguous).
+const MAX_TURN: f64 = 1.8 * PI;
 /// Relative tolerance of the non-vanishing test of x' y'' - y' x''.
 const CURVATURE_TOL: f64 = 1e-12;
 
@@ -24,7 +24,7 @@ const CURVATURE_TOL: f64 = 1e-12;
 struct Segment {
     x: [f64; 4],
     y: [f64; 4],
-    /// unwrapped heading at the segment's midpoint
+    /// mean of the unwrapped headings at the segment's ends
     heading: f64,
 }
 
@@ -72,16 +72,16 @@ pub struct PathSpline {
 }
 
 impl PathSpline {
-    /// Validated constructor from the times `t` [s] (finite, strictly increasing, at least 4)
-    /// and the positions `x`, `y` [m] (finite, as many as `t`).
+    /// Validated constructor from the times `t` (s) (finite, strictly increasing, at least 4)
+    /// and the positions `x`, `y` (m) (finite, as many as `t`).
     ///
     /// The path must keep moving and keep turning one way (Assumption 3: u1d = v2d must not
     /// vanish or change sign): x' y'' - y' x'' is a quadratic on each segment, and it must stay
     /// away from zero (relative to 1e-12 of its own size and of v^2 / segment length) with the
     /// sign it has at t_0; it is checked in closed form and on a grid of 51 points per segment.
-    /// The heading may turn by at most about 0.9 pi either side of its value at a segment's
-    /// midpoint (add points otherwise). Errors name `t`, `x`, `y`, or `path` with the time at
-    /// which the path stops or stops turning.
+    /// The heading may turn by at most 1.8 pi within one segment (add points otherwise).
+    /// Errors name `t`, `x`, `y`, or `path` with the time at which the path stops or stops
+    /// turning.
     pub fn new(t: &[f64], x: &[f64], y: &[f64]) -> Result<Self> {
         if t.len() < 4 {
             return Err(Error::Invalid {
@@ -95,7 +95,7 @@ impl PathSpline {
         validate::all_finite("x", x)?;
         validate::all_finite("y", y)?;
         for (i, pair) in t.windows(2).enumerate() {
-            if !(pair[1] - pair[0] > 0.0) {
+            if !positive(pair[1] - pair[0]) {
                 return Err(Error::Invalid {
                     field: "t".into(),
                     reason: format!(
@@ -124,23 +124,22 @@ impl PathSpline {
         for (i, (sx, sy)) in cx.iter().zip(&cy).enumerate() {
             let (t0, h) = (t[i], t[i + 1] - t[i]);
             check_segment(sx, sy, t0, h, sign)?;
-            let (mid, end) = unwrap_segment(sx, sy, h, sign, heading);
-            if (mid - heading).abs() > MAX_HALF_TURN || (end - mid).abs() > MAX_HALF_TURN {
+            let end = unwrap_segment(sx, sy, h, sign, heading);
+            if (end - heading).abs() > MAX_TURN {
                 return Err(Error::Invalid {
                     field: "path".into(),
                     reason: format!(
                         "the heading turns by {:.3} rad between t = {t0} s and t = {} s, more \
-                         than {:.3} rad either side of the segment's midpoint: add points",
+                         than {MAX_TURN:.3} rad within one segment: add points",
                         (end - heading).abs(),
                         t[i + 1],
-                        MAX_HALF_TURN
                     ),
                 });
             }
             segments.push(Segment {
                 x: *sx,
                 y: *sy,
-                heading: mid,
+                heading: 0.5 * (heading + end),
             });
             heading = end;
         }
@@ -150,7 +149,7 @@ impl PathSpline {
         })
     }
 
-    /// The knot times t_0..t_{n-1} [s].
+    /// The knot times t_0..t_{n-1} (s).
     pub fn times(&self) -> &[f64] {
         &self.times
     }
@@ -231,6 +230,12 @@ fn not_a_knot(t: &[f64], v: &[f64]) -> Vec<[f64; 4]> {
         .collect()
 }
 
+/// x > 0 (false for NaN).
+#[inline]
+fn positive(x: f64) -> bool {
+    x > 0.0
+}
+
 /// The path stops (speed 0) near `t`.
 fn stops(t: f64) -> Error {
     Error::Invalid {
@@ -268,7 +273,7 @@ fn check_segment(cx: &[f64; 4], cy: &[f64; 4], t0: f64, h: f64, sign: f64) -> Re
     let mut max_speed2 = 0.0f64;
     for j in 0..=GRID_STEPS {
         let v2 = speed2(grid(j));
-        if !(v2 > 0.0) {
+        if !positive(v2) {
             return Err(stops(t0 + grid(j)));
         }
         max_speed2 = max_speed2.max(v2);
@@ -287,7 +292,7 @@ fn check_segment(cx: &[f64; 4], cy: &[f64; 4], t0: f64, h: f64, sign: f64) -> Re
     // where: the first grid point with g <= 0, else the first root in (0, h), else the vertex
     let s = (0..=GRID_STEPS)
         .map(grid)
-        .find(|&s| !(g(s) > 0.0))
+        .find(|&s| !positive(g(s)))
         .or_else(|| first_root(sign * c, sign * b, sign * a - tol, h))
         .unwrap_or(if vertex.is_finite() { vertex } else { 0.0 });
     if speed2(s) <= 1e-12 * max_speed2 {
@@ -321,16 +326,15 @@ fn first_root(c: f64, b: f64, a: f64, h: f64) -> Option<f64> {
 }
 
 /// Follow the heading along one segment from its unwrapped start value `heading`: returns the
-/// unwrapped heading at the midpoint and at the end. The heading is monotone on the segment
+/// unwrapped heading at the end. The heading is monotone on the segment
 /// (checked by [`check_segment`]), so a grid step whose signed angle has the wrong sign
 /// wrapped around by 2 pi.
-fn unwrap_segment(cx: &[f64; 4], cy: &[f64; 4], h: f64, sign: f64, heading: f64) -> (f64, f64) {
+fn unwrap_segment(cx: &[f64; 4], cy: &[f64; 4], h: f64, sign: f64, heading: f64) -> f64 {
     let tangent = |j: usize| {
         let s = h * j as f64 / GRID_STEPS as f64;
         (cubic(cx, s)[1], cubic(cy, s)[1])
     };
     let mut theta = heading;
-    let mut mid = heading;
     let mut prev = tangent(0);
     for j in 1..=GRID_STEPS {
         let next = tangent(j);
@@ -341,12 +345,9 @@ fn unwrap_segment(cx: &[f64; 4], cy: &[f64; 4], h: f64, sign: f64, heading: f64)
             step += sign * TAU;
         }
         theta += step;
-        if j == GRID_STEPS / 2 {
-            mid = theta;
-        }
         prev = next;
     }
-    (mid, theta)
+    theta
 }
 
 impl Reference for PathSpline {

@@ -36,8 +36,8 @@ pub struct Sines {
 }
 
 impl Sines {
-    /// Validated constructor: `offset` c and every amplitude a_i, frequency f_i [rad/s] and
-    /// phase p_i [rad] finite, the three slices of equal length, every f_i >= 0, and the bounds
+    /// Validated constructor: `offset` c and every amplitude a_i, frequency f_i (rad/s) and
+    /// phase p_i (rad) finite, the three slices of equal length, every f_i >= 0, and the bounds
     /// |c| + sum |a_i|, sum |a_i| f_i, sum |a_i| f_i^2 on s, s', s'' finite.
     pub fn new(offset: f64, amplitude: &[f64], frequency: &[f64], phase: &[f64]) -> Result<Self> {
         validate::finite("offset", offset)?;
@@ -124,7 +124,7 @@ impl Sines {
         })
     }
 
-    /// The largest frequency max_i f_i [rad/s] (0 without terms).
+    /// The largest frequency max_i f_i (rad/s) (0 without terms).
     pub fn max_frequency(&self) -> f64 {
         self.terms.iter().fold(0.0, |m, term| m.max(term.frequency))
     }
@@ -151,12 +151,12 @@ impl Sines {
     }
 }
 
-/// Knot spacing [s] of the precomputed positions (smaller for fast profiles, see
+/// Knot spacing (s) of the precomputed positions (smaller for fast profiles, see
 /// [`SpeedProfile::new`]).
 const STEP: f64 = 0.01;
 /// At most this many knot intervals on [0, T].
 const MAX_KNOTS: f64 = 1.0e7;
-/// Largest phase advance [rad] of the integrand within one knot interval; the 8-point rule's
+/// Largest phase advance (rad) of the integrand within one knot interval; the 8-point rule's
 /// relative error for e^{i omega t} over an interval of omega h = 2 is about 1e-18.
 const MAX_TURN_PER_STEP: f64 = 2.0;
 /// The sign check of w_d samples at least this many points per second and per period of its
@@ -226,15 +226,16 @@ pub struct SpeedProfile {
 }
 
 impl SpeedProfile {
-    /// Validated constructor, from the start pose, the speed profile `v` [m/s], the yaw-rate
-    /// profile `w` [rad/s] and the horizon T = `horizon` [s].
+    /// Validated constructor, from the start pose, the speed profile `v` (m/s), the yaw-rate
+    /// profile `w` (rad/s) and the horizon T = `horizon` (s).
     ///
     /// * the start pose must be finite and T > 0 finite;
     /// * u1d = w_d must not vanish or change sign on [0, T] (Assumption 3): w_d is checked at
     ///   every knot and on a grid of at least 20 points per second and per period of its
     ///   fastest term, and between grid points wherever the bound |w_d''| <= sum |a_i| f_i^2
-    ///   cannot exclude a zero the interval is bisected; the error (field `w`) names the first
-    ///   suspect time;
+    ///   cannot exclude a zero the interval is bisected (w_d within its rounding error,
+    ///   16 eps (|c| + sum |a_i|), of zero counts as vanishing); the error (field `w`) names the
+    ///   first suspect time;
     /// * the knot spacing is h = 0.01 s, reduced for fast profiles so that the integrand turns
     ///   by at most 2 rad per interval (h <= 2 / (max f_v + |w_d|max + max f_w)); T / h must not
     ///   exceed 10 million.
@@ -253,7 +254,7 @@ impl SpeedProfile {
             STEP
         };
         let ratio = horizon / step;
-        if !(ratio <= MAX_KNOTS) {
+        if ratio.is_nan() || ratio > MAX_KNOTS {
             return Err(Error::Invalid {
                 field: "horizon".into(),
                 reason: format!(
@@ -289,17 +290,17 @@ impl SpeedProfile {
         Vector3::new(self.x0, self.y0, self.theta0)
     }
 
-    /// The speed profile v_d [m/s].
+    /// The speed profile v_d (m/s).
     pub fn speed(&self) -> &Sines {
         &self.v
     }
 
-    /// The yaw-rate profile w_d [rad/s] (= u1d).
+    /// The yaw-rate profile w_d (rad/s) (= u1d).
     pub fn rate(&self) -> &Sines {
         &self.w
     }
 
-    /// The knot spacing h [s].
+    /// The knot spacing h (s).
     pub fn step(&self) -> f64 {
         self.step
     }
@@ -357,7 +358,7 @@ impl SpeedProfile {
         let mut first: Option<f64> = None;
         for k in 1..=self.intervals {
             let t = self.knot_time(k);
-            if !(sign * self.w.value(t) > 0.0) {
+            if !positive(sign * self.w.value(t)) {
                 first = Some(t);
                 break;
             }
@@ -370,7 +371,7 @@ impl SpeedProfile {
             spacing = spacing.min(std::f64::consts::TAU / fastest / CHECKS_PER_UNIT);
         }
         let count = (horizon / spacing).ceil().max(1.0);
-        if !(count <= MAX_CHECKS) {
+        if count.is_nan() || count > MAX_CHECKS {
             return Err(Error::Invalid {
                 field: "w".into(),
                 reason: format!(
@@ -451,6 +452,12 @@ impl fmt::Debug for SpeedProfile {
     }
 }
 
+/// x > 0 (false for NaN).
+#[inline]
+fn positive(x: f64) -> bool {
+    x > 0.0
+}
+
 /// Neumaier's compensated sum.
 #[derive(Debug, Clone, Copy, Default)]
 struct Neumaier {
@@ -513,7 +520,7 @@ impl SignCheck<'_> {
         }
         self.budget -= 1;
         let sm = self.sign * self.w.value(m);
-        if !(sm > 0.0) {
+        if !positive(sm) {
             return self.first_bad(a, sa, m, sm, depth - 1);
         }
         match self.first_bad(a, sa, m, sm, depth - 1) {
