@@ -9,7 +9,7 @@ use crate::kanayama::KanayamaPlanner;
 use crate::neural::NeuralAdaptiveController;
 use crate::planner::{KinematicPlanner, Plan, RiccatiPlanner};
 use crate::plant::UnicycleDynamics;
-use crate::reference::{ChainedRef, Circle, RefSample, Reference};
+use crate::reference::{Arc, ChainedRef, Circle, PathSpline, RefSample, Reference, SpeedProfile};
 use crate::robust::RobustNoNN;
 use crate::signals::Signals;
 use crate::sim::Simulator;
@@ -24,12 +24,21 @@ pub type ScenarioSimulator = Simulator<UnicycleDynamics, AnyReference, AnyPlanne
 pub enum AnyReference {
     /// The paper's circle (or any circle about the origin).
     Circle(Circle),
+    /// A constant-speed arc from any start pose.
+    Arc(Arc),
+    /// Speed and turn-rate profiles (sums of sines).
+    Profile(Box<SpeedProfile>),
+    /// A spline through a user's planar path.
+    Path(Box<PathSpline>),
 }
 
 macro_rules! each_reference {
     ($self:ident, $r:ident => $e:expr) => {
         match $self {
             AnyReference::Circle($r) => $e,
+            AnyReference::Arc($r) => $e,
+            AnyReference::Profile($r) => $e,
+            AnyReference::Path($r) => $e,
         }
     };
 }

@@ -293,12 +293,25 @@ impl PyScenario {
         toml_to_py(py, &scenario_value(&self.inner)?)
     }
 
-    /// A copy with dotted keys set, e.g. `s.with_values({"robot.mass": 2.0})`.
+    /// A copy with dotted keys set, e.g. `s.with_values({"robot.mass": 2.0})`. Setting a
+    /// section's `kind` (e.g. `"reference.kind": "path"`) starts that section afresh, so the
+    /// other keys given for it are the new kind's.
     fn with_values(&self, values: &Bound<'_, PyDict>) -> PyResult<Self> {
         let mut v = scenario_value(&self.inner)?;
+        let mut items: Vec<(String, Bound<'_, PyAny>)> = Vec::new();
         for (k, x) in values.iter() {
-            let key: String = k.extract()?;
-            set_dotted(&mut v, &key, py_to_toml(&x, &key)?)?;
+            items.push((k.extract()?, x));
+        }
+        items.sort_by_key(|(k, _)| !k.ends_with(".kind"));
+        for (key, x) in items {
+            let value = py_to_toml(&x, &key)?;
+            if let Some(section) = key.strip_suffix(".kind") {
+                let mut fresh = toml::map::Map::new();
+                fresh.insert("kind".into(), value);
+                set_dotted(&mut v, section, toml::Value::Table(fresh))?;
+            } else {
+                set_dotted(&mut v, &key, value)?;
+            }
         }
         Ok(Self {
             inner: scenario_from_value(v)?,
@@ -329,8 +342,9 @@ impl PyScenario {
     fn __repr__(&self) -> String {
         let kind = match &self.inner.reference {
             ReferenceSpec::Circle { .. } => "circle",
-            #[allow(unreachable_patterns)]
-            _ => "other",
+            ReferenceSpec::Arc { .. } => "arc",
+            ReferenceSpec::Profile { .. } => "profile",
+            ReferenceSpec::Path { .. } => "path",
         };
         format!(
             "Scenario(reference={kind:?}, controller={:?}, t_end={})",
@@ -404,7 +418,6 @@ fn apply_overrides(
                 *rr = radius.unwrap_or(*rr);
                 *ww = rate.unwrap_or(*ww);
             }
-            #[allow(unreachable_patterns)]
             _ => {
                 return Err(PyValueError::new_err(
                     "radius, rate: the scenario's reference is not a circle",

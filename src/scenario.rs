@@ -33,7 +33,7 @@ use crate::plant::{
     BandLimitedNoise, PlantState, SensorNoise, SinusoidalDisturbance, UnicycleDynamics,
 };
 use crate::rbf::{RbfNetwork, PAPER_CENTERS};
-use crate::reference::Circle;
+use crate::reference::{Arc, Circle, PathSpline, Sines, SpeedProfile};
 use crate::robust::RobustNoNN;
 use crate::sampled::SampledSimulator;
 use crate::sim::Simulator;
@@ -186,6 +186,93 @@ pub enum ReferenceSpec {
         #[serde(default = "one")]
         rate: f64,
     },
+    /// constant speed and yaw rate from a start pose
+    Arc {
+        /// start x [m]
+        #[serde(default)]
+        x0: f64,
+        /// start y [m]
+        #[serde(default = "minus_two")]
+        y0: f64,
+        /// start heading [rad]
+        #[serde(default)]
+        theta0: f64,
+        /// v [m/s]
+        #[serde(default = "two")]
+        speed: f64,
+        /// w [rad/s], non-zero
+        #[serde(default = "one")]
+        rate: f64,
+    },
+    /// v_d(t), w_d(t) as sums of sines from a start pose
+    Profile {
+        /// start x [m]
+        #[serde(default)]
+        x0: f64,
+        /// start y [m]
+        #[serde(default = "minus_two")]
+        y0: f64,
+        /// start heading [rad]
+        #[serde(default)]
+        theta0: f64,
+        /// speed profile v_d(t)
+        v: SinesSpec,
+        /// turn-rate profile w_d(t), must keep one sign
+        w: SinesSpec,
+        /// last time the profile is needed [s] (default: simulation.t_end)
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        horizon: Option<f64>,
+    },
+    /// a planar path x(t), y(t) given at times t (cubic spline, flat outputs)
+    Path {
+        /// times [s], increasing
+        t: Vec<f64>,
+        /// x(t) [m]
+        x: Vec<f64>,
+        /// y(t) [m]
+        y: Vec<f64>,
+    },
+}
+
+/// offset + sum_k amplitude_k sin(frequency_k t + phase_k)
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SinesSpec {
+    /// constant part
+    pub offset: f64,
+    /// amplitudes
+    pub amplitude: Vec<f64>,
+    /// angular frequencies [rad/s]
+    pub frequency: Vec<f64>,
+    /// phases [rad]
+    pub phase: Vec<f64>,
+}
+
+impl Default for SinesSpec {
+    fn default() -> Self {
+        Self {
+            offset: 1.0,
+            amplitude: Vec::new(),
+            frequency: Vec::new(),
+            phase: Vec::new(),
+        }
+    }
+}
+
+impl SinesSpec {
+    fn build(&self, field: &str) -> Result<Sines> {
+        let phase = if self.phase.is_empty() {
+            vec![0.0; self.amplitude.len()]
+        } else {
+            self.phase.clone()
+        };
+        Sines::new(self.offset, &self.amplitude, &self.frequency, &phase)
+            .map_err(|e| within(field, e))
+    }
+}
+
+fn minus_two() -> f64 {
+    -2.0
 }
 
 fn one() -> f64 {
@@ -567,6 +654,37 @@ impl Scenario {
         Ok(match &self.reference {
             ReferenceSpec::Circle { radius, rate } => {
                 AnyReference::Circle(Circle::new(*radius, *rate).map_err(w)?)
+            }
+            ReferenceSpec::Arc {
+                x0,
+                y0,
+                theta0,
+                speed,
+                rate,
+            } => AnyReference::Arc(Arc::new(*x0, *y0, *theta0, *speed, *rate).map_err(w)?),
+            ReferenceSpec::Profile {
+                x0,
+                y0,
+                theta0,
+                v,
+                w: wd,
+                horizon,
+            } => {
+                let horizon = horizon.unwrap_or(self.simulation.t_end);
+                AnyReference::Profile(Box::new(
+                    SpeedProfile::new(
+                        *x0,
+                        *y0,
+                        *theta0,
+                        v.build("reference.v")?,
+                        wd.build("reference.w")?,
+                        horizon,
+                    )
+                    .map_err(w)?,
+                ))
+            }
+            ReferenceSpec::Path { t, x, y } => {
+                AnyReference::Path(Box::new(PathSpline::new(t, x, y).map_err(w)?))
             }
         })
     }

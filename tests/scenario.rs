@@ -204,3 +204,88 @@ fn run_follows_the_simulation_section_in_both_modes() {
     assert!(e < 1e-2, "sampled-data paper preset at 1 kHz: {e:e}");
     assert!((slog.t[k] - 10.0).abs() < 1e-9);
 }
+
+#[test]
+fn profile_and_path_references_from_toml() {
+    let profile = r#"
+[reference]
+kind = "profile"
+v = { offset = 1.5, amplitude = [0.3], frequency = [0.8] }
+w = { offset = 0.6, amplitude = [0.2], frequency = [0.5], phase = [1.0] }
+[initial]
+q = [0.5, -1.5, 0.2]
+[controller]
+switching = "boundary"
+boundary = 0.05
+"#;
+    let s = Scenario::from_toml_str(profile).unwrap();
+    let e = final_error(&s, 10.0);
+    assert!(e < 1e-3, "profile reference: {e:e}");
+    // the planner's (18) holds along the run, with u1d(t) varying
+    let mut sim = s.build().unwrap();
+    let planner = match s.planner().unwrap() {
+        nhtrack::dynamic::AnyPlanner::Riccati(p) => p,
+        _ => unreachable!(),
+    };
+    let reference = s.reference().unwrap();
+    let mut worst = 0.0f64;
+    let mut u1d_range = (f64::INFINITY, f64::NEG_INFINITY);
+    for _ in 0..1000 {
+        let e = sim.step(1e-2).unwrap();
+        let u1d = e.signals.reference.u[0];
+        u1d_range = (u1d_range.0.min(u1d), u1d_range.1.max(u1d));
+        worst = worst.max(planner.riccati_residual(u1d));
+    }
+    assert!(worst < 1e-9, "(18) residual along the run: {worst:e}");
+    assert!(
+        u1d_range.1 - u1d_range.0 > 0.3,
+        "u1d should vary: {u1d_range:?}"
+    );
+    use nhtrack::Reference;
+    assert_eq!(reference.horizon(), 10.0);
+    // running past the horizon is refused
+    let mut sim = s.build().unwrap();
+    let mut log = nhtrack::Log::default();
+    assert!(sim
+        .run_into(11.0, 1e-3, 1, &mut log)
+        .unwrap_err()
+        .to_string()
+        .contains("horizon"));
+
+    // a path given as samples of a circle
+    let n = 201;
+    let t: Vec<f64> = (0..n).map(|k| 12.0 * k as f64 / (n - 1) as f64).collect();
+    let x: Vec<f64> = t.iter().map(|t| 2.0 * t.sin()).collect();
+    let y: Vec<f64> = t.iter().map(|t| -2.0 * t.cos()).collect();
+    let mut s = Scenario::paper();
+    s.reference = nhtrack::scenario::ReferenceSpec::Path { t, x, y };
+    s.controller.switching = nhtrack::scenario::SwitchingSpec::Boundary;
+    let e = final_error(&s, 10.0);
+    assert!(e < 5e-3, "path reference: {e:e}");
+}
+
+#[test]
+fn a_vanishing_u1d_is_an_error_saying_where() {
+    let text = r#"
+[reference]
+kind = "profile"
+v = { offset = 1.0 }
+w = { offset = 0.3, amplitude = [0.5], frequency = [1.0] }
+"#;
+    let e = Scenario::from_toml_str(text)
+        .unwrap()
+        .build()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("reference.w") && e.contains("Assumption 3") && e.contains("t ="),
+        "{e}"
+    );
+    let line = "[reference]\nkind = \"path\"\nt = [0.0, 1.0, 2.0, 3.0]\nx = [0.0, 1.0, 2.0, 3.0]\ny = [0.0, 0.0, 0.0, 0.0]\n";
+    let e = Scenario::from_toml_str(line)
+        .unwrap()
+        .build()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("Assumption 3"), "{e}");
+}

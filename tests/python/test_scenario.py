@@ -115,3 +115,32 @@ def test_cli_run_reports_a_bad_file_cleanly(tmp_path):
         capture_output=True, text=True,
     )
     assert proc.returncode == 2 and "robot.mass" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_path_reference_from_numpy_arrays():
+    t = np.linspace(0.0, 12.0, 121)
+    s = nhtrack.Scenario.paper().with_values(
+        {
+            "reference.kind": "path",
+            "reference.t": t,
+            "reference.x": 2 * np.sin(t),
+            "reference.y": -2 * np.cos(t),
+            "controller.switching": "boundary",
+        }
+    )
+    traj = nhtrack.Simulator(s).run(t_end=10.0, log_every=100)
+    assert np.linalg.norm(traj.q[-1, :2] - traj.q_ref[-1, :2]) < 5e-3
+    # the spline through samples of the paper's circle is the circle
+    assert np.max(np.abs(traj.q_ref[:, :2] - np.stack([2 * np.sin(traj.t), -2 * np.cos(traj.t)], 1))) < 1e-3
+
+
+def test_vanishing_turn_rate_is_refused_with_the_time():
+    t = np.linspace(0.0, 10.0, 101)
+    figure_eight = {
+        "reference.kind": "path",
+        "reference.t": t,
+        "reference.x": 2 * np.sin(0.5 * t),
+        "reference.y": np.sin(t),
+    }
+    with pytest.raises(ValueError, match=r"Assumption 3"):
+        nhtrack.Simulator(nhtrack.Scenario.paper().with_values(figure_eight))
