@@ -25,6 +25,7 @@
 //! assert!(err < 1e-3);
 //! ```
 
+pub mod batch;
 pub mod chained;
 pub mod computed_torque;
 pub mod config;

@@ -8,6 +8,7 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::batch::{self, Keep};
 use crate::dynamic::ScenarioSimulator;
 use crate::error::Error;
 use crate::log::Log;
@@ -813,6 +814,10 @@ fn metrics<'py>(
         &thresholds,
     )
     .map_err(to_py)?;
+    metrics_dict(py, &m)
+}
+
+fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("duration", m.duration)?;
     for (name, e) in [("position", m.position), ("heading", m.heading)] {
@@ -835,6 +840,136 @@ fn metrics<'py>(
     Ok(d)
 }
 
+/// The flat metric columns of a batch, in order: (name, value of one result).
+fn metric_columns(m: &Metrics) -> Vec<(String, f64)> {
+    let mut c = vec![("duration".to_string(), m.duration)];
+    for (name, e) in [("position", m.position), ("heading", m.heading)] {
+        for (k, v) in [
+            ("iae", e.iae),
+            ("ise", e.ise),
+            ("itae", e.itae),
+            ("rms", e.rms),
+            ("final", e.last),
+            ("max", e.max),
+        ] {
+            c.push((format!("{name}_{k}"), v));
+        }
+    }
+    for (th, ts) in &m.settling {
+        c.push((format!("settling_{th}"), ts.unwrap_or(f64::NAN)));
+    }
+    c.push(("peak_torque".into(), m.peak_torque));
+    c.push(("control_energy".into(), m.control_energy));
+    c
+}
+
+/// Run many scenarios on all cores (see `nhtrack.run_batch`).
+#[pyfunction]
+#[pyo3(signature = (scenarios, threads = None, keep = "metrics", stride = 10, thresholds = vec![0.1, 0.01], progress = None))]
+fn run_batch<'py>(
+    py: Python<'py>,
+    scenarios: Vec<PyRef<'py, PyScenario>>,
+    threads: Option<usize>,
+    keep: &str,
+    stride: usize,
+    thresholds: Vec<f64>,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let keep = match keep {
+        "metrics" => Keep::Metrics,
+        "decimated" => {
+            if stride == 0 {
+                return Err(PyValueError::new_err("stride must be >= 1"));
+            }
+            Keep::Decimated(stride)
+        }
+        "full" => Keep::Full,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "keep: unknown value {other:?}; expected \"metrics\", \"decimated\" or \"full\""
+            )))
+        }
+    };
+    let list: Vec<Scenario> = scenarios.iter().map(|s| s.inner.clone()).collect();
+    let total = list.len();
+    let cancel = AtomicBool::new(false);
+    let done = AtomicUsize::new(0);
+    let mut pending: Option<PyErr> = None;
+    let progress = progress.map(|p| p.unbind());
+    let outcome = py.detach(|| {
+        std::thread::scope(|scope| {
+            let worker =
+                scope.spawn(|| batch::run_batch(&list, threads, keep, &thresholds, &cancel, &done));
+            let mut reported = usize::MAX;
+            loop {
+                let finished = worker.is_finished();
+                Python::attach(|py| {
+                    if pending.is_none() {
+                        if let Err(e) = py.check_signals() {
+                            cancel.store(true, Ordering::Relaxed);
+                            pending = Some(e);
+                        }
+                    }
+                    let n = done.load(Ordering::Relaxed);
+                    if let Some(cb) = &progress {
+                        if n != reported && pending.is_none() {
+                            reported = n;
+                            if let Err(e) = cb.bind(py).call1((n, total)) {
+                                cancel.store(true, Ordering::Relaxed);
+                                pending = Some(e);
+                            }
+                        }
+                    }
+                });
+                if finished {
+                    break worker.join();
+                }
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+        })
+    });
+    if let Some(e) = pending {
+        return Err(e);
+    }
+    let results = outcome
+        .map_err(|_| PyRuntimeError::new_err("a batch worker failed"))?
+        .map_err(to_py)?;
+    let d = PyDict::new(py);
+    let n = results.len();
+    if let Some(first) = results.first() {
+        let names = metric_columns(&first.metrics);
+        let cols: Vec<Vec<(String, f64)>> =
+            results.iter().map(|r| metric_columns(&r.metrics)).collect();
+        for (j, (name, _)) in names.iter().enumerate() {
+            let col: Vec<f64> = cols
+                .iter()
+                .map(|c| c.get(j).map_or(f64::NAN, |x| x.1))
+                .collect();
+            d.set_item(name, Array1::from_vec(col).into_pyarray(py))?;
+        }
+    }
+    let diverged: Vec<bool> = results.iter().map(|r| r.diverged_at.is_some()).collect();
+    let at: Vec<f64> = results
+        .iter()
+        .map(|r| r.diverged_at.unwrap_or(f64::NAN))
+        .collect();
+    d.set_item("diverged", numpy::PyArray1::from_vec(py, diverged))?;
+    d.set_item("diverged_at", Array1::from_vec(at).into_pyarray(py))?;
+    if keep != Keep::Metrics {
+        let trajectories = pyo3::types::PyList::empty(py);
+        for (r, s) in results.into_iter().zip(&list) {
+            let nodes = s.controller().map_err(to_py)?.nodes();
+            if let Some(log) = r.log {
+                trajectories.append(Py::new(py, Trajectory::from_log(py, log, nodes)?)?)?;
+            }
+        }
+        d.set_item("trajectories", trajectories)?;
+    }
+    d.set_item("n", n)?;
+    Ok(d)
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
@@ -844,6 +979,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyScenario>()?;
     m.add_function(wrap_pyfunction!(metrics, m)?)?;
     m.add_function(wrap_pyfunction!(run_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_class::<Trajectory>()?;
     m.add_class::<State>()?;
     Ok(())

@@ -18,6 +18,7 @@ from ._core import (
     __version__,
     run_scenario,
 )
+from .batch import Table, run_batch, sweep
 from .metrics import metrics, settling_time, summary, tracking_error
 
 __all__ = [
@@ -25,11 +26,14 @@ __all__ = [
     "DivergenceError",
     "Scenario",
     "Simulator",
+    "Table",
     "State",
     "Trajectory",
     "__version__",
     "metrics",
+    "run_batch",
     "run_scenario",
+    "sweep",
     "settling_time",
     "summary",
     "tracking_error",

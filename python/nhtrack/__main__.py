@@ -47,6 +47,22 @@ def _run(args: argparse.Namespace) -> int:
     return 0 if figures else 2
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    import time
+
+    from .sweep_cli import run_sweep_file
+
+    start = time.perf_counter()
+    table, files = run_sweep_file(Path(args.file), Path(args.out), progress=not args.quiet,
+                                  engine=args.engine, scheduler=args.scheduler)
+    elapsed = time.perf_counter() - start
+    print(f"{len(table)} runs in {elapsed:.2f} s ({len(table) / elapsed:.1f} runs/s)")
+    print("wrote:")
+    for f in files:
+        print(f"  {f}")
+    return 0
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m nhtrack", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -59,6 +75,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     run.add_argument("file", help="scenario TOML file")
     run.add_argument("--out", required=True, help="output directory")
     run.set_defaults(func=_run)
+    sw = sub.add_parser("sweep", help="run a sweep file; write results.csv, results.npz, sweep.png")
+    sw.add_argument("file", help="sweep TOML file")
+    sw.add_argument("--out", required=True, help="output directory")
+    sw.add_argument("--engine", choices=["local", "dask"], default=None, help="default: local")
+    sw.add_argument("--scheduler", default=None, help="dask scheduler address (default: a LocalCluster)")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    sw.set_defaults(func=_sweep)
     args = parser.parse_args(argv)
     try:
         return int(args.func(args))

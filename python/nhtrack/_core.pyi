@@ -136,6 +136,16 @@ class Simulator:
 def run_scenario(scenario: Scenario) -> Trajectory:
     """Run a scenario as its [simulation] section says (continuous or sampled-data)."""
 
+def run_batch(
+    scenarios: list[Scenario],
+    threads: Optional[int] = None,
+    keep: str = "metrics",
+    stride: int = 10,
+    thresholds: Sequence[float] = (0.1, 0.01),
+    progress: Optional[Any] = None,
+) -> dict[str, Any]:
+    """Run many scenarios on all cores (use ``nhtrack.run_batch``)."""
+
 def metrics(
     t: npt.NDArray[np.float64],
     q: npt.NDArray[np.float64],

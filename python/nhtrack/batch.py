@@ -1,0 +1,184 @@
+"""Many closed-loop runs at native speed: ``run_batch`` and ``sweep``."""
+
+from __future__ import annotations
+
+import itertools
+from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _core
+from ._core import Scenario
+
+
+class Table(dict):
+    """Results as a dict of equal-length numpy arrays (one entry per run)."""
+
+    def __len__(self) -> int:  # number of rows, not of columns
+        for v in self.values():
+            return len(v)
+        return 0
+
+    @property
+    def columns(self) -> list[str]:
+        return list(self.keys())
+
+    def to_pandas(self) -> Any:
+        """A pandas DataFrame (needs pandas)."""
+        try:
+            import pandas as pd
+        except ImportError as exc:  # pragma: no cover - depends on the environment
+            raise ImportError("to_pandas() needs pandas: pip install pandas") from exc
+        return pd.DataFrame({k: v for k, v in self.items()})
+
+    def to_csv(self, path: Any) -> None:
+        """Write the table as CSV (header line, then one row per run)."""
+        names = self.columns
+        cols = [np.asarray(self[k]) for k in names]
+        with open(path, "w") as f:
+            f.write(",".join(names) + "\n")
+            for i in range(len(self)):
+                f.write(",".join(repr(c[i].item()) if hasattr(c[i], "item") else repr(c[i]) for c in cols) + "\n")
+
+
+def _progress_bar(total: int, enabled: bool) -> tuple[Optional[Callable[[int, int], None]], Any]:
+    if not enabled:
+        return None, None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        import sys
+
+        def report(done: int, n: int) -> None:
+            print(f"\r{done}/{n} runs", end="" if done < n else "\n", file=sys.stderr, flush=True)
+
+        return report, None
+    bar = tqdm(total=total, unit="run", smoothing=0.1)
+
+    def update(done: int, n: int) -> None:
+        bar.update(done - bar.n)
+
+    return update, bar
+
+
+def run_batch(
+    scenarios: Iterable[Scenario],
+    threads: Optional[int] = None,
+    keep: str = "metrics",
+    stride: int = 10,
+    thresholds: Sequence[float] = (0.1, 0.01),
+    progress: bool = False,
+) -> Table:
+    """Run independent scenarios on ``threads`` threads (None: all cores), GIL released.
+
+    Returns a :class:`Table` with one row of metrics per scenario (``position_rms``,
+    ``heading_iae``, ``settling_0.1``, ``peak_torque``, ``control_energy``, ``diverged``, ...).
+    ``keep="decimated"`` (every ``stride``-th record) or ``"full"`` adds a ``trajectories`` list
+    (not a column). Results are bit-identical to running the scenarios one by one, whatever the
+    thread count. A bad scenario raises ValueError naming its index before any work starts;
+    Ctrl-C stops the batch.
+    """
+    items = list(scenarios)
+    for i, s in enumerate(items):
+        if not isinstance(s, Scenario):
+            raise TypeError(f"scenarios[{i}]: expected nhtrack.Scenario, got {type(s).__name__}")
+    if threads is not None and (not isinstance(threads, int) or threads < 1):
+        raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
+    callback, bar = _progress_bar(len(items), progress)
+    try:
+        raw = _core.run_batch(items, threads, keep, stride, [float(t) for t in thresholds], callback)
+    finally:
+        if bar is not None:
+            bar.close()
+    trajectories = raw.pop("trajectories", None)
+    raw.pop("n", None)
+    table = Table(raw)
+    if trajectories is not None:
+        table.trajectories = trajectories  # type: ignore[attr-defined]
+    return table
+
+
+Value = Union[float, int, str, bool]
+
+
+def _grid_points(grid: Mapping[str, Sequence[Value]]) -> list[dict[str, Value]]:
+    keys = list(grid)
+    for k in keys:
+        if len(grid[k]) == 0:
+            raise ValueError(f"grid[{k!r}] is empty")
+    return [dict(zip(keys, combo)) for combo in itertools.product(*(grid[k] for k in keys))]
+
+
+def _sample_points(sample: Mapping[str, Any], n: int, seed: int) -> list[dict[str, Value]]:
+    if n is None or n < 1:
+        raise ValueError(f"n must be >= 1 for sampling, got {n!r}")
+    rng = np.random.default_rng(seed)
+    cols: dict[str, Any] = {}
+    for k, spec in sample.items():
+        if isinstance(spec, (tuple, list)) and len(spec) == 2 and all(isinstance(x, (int, float)) for x in spec):
+            lo, hi = float(spec[0]), float(spec[1])
+            if not hi >= lo:
+                raise ValueError(f"sample[{k!r}]: range must be (low, high), got {spec!r}")
+            cols[k] = rng.uniform(lo, hi, n)
+        elif isinstance(spec, dict) and "choices" in spec:
+            choices = list(spec["choices"])
+            cols[k] = [choices[i] for i in rng.integers(0, len(choices), n)]
+        else:
+            raise ValueError(f"sample[{k!r}]: expected (low, high) or {{'choices': [...]}}, got {spec!r}")
+    return [{k: (float(cols[k][i]) if isinstance(cols[k], np.ndarray) else cols[k][i]) for k in cols} for i in range(n)]
+
+
+def sweep_scenarios(
+    base: Scenario,
+    grid: Optional[Mapping[str, Sequence[Value]]] = None,
+    sample: Optional[Mapping[str, Any]] = None,
+    n: Optional[int] = None,
+    seed: int = 0,
+) -> tuple[list[dict[str, Value]], list[Scenario]]:
+    """The parameter points and scenarios of a sweep (see :func:`sweep`)."""
+    if (grid is None) == (sample is None):
+        raise ValueError("give exactly one of grid= or sample=")
+    points = _grid_points(grid) if grid is not None else _sample_points(sample, n, seed)  # type: ignore[arg-type]
+    scenarios = []
+    for i, p in enumerate(points):
+        try:
+            scenarios.append(base.with_values(p))
+        except ValueError as exc:
+            raise ValueError(f"point {i} {p}: {exc}") from None
+    return points, scenarios
+
+
+def sweep(
+    base: Scenario,
+    grid: Optional[Mapping[str, Sequence[Value]]] = None,
+    sample: Optional[Mapping[str, Any]] = None,
+    n: Optional[int] = None,
+    seed: int = 0,
+    threads: Optional[int] = None,
+    thresholds: Sequence[float] = (0.1, 0.01),
+    progress: bool = False,
+    engine: str = "local",
+    scheduler: Optional[str] = None,
+    chunk: int = 16,
+) -> Table:
+    """Run ``base`` over a grid (``grid={"robot.mass": [0.5, 1, 2], ...}``: every combination) or
+    a random sample (``sample={"robot.mass": (0.5, 4.0)}, n=100, seed=0``: uniform in each
+    range, or ``{"choices": [...]}``). Returns a :class:`Table` with one column per swept key
+    and one per metric. ``engine="dask"`` sends chunks of scenarios to a dask.distributed
+    cluster (``scheduler`` address, or a LocalCluster); results are identical.
+    """
+    points, scenarios = sweep_scenarios(base, grid, sample, n, seed)
+    if engine == "local":
+        result = run_batch(scenarios, threads=threads, thresholds=thresholds, progress=progress)
+    elif engine == "dask":
+        from .dask_engine import run_batch_dask
+
+        result = run_batch_dask(scenarios, scheduler=scheduler, chunk=chunk, thresholds=thresholds, progress=progress)
+    else:
+        raise ValueError(f"engine must be 'local' or 'dask', got {engine!r}")
+    table = Table()
+    for k in points[0]:
+        vals = [p[k] for p in points]
+        table[k] = np.asarray(vals)
+    table.update(result)
+    return table

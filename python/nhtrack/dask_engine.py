@@ -1,0 +1,66 @@
+"""Scale-out of batches on a dask.distributed cluster (``pip install "nhtrack[dask]"``)."""
+
+from __future__ import annotations
+
+from typing import Any, Optional, Sequence
+
+import numpy as np
+
+from ._core import Scenario
+
+
+def _run_chunk(tomls: list[str], thresholds: Sequence[float]) -> dict[str, Any]:
+    # runs on a worker: one thread per task, dask provides the parallelism
+    from . import _core
+
+    scenarios = [_core.Scenario.from_toml_str(t) for t in tomls]
+    raw = _core.run_batch(scenarios, 1, "metrics", 10, list(thresholds), None)
+    raw.pop("n", None)
+    return raw
+
+
+def run_batch_dask(
+    scenarios: Sequence[Scenario],
+    scheduler: Optional[str] = None,
+    chunk: int = 16,
+    thresholds: Sequence[float] = (0.1, 0.01),
+    progress: bool = False,
+) -> dict[str, np.ndarray]:
+    """Like :func:`nhtrack.run_batch` (metrics only), with chunks of ``chunk`` scenarios sent to
+    the dask scheduler at ``scheduler`` (None: a LocalCluster on this machine)."""
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError as exc:
+        raise ImportError('engine="dask" needs dask.distributed: pip install "nhtrack[dask]"') from exc
+    if chunk < 1:
+        raise ValueError(f"chunk must be >= 1, got {chunk}")
+    from .batch import run_batch
+
+    # validate everything here first, so a bad scenario is named by its index before any work
+    run_batch([], thresholds=thresholds)
+    for i, s in enumerate(scenarios):
+        try:
+            s.validate()
+        except ValueError as exc:
+            raise ValueError(f"scenarios[{i}].{exc}") from None
+    tomls = [s.to_toml() for s in scenarios]
+    chunks = [tomls[i : i + chunk] for i in range(0, len(tomls), chunk)]
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+        client = Client(cluster)
+    else:
+        client = Client(scheduler)
+    try:
+        futures = client.map(_run_chunk, chunks, thresholds=list(thresholds), pure=False)
+        if progress:
+            from dask.distributed import progress as dask_progress
+
+            dask_progress(futures)
+        parts = client.gather(futures)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    keys = list(parts[0]) if parts else []
+    return {k: np.concatenate([np.asarray(p[k]) for p in parts]) for k in keys}

@@ -1,0 +1,109 @@
+"""``python -m nhtrack sweep FILE --out DIR``: a sweep described in a TOML file.
+
+    base = "../scenarios/paper.toml"   # optional, relative to this file (default: the paper)
+    metric = "position_rms"            # the column to plot (default position_rms)
+    threads = 2                        # optional
+    [grid]                             # every combination ...
+    "robot.mass" = [0.5, 1.0, 2.0]
+    "robot.inertia" = [0.5, 1.0, 2.0]
+    # ... or random points:  [sample] "robot.mass" = [0.5, 4.0]  with  n = 100, seed = 0
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._core import Scenario
+from .batch import Table, sweep
+
+KNOWN = {"base", "metric", "threads", "grid", "sample", "n", "seed", "engine", "scheduler", "chunk"}
+
+
+def load_sweep(path: Path) -> dict[str, Any]:
+    """Parse and check a sweep file."""
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover - older Pythons
+        import tomli as tomllib
+    try:
+        spec = tomllib.loads(Path(path).read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+    unknown = set(spec) - KNOWN
+    if unknown:
+        raise ValueError(f"{path}: unknown key(s) {sorted(unknown)}; known: {sorted(KNOWN)}")
+    if ("grid" in spec) == ("sample" in spec):
+        raise ValueError(f"{path}: give exactly one of [grid] or [sample]")
+    return spec
+
+
+def run_sweep_file(path: Path, out: Path, progress: bool = True, engine: str | None = None,
+                   scheduler: str | None = None) -> tuple[Table, list[Path]]:
+    """Run the sweep in ``path``; write results.csv, results.npz and sweep.png into ``out``."""
+    path = Path(path)
+    spec = load_sweep(path)
+    base = Scenario.paper()
+    if "base" in spec:
+        base = Scenario.from_toml(path.parent / spec["base"])
+    table = sweep(
+        base,
+        grid=spec.get("grid"),
+        sample=spec.get("sample"),
+        n=spec.get("n"),
+        seed=int(spec.get("seed", 0)),
+        threads=spec.get("threads"),
+        progress=progress,
+        engine=engine or spec.get("engine", "local"),
+        scheduler=scheduler or spec.get("scheduler"),
+        chunk=int(spec.get("chunk", 16)),
+    )
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    files = [out / "results.csv", out / "results.npz"]
+    table.to_csv(files[0])
+    np.savez_compressed(files[1], **{k: np.asarray(v) for k, v in table.items()})
+    metric = spec.get("metric", "position_rms")
+    if metric not in table:
+        raise ValueError(f"metric: unknown column {metric!r}; columns: {table.columns}")
+    params = list((spec.get("grid") or spec.get("sample")).keys())
+    try:
+        files.append(plot_sweep(table, params, metric, out / "sweep.png", grid="grid" in spec))
+    except ImportError as exc:
+        print(exc, file=sys.stderr)
+    return table, files
+
+
+def plot_sweep(table: Table, params: list[str], metric: str, path: Path, grid: bool) -> Path:
+    """A line plot over one swept parameter, a heatmap over two (grid), else a scatter."""
+    from .plotting import _pyplot
+
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.5, 4.5), dpi=120)
+    y = np.asarray(table[metric], dtype=float)
+    if len(params) == 2 and grid:
+        xs = np.unique(table[params[0]])
+        ys = np.unique(table[params[1]])
+        z = np.full((len(ys), len(xs)), np.nan)
+        for a, b, v in zip(table[params[0]], table[params[1]], y):
+            z[np.searchsorted(ys, b), np.searchsorted(xs, a)] = v
+        im = ax.imshow(z, origin="lower", aspect="auto", cmap="viridis")
+        ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs])
+        ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys])
+        ax.set_xlabel(params[0])
+        ax.set_ylabel(params[1])
+        fig.colorbar(im, ax=ax, label=metric)
+    else:
+        x = np.asarray(table[params[0]], dtype=float)
+        order = np.argsort(x)
+        ax.plot(x[order], y[order], "o-" if grid and len(params) == 1 else "o", ms=3)
+        ax.set_xlabel(params[0])
+        ax.set_ylabel(metric)
+        ax.grid(True, alpha=0.3)
+    ax.set_title(f"{metric} over {', '.join(params)}")
+    fig.savefig(path, bbox_inches="tight")
+    plt.close(fig)
+    return path

@@ -1,0 +1,166 @@
+//! Many independent scenarios at once, on all cores (rayon). Each scenario's result depends
+//! only on the scenario (its noise is seeded by its own `simulation.seed`), never on the thread
+//! that ran it, so a batch is bit-identical to running the scenarios one by one.
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::log::Log;
+use crate::metrics::Metrics;
+use crate::scenario::{within, ModeSpec, Scenario};
+
+/// What to keep of each run besides its metrics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Keep {
+    /// Only the metrics.
+    Metrics,
+    /// Every `stride`-th record of the log (and the last one).
+    Decimated(usize),
+    /// The whole log.
+    Full,
+}
+
+/// One scenario's outcome.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunResult {
+    /// Metrics of the run (of its finite part if it diverged).
+    pub metrics: Metrics,
+    /// The time at which it diverged, if it did.
+    pub diverged_at: Option<f64>,
+    /// The (possibly decimated) log, if asked for.
+    pub log: Option<Log>,
+}
+
+/// Check every scenario before any work starts; the error names the index and the key.
+pub fn validate_all(scenarios: &[Scenario]) -> Result<()> {
+    for (i, s) in scenarios.iter().enumerate() {
+        let checked = match s.simulation.mode {
+            ModeSpec::Continuous => s.build().map(|_| ()),
+            ModeSpec::Sampled => s.build_sampled().map(|_| ()),
+        };
+        checked.map_err(|e| within(&format!("scenarios[{i}]"), e))?;
+    }
+    Ok(())
+}
+
+fn decimate(log: &Log, stride: usize) -> Log {
+    let n = log.len();
+    let keep: Vec<usize> = (0..n).filter(|k| k % stride == 0 || *k + 1 == n).collect();
+    let nw = log.n_weights();
+    let mut out = Log::with_capacity(keep.len(), nw);
+    out.clear(nw);
+    let pick = |src: &[f64], w: usize, dst: &mut Vec<f64>| {
+        for &k in &keep {
+            dst.extend_from_slice(&src[w * k..w * (k + 1)]);
+        }
+    };
+    pick(&log.t, 1, &mut out.t);
+    pick(&log.q, 3, &mut out.q);
+    pick(&log.q_ref, 3, &mut out.q_ref);
+    pick(&log.v, 2, &mut out.v);
+    pick(&log.u, 2, &mut out.u);
+    pick(&log.u_star, 2, &mut out.u_star);
+    pick(&log.tau, 2, &mut out.tau);
+    pick(&log.tau_applied, 2, &mut out.tau_applied);
+    pick(&log.weights, nw, &mut out.weights);
+    pick(&log.psi_max, 1, &mut out.psi_max);
+    out
+}
+
+/// Run one scenario (as its `[simulation]` says), checking `cancel` every few thousand steps.
+pub fn run_one(
+    s: &Scenario,
+    keep: Keep,
+    thresholds: &[f64],
+    cancel: &AtomicBool,
+) -> Result<RunResult> {
+    let sim = &s.simulation;
+    let mut log;
+    let outcome = match sim.mode {
+        ModeSpec::Continuous => {
+            let mut simulator = s.build()?;
+            log = simulator.new_log(sim.t_end, sim.dt, sim.log_every)?;
+            simulator.run_into_with(sim.t_end, sim.dt, sim.log_every, &mut log, 5_000, || {
+                cancel.load(Ordering::Relaxed)
+            })
+        }
+        ModeSpec::Sampled => {
+            let mut simulator = s.build_sampled()?;
+            log = simulator.new_log(sim.t_end, sim.log_every)?;
+            simulator.run_into(sim.t_end, sim.log_every, &mut log)
+        }
+    };
+    let diverged_at = match outcome {
+        Ok(()) => None,
+        Err(Error::Divergence { t, .. }) => Some(t),
+        Err(e) => return Err(e),
+    };
+    if log.is_empty() {
+        return Err(Error::Invalid {
+            field: "scenario".into(),
+            reason: "produced no record".into(),
+        });
+    }
+    let metrics = Metrics::from_log(&log, thresholds)?;
+    let log = match keep {
+        Keep::Metrics => None,
+        Keep::Full => Some(log),
+        Keep::Decimated(stride) => Some(decimate(&log, stride.max(1))),
+    };
+    Ok(RunResult {
+        metrics,
+        diverged_at,
+        log,
+    })
+}
+
+/// Run every scenario on `threads` threads (None: all cores). `done` counts finished runs (for
+/// progress reports); setting `cancel` stops the batch promptly with [`Error::Interrupted`].
+/// A scenario that diverges does not stop the batch: its result says when.
+pub fn run_batch(
+    scenarios: &[Scenario],
+    threads: Option<usize>,
+    keep: Keep,
+    thresholds: &[f64],
+    cancel: &AtomicBool,
+    done: &AtomicUsize,
+) -> Result<Vec<RunResult>> {
+    validate_all(scenarios)?;
+    for (i, th) in thresholds.iter().enumerate() {
+        crate::validate::positive(&format!("thresholds[{i}]"), *th)?;
+    }
+    if threads == Some(0) {
+        return Err(Error::Invalid {
+            field: "threads".into(),
+            reason: "must be >= 1".into(),
+        });
+    }
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        builder = builder.num_threads(n);
+    }
+    let pool = builder.build().map_err(|e| Error::Invalid {
+        field: "threads".into(),
+        reason: e.to_string(),
+    })?;
+    let results: Vec<Result<RunResult>> = pool.install(|| {
+        scenarios
+            .par_iter()
+            .enumerate()
+            .map(|(i, s)| {
+                if cancel.load(Ordering::Relaxed) {
+                    return Err(Error::Interrupted { t: 0.0 });
+                }
+                let r = run_one(s, keep, thresholds, cancel).map_err(|e| match e {
+                    Error::Interrupted { .. } => e,
+                    other => within(&format!("scenarios[{i}]"), other),
+                });
+                done.fetch_add(1, Ordering::Relaxed);
+                r
+            })
+            .collect()
+    });
+    results.into_iter().collect()
+}

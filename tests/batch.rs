@@ -1,0 +1,119 @@
+//! The batch engine: identical to one-by-one runs whatever the thread count; bad input named by
+//! index before any work; divergence reported per scenario; cancellation.
+
+use std::sync::atomic::{AtomicBool, AtomicUsize};
+
+use nhtrack::batch::{run_batch, run_one, Keep};
+use nhtrack::scenario::Scenario;
+
+fn scenarios() -> Vec<Scenario> {
+    (0..8)
+        .map(|i| {
+            let mut s = Scenario::paper();
+            s.robot.mass = 0.5 + 0.25 * i as f64;
+            s.robot.disturbance.noise_amplitude = [0.2, 0.1];
+            s.simulation.seed = i as u64;
+            s.simulation.t_end = 3.0;
+            s.simulation.log_every = 10;
+            s
+        })
+        .collect()
+}
+
+#[test]
+fn batch_equals_one_by_one_for_any_thread_count() {
+    let s = scenarios();
+    let cancel = AtomicBool::new(false);
+    let sequential: Vec<_> = s
+        .iter()
+        .map(|x| run_one(x, Keep::Full, &[0.1], &cancel).unwrap())
+        .collect();
+    for threads in [Some(1), Some(2), Some(3), None] {
+        let done = AtomicUsize::new(0);
+        let batch = run_batch(&s, threads, Keep::Full, &[0.1], &cancel, &done).unwrap();
+        assert_eq!(batch, sequential, "threads = {threads:?}");
+        assert_eq!(done.into_inner(), s.len());
+    }
+    // different seeds give different noise, so the runs really differ
+    assert_ne!(sequential[0].log, sequential[1].log);
+}
+
+#[test]
+fn a_bad_scenario_is_named_by_index_before_any_work() {
+    let mut s = scenarios();
+    s[5].robot.inertia = -1.0;
+    let done = AtomicUsize::new(0);
+    let e = run_batch(
+        &s,
+        Some(2),
+        Keep::Metrics,
+        &[0.1],
+        &AtomicBool::new(false),
+        &done,
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().starts_with("scenarios[5].robot.inertia"),
+        "{e}"
+    );
+    assert_eq!(done.into_inner(), 0);
+}
+
+#[test]
+fn divergence_is_reported_not_fatal() {
+    let mut s = scenarios();
+    s[2].controller.k1 = 1e6;
+    s[2].simulation.dt = 1e-2;
+    let r = run_batch(
+        &s,
+        None,
+        Keep::Metrics,
+        &[0.1],
+        &AtomicBool::new(false),
+        &AtomicUsize::new(0),
+    )
+    .unwrap();
+    assert!(r[2].diverged_at.is_some());
+    assert!(r
+        .iter()
+        .enumerate()
+        .all(|(i, x)| (i == 2) == x.diverged_at.is_some()));
+    assert!(r[0].log.is_none());
+}
+
+#[test]
+fn decimation_keeps_every_stride_and_the_end() {
+    let s = &scenarios()[0];
+    let cancel = AtomicBool::new(false);
+    let full = run_one(s, Keep::Full, &[0.1], &cancel)
+        .unwrap()
+        .log
+        .unwrap();
+    let dec = run_one(s, Keep::Decimated(7), &[0.1], &cancel)
+        .unwrap()
+        .log
+        .unwrap();
+    assert_eq!(
+        dec.len(),
+        (full.len() - 1) / 7 + 1 + usize::from((full.len() - 1) % 7 != 0)
+    );
+    assert_eq!(dec.t[1], full.t[7]);
+    assert_eq!(dec.t.last(), full.t.last());
+    assert_eq!(&dec.q[3..6], &full.q[21..24]);
+}
+
+#[test]
+fn a_cancelled_batch_stops() {
+    let s = scenarios();
+    let cancel = AtomicBool::new(true);
+    let e = run_batch(
+        &s,
+        Some(2),
+        Keep::Metrics,
+        &[0.1],
+        &cancel,
+        &AtomicUsize::new(0),
+    )
+    .unwrap_err();
+    assert!(matches!(e, nhtrack::Error::Interrupted { .. }));
+}

@@ -1,0 +1,171 @@
+"""Batch and sweeps: identical to one-by-one runs, named errors, grids, sampling, CLI."""
+
+import json
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import nhtrack
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def scenarios(n=6, t_end=2.0):
+    base = nhtrack.Scenario.paper()
+    return [
+        base.with_values({
+            "robot.mass": 0.5 + 0.3 * i,
+            "robot.disturbance.noise_amplitude": [0.2, 0.1],
+            "simulation.seed": i,
+            "simulation.t_end": t_end,
+            "simulation.log_every": 10,
+        })
+        for i in range(n)
+    ]
+
+
+def test_batch_is_bit_identical_to_one_by_one_for_any_thread_count():
+    ss = scenarios()
+    one_by_one = [nhtrack.metrics(nhtrack.run_scenario(s)) for s in ss]
+    for threads in (1, 2, None):
+        table = nhtrack.run_batch(ss, threads=threads, keep="full")
+        assert len(table) == len(ss)
+        for i, m in enumerate(one_by_one):
+            assert table["position_rms"][i] == m["position"]["rms"]
+            assert table["control_energy"][i] == m["control_energy"]
+            ts = m["settling_time"]["0.1"]  # None (never settled) is NaN in the table
+            assert (np.isnan(table["settling_0.1"][i]) and ts is None) or table["settling_0.1"][i] == ts
+        traj = table.trajectories
+        assert np.array_equal(traj[3].q, nhtrack.run_scenario(ss[3]).q)
+    assert not table["diverged"].any()
+
+
+def test_bad_scenario_is_named_by_index():
+    ss = scenarios()
+    ss[4] = ss[4].with_values({"robot.mass": -2.0})
+    with pytest.raises(ValueError, match=r"scenarios\[4\]\.robot\.mass"):
+        nhtrack.run_batch(ss)
+    with pytest.raises(TypeError, match=r"scenarios\[1\]"):
+        nhtrack.run_batch([ss[0], "not a scenario"])
+    with pytest.raises(ValueError, match="threads"):
+        nhtrack.run_batch(ss, threads=0)
+    with pytest.raises(ValueError, match="keep"):
+        nhtrack.run_batch(ss, keep="everything")
+
+
+def test_decimated_trajectories():
+    table = nhtrack.run_batch(scenarios(2), keep="decimated", stride=5)
+    full = nhtrack.run_scenario(scenarios(2)[1])
+    dec = table.trajectories[1]
+    assert np.array_equal(dec.q, full.q[::5])
+
+
+def test_divergence_is_a_flag_not_an_exception():
+    ss = scenarios(3)
+    ss[1] = ss[1].with_values({"controller.k1": 1e6, "simulation.dt": 1e-2})
+    table = nhtrack.run_batch(ss)
+    assert list(table["diverged"]) == [False, True, False]
+    assert np.isfinite(table["diverged_at"][1]) and np.isnan(table["diverged_at"][0])
+
+
+def test_grid_sweep_covers_every_combination():
+    base = nhtrack.Scenario.paper().with_values({"simulation.t_end": 1.0, "simulation.log_every": 100})
+    table = nhtrack.sweep(base, grid={"robot.mass": [0.5, 1.0, 2.0], "controller.k1": [5.0, 10.0]})
+    assert len(table) == 6
+    pairs = set(zip(table["robot.mass"], table["controller.k1"]))
+    assert pairs == {(m, k) for m in (0.5, 1.0, 2.0) for k in (5.0, 10.0)}
+    i = int(np.flatnonzero((table["robot.mass"] == 2.0) & (table["controller.k1"] == 5.0))[0])
+    direct = nhtrack.metrics(nhtrack.run_scenario(base.with_values({"robot.mass": 2.0, "controller.k1": 5.0})))
+    assert table["position_rms"][i] == direct["position"]["rms"]
+
+
+def test_random_sweep_is_seeded_and_in_range():
+    base = nhtrack.Scenario.paper().with_values({"simulation.t_end": 0.5, "simulation.log_every": 100})
+    a = nhtrack.sweep(base, sample={"robot.mass": (0.5, 4.0), "controller.kind": {"choices": ["neural", "robust"]}},
+                      n=12, seed=3)
+    b = nhtrack.sweep(base, sample={"robot.mass": (0.5, 4.0), "controller.kind": {"choices": ["neural", "robust"]}},
+                      n=12, seed=3)
+    assert np.array_equal(a["robot.mass"], b["robot.mass"]) and np.array_equal(a["position_rms"], b["position_rms"])
+    assert ((a["robot.mass"] >= 0.5) & (a["robot.mass"] <= 4.0)).all()
+    assert set(a["controller.kind"]) <= {"neural", "robust"}
+    with pytest.raises(ValueError, match="exactly one"):
+        nhtrack.sweep(base)
+    with pytest.raises(ValueError, match="n must be"):
+        nhtrack.sweep(base, sample={"robot.mass": (1, 2)})
+
+
+def test_table_to_pandas_when_available():
+    pd = pytest.importorskip("pandas")
+    base = nhtrack.Scenario.paper().with_values({"simulation.t_end": 0.2})
+    df = nhtrack.sweep(base, grid={"robot.mass": [0.5, 1.0]}).to_pandas()
+    assert isinstance(df, pd.DataFrame) and len(df) == 2
+
+
+def test_ctrl_c_stops_a_long_batch():
+    import _thread
+
+    long = [nhtrack.Scenario.paper().with_values({"simulation.t_end": 200.0, "simulation.log_every": 1000})
+            for _ in range(64)]
+    timer = threading.Timer(0.5, _thread.interrupt_main)
+    start = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        nhtrack.run_batch(long, threads=2)
+    timer.cancel()
+    assert time.perf_counter() - start < 20.0
+
+
+def test_progress_callback_reaches_the_total():
+    seen = []
+    from nhtrack import _core
+
+    _core.run_batch(scenarios(4, 0.5), None, "metrics", 10, [0.1], lambda d, n: seen.append((d, n)))
+    assert seen[-1] == (4, 4)
+
+
+def test_cli_sweep_writes_csv_npz_and_heatmap(tmp_path):
+    spec = tmp_path / "sweep.toml"
+    spec.write_text(
+        f'base = "{(ROOT / "scenarios" / "paper.toml").as_posix()}"\n'
+        'metric = "position_rms"\n'
+        '[grid]\n"robot.mass" = [0.5, 2.0]\n"robot.inertia" = [0.5, 2.0]\n'
+    )
+    proc = subprocess.run([sys.executable, "-m", "nhtrack", "sweep", str(spec), "--out", str(tmp_path / "o"),
+                           "--quiet"], capture_output=True, text=True, check=True)
+    data = np.load(tmp_path / "o" / "results.npz")
+    assert data["robot.mass"].shape == (4,) and np.isfinite(data["position_rms"]).all()
+    lines = (tmp_path / "o" / "results.csv").read_text().splitlines()
+    assert len(lines) == 5 and lines[0].startswith("robot.mass,robot.inertia,")
+    assert (tmp_path / "o" / "sweep.png").read_bytes()[:4] == b"\x89PNG"
+    assert "runs/s" in proc.stdout
+
+
+def test_cli_sweep_rejects_unknown_keys(tmp_path):
+    spec = tmp_path / "bad.toml"
+    spec.write_text('metrik = "x"\n[grid]\n"robot.mass" = [1.0]\n')
+    proc = subprocess.run([sys.executable, "-m", "nhtrack", "sweep", str(spec), "--out", str(tmp_path / "o")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "metrik" in proc.stderr
+
+
+def test_dask_engine_matches_local():
+    pytest.importorskip("dask.distributed")
+    base = nhtrack.Scenario.paper().with_values({"simulation.t_end": 1.0, "simulation.log_every": 100})
+    grid = {"robot.mass": [0.5, 1.0, 2.0], "robot.inertia": [0.5, 1.5]}
+    local = nhtrack.sweep(base, grid=grid)
+    remote = nhtrack.sweep(base, grid=grid, engine="dask", chunk=2)
+    for k in local:
+        assert np.array_equal(np.asarray(local[k]), np.asarray(remote[k]), equal_nan=True), k
+
+
+def test_scenarios_and_simulator_configs_pickle():
+    import pickle
+
+    s = scenarios(1)[0]
+    assert pickle.loads(pickle.dumps(s)) == s
+    assert json.dumps(s.to_dict())
