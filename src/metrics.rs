@@ -38,6 +38,13 @@ pub struct Metrics {
     pub peak_torque: f64,
     /// integral of |tau_applied|^2 dt [N^2 m^2 s]
     pub control_energy: f64,
+    /// largest RBF activation over the records (0 without a network)
+    pub max_activation: f64,
+    /// largest |W| entry over the records (0 without a network)
+    pub max_abs_weight: f64,
+    /// position error measures over the last third of the run (t >= t0 + 2/3 duration):
+    /// what is left once the transient is over
+    pub tail: ErrorIntegrals,
 }
 
 /// theta wrapped to (-pi, pi].
@@ -137,19 +144,35 @@ impl Metrics {
                 .collect(),
             peak_torque: tau.iter().fold(0.0, |m, x| m.max(x.abs())),
             control_energy: energy,
+            max_activation: 0.0,
+            max_abs_weight: 0.0,
+            tail: {
+                let start = t[0] + 2.0 / 3.0 * (t[n - 1] - t[0]);
+                let k0 = t.partition_point(|&x| x < start).min(n - 1);
+                integrals(&t[k0..], &pos[k0..])
+            },
         })
     }
 
     /// From a log.
     pub fn from_log(log: &crate::log::Log, thresholds: &[f64]) -> Result<Self> {
-        Self::compute(
+        let mut m = Self::compute(
             &log.t,
             &log.q,
             &log.q_ref,
             &log.tau,
             &log.tau_applied,
             thresholds,
-        )
+        )?;
+        m.max_activation = log
+            .psi_max
+            .iter()
+            .fold(0.0, |a, &b| if b > a { b } else { a });
+        m.max_abs_weight = log
+            .weights
+            .iter()
+            .fold(0.0, |a, &b| if b.abs() > a { b.abs() } else { a });
+        Ok(m)
     }
 }
 

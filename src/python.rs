@@ -835,6 +835,10 @@ fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict
         st.set_item(th.to_string(), *ts)?;
     }
     d.set_item("settling_time", st)?;
+    let tail = PyDict::new(py);
+    tail.set_item("position_rms", m.tail.rms)?;
+    tail.set_item("position_max", m.tail.max)?;
+    d.set_item("last_third", tail)?;
     d.set_item("peak_torque", m.peak_torque)?;
     d.set_item("control_energy", m.control_energy)?;
     Ok(d)
@@ -860,6 +864,10 @@ fn metric_columns(m: &Metrics) -> Vec<(String, f64)> {
     }
     c.push(("peak_torque".into(), m.peak_torque));
     c.push(("control_energy".into(), m.control_energy));
+    c.push(("max_activation".into(), m.max_activation));
+    c.push(("max_abs_weight".into(), m.max_abs_weight));
+    c.push(("tail_position_rms".into(), m.tail.rms));
+    c.push(("tail_position_max".into(), m.tail.max));
     c
 }
 

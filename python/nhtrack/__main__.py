@@ -63,6 +63,20 @@ def _sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _ablation(args: argparse.Namespace) -> int:
+    from .ablation import format_summary, run_ablation
+
+    result = run_ablation(Path(args.out), quick=args.quick, threads=args.threads, progress=not args.quiet)
+    print(format_summary(result))
+    print()
+    print("wrote:")
+    for f in ["ablation.csv", "ablation.json"]:
+        print(f"  {Path(args.out) / f}")
+    for f in result["figures"]:
+        print(f"  {f}")
+    return 0
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m nhtrack", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -82,6 +96,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     sw.add_argument("--scheduler", default=None, help="dask scheduler address (default: a LocalCluster)")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
     sw.set_defaults(func=_sweep)
+    ab = sub.add_parser("ablation", help="when does the network help? controllers x plants x references")
+    ab.add_argument("--out", required=True, help="output directory")
+    ab.add_argument("--quick", action="store_true", help="a 2 x 2 plant grid (under a minute)")
+    ab.add_argument("--threads", type=int, default=None)
+    ab.add_argument("--quiet", action="store_true", help="no progress bar")
+    ab.set_defaults(func=_ablation)
     args = parser.parse_args(argv)
     try:
         return int(args.func(args))
