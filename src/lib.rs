@@ -51,6 +51,7 @@ pub mod sampled;
 pub mod scenario;
 pub mod signals;
 pub mod sim;
+mod suggest;
 pub mod tracker;
 mod validate;
 

@@ -30,9 +30,35 @@ const SIGNAL_CHECK_EVERY: u64 = 20_000;
 
 fn to_py(e: Error) -> PyErr {
     match e {
-        Error::Divergence { .. } => DivergenceError::new_err(e.to_string()),
+        Error::Divergence { .. } => Python::attach(|py| divergence_with_trajectory(py, e, None)),
         other => PyValueError::new_err(other.to_string()),
     }
+}
+
+/// A DivergenceError with attributes `time`, `step`, `last_state` (numpy) and `trajectory`
+/// (the records up to the divergence, or None).
+fn divergence_with_trajectory(py: Python<'_>, e: Error, trajectory: Option<Trajectory>) -> PyErr {
+    let err = DivergenceError::new_err(e.to_string());
+    if let Error::Divergence {
+        t,
+        step,
+        last_state,
+        ..
+    } = e
+    {
+        let value = err.value(py);
+        let _ = value.setattr("time", t);
+        let _ = value.setattr("step", step);
+        let _ = value.setattr("last_state", PyArray1::from_vec(py, last_state));
+        let traj = match trajectory {
+            Some(tr) => Py::new(py, tr)
+                .map(|p| p.into_any())
+                .unwrap_or_else(|_| py.None()),
+            None => py.None(),
+        };
+        let _ = value.setattr("trajectory", traj);
+    }
+    err
 }
 
 fn fixed<const N: usize>(field: &str, v: Vec<f64>) -> PyResult<[f64; N]> {
@@ -46,13 +72,20 @@ fn fixed<const N: usize>(field: &str, v: Vec<f64>) -> PyResult<[f64; N]> {
     })
 }
 
-fn log_every_u64(log_every: i64) -> PyResult<u64> {
-    if log_every < 1 {
-        return Err(PyValueError::new_err(format!(
-            "log_every must be >= 1, got {log_every}"
+/// A positive integer argument; anything else is a ValueError (or TypeError) naming it.
+fn positive_int(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u64> {
+    if v.is_instance_of::<pyo3::types::PyBool>() || !v.is_instance_of::<pyo3::types::PyInt>() {
+        return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "{name} must be an integer, got {}",
+            v.get_type().name()?
         )));
     }
-    Ok(log_every as u64)
+    match v.extract::<i64>() {
+        Ok(n) if n >= 1 => Ok(n as u64),
+        _ => Err(PyValueError::new_err(format!(
+            "{name} must be >= 1, got {v}"
+        ))),
+    }
 }
 
 /// A recorded run; every field is a numpy array with one row per record.
@@ -627,7 +660,7 @@ impl Simulator {
         py: Python<'_>,
         t_end: Option<f64>,
         dt: Option<f64>,
-        log_every: Option<i64>,
+        log_every: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Trajectory> {
         let sim = &self.scenario.simulation;
         if sim.mode == crate::scenario::ModeSpec::Sampled {
@@ -637,7 +670,10 @@ impl Simulator {
         }
         let t_end = t_end.unwrap_or(sim.t_end);
         let dt = dt.unwrap_or(sim.dt);
-        let log_every = log_every_u64(log_every.unwrap_or(sim.log_every as i64))?;
+        let log_every = match log_every {
+            None => sim.log_every,
+            Some(v) => positive_int("log_every", &v)?,
+        };
         let mut log = self.inner.new_log(t_end, dt, log_every).map_err(to_py)?;
         let mut pending: Option<PyErr> = None;
         let inner = &mut self.inner;
@@ -652,10 +688,15 @@ impl Simulator {
                 }
             })
         });
+        let nodes = self.nodes();
         match result {
-            Ok(()) => Trajectory::from_log(py, log, self.nodes()),
+            Ok(()) => Trajectory::from_log(py, log, nodes),
             Err(Error::Interrupted { .. }) => {
                 Err(pending.unwrap_or_else(|| PyRuntimeError::new_err("interrupted")))
+            }
+            Err(e @ Error::Divergence { .. }) => {
+                let partial = Trajectory::from_log(py, log, nodes)?;
+                Err(divergence_with_trajectory(py, e, Some(partial)))
             }
             Err(e) => Err(to_py(e)),
         }
@@ -873,25 +914,28 @@ fn metric_columns(m: &Metrics) -> Vec<(String, f64)> {
 
 /// Run many scenarios on all cores (see `nhtrack.run_batch`).
 #[pyfunction]
-#[pyo3(signature = (scenarios, threads = None, keep = "metrics", stride = 10, thresholds = vec![0.1, 0.01], progress = None))]
+#[pyo3(signature = (scenarios, threads = None, keep = "metrics", stride = None, thresholds = vec![0.1, 0.01], progress = None))]
 fn run_batch<'py>(
     py: Python<'py>,
     scenarios: Vec<PyRef<'py, PyScenario>>,
-    threads: Option<usize>,
+    threads: Option<Bound<'py, PyAny>>,
     keep: &str,
-    stride: usize,
+    stride: Option<Bound<'py, PyAny>>,
     thresholds: Vec<f64>,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let threads = match threads {
+        None => None,
+        Some(v) => Some(positive_int("threads", &v)? as usize),
+    };
+    let stride = match stride {
+        None => 10,
+        Some(v) => positive_int("stride", &v)? as usize,
+    };
     let keep = match keep {
         "metrics" => Keep::Metrics,
-        "decimated" => {
-            if stride == 0 {
-                return Err(PyValueError::new_err("stride must be >= 1"));
-            }
-            Keep::Decimated(stride)
-        }
+        "decimated" => Keep::Decimated(stride),
         "full" => Keep::Full,
         other => {
             return Err(PyValueError::new_err(format!(

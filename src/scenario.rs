@@ -588,7 +588,7 @@ impl Scenario {
     pub fn from_toml_str(text: &str) -> Result<Self> {
         toml::from_str(text).map_err(|e| Error::Invalid {
             field: "scenario".into(),
-            reason: e.to_string().trim_end().to_string(),
+            reason: crate::suggest::with_suggestion(e.to_string().trim_end()),
         })
     }
 

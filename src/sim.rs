@@ -80,6 +80,15 @@ pub fn steps_between(t_start: f64, t_end: f64, dt: f64) -> Result<u64> {
             reason: format!("must be >= the current time {t_start}, got {t_end}"),
         });
     }
+    if t_end > t_start && dt > t_end - t_start {
+        return Err(Error::Invalid {
+            field: "dt".into(),
+            reason: format!(
+                "{dt} is longer than the run ({} s from t = {t_start} to t_end = {t_end})",
+                t_end - t_start
+            ),
+        });
+    }
     let r = (t_end - t_start) / dt;
     if r > 1e13 {
         return Err(Error::Invalid {

@@ -12,6 +12,11 @@ PAPER_CENTERS: list[float]
 class DivergenceError(RuntimeError):
     """The closed loop produced a non-finite state or one beyond the divergence bound."""
 
+    time: float
+    step: int
+    last_state: npt.NDArray[np.float64]
+    trajectory: Optional["Trajectory"]
+
 class Trajectory:
     """A recorded run; one row per record."""
 
@@ -140,7 +145,7 @@ def run_batch(
     scenarios: list[Scenario],
     threads: Optional[int] = None,
     keep: str = "metrics",
-    stride: int = 10,
+    stride: Optional[int] = None,
     thresholds: Sequence[float] = (0.1, 0.01),
     progress: Optional[Any] = None,
 ) -> dict[str, Any]:

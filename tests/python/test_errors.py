@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 import nhtrack
@@ -95,7 +96,24 @@ def test_set_state_rejects():
 
 def test_divergence_is_an_error_not_nan():
     sim = nhtrack.Simulator(k1=1e6)
-    with pytest.raises(nhtrack.DivergenceError, match="diverged"):
+    with pytest.raises(nhtrack.DivergenceError, match="diverged") as info:
         sim.run(t_end=5.0, dt=1e-2)
     s = sim.state
     assert all(math.isfinite(x) for x in [*s.q, *s.v])
+    e = info.value
+    assert 0.0 <= e.time < 5.0 and e.step >= 0
+    assert e.last_state.shape == (5 + 18,) and np.isfinite(e.last_state).all()
+    assert np.array_equal(e.last_state[:3], s.q) and sim.time == e.time
+    traj = e.trajectory
+    assert len(traj) >= 1 and np.isfinite(traj.q).all() and traj.t[-1] <= e.time
+
+
+def test_dt_longer_than_the_run_is_refused():
+    with pytest.raises(ValueError, match="dt"):
+        nhtrack.Simulator.paper().run(t_end=0.5, dt=1.0)
+
+
+@pytest.mark.parametrize("value,exc", [(2**70, ValueError), (0, ValueError), (1.5, TypeError), (True, TypeError)])
+def test_log_every_must_be_a_positive_integer(value, exc):
+    with pytest.raises(exc, match="log_every"):
+        nhtrack.Simulator.paper().run(t_end=0.01, log_every=value)
