@@ -16,8 +16,8 @@ def stub_names():
     for node in tree.body:
         if isinstance(node, ast.ClassDef):
             top.add(node.name)
-            members[node.name] = {
-                n.name for n in node.body if isinstance(n, (ast.FunctionDef, ast.AnnAssign))
+            members[node.name] = {n.name for n in node.body if isinstance(n, ast.FunctionDef)} | {
+                n.target.id for n in node.body if isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name)
             }
         elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
             top.add(node.target.id)
@@ -40,6 +40,11 @@ def test_stub_members_match_classes():
     for cls, names in members.items():
         obj = getattr(_core, cls)
         if issubclass(obj, BaseException):
+            # attributes are set on each raised instance; check one
+            try:
+                nhtrack.Simulator(k1=1e6).run(t_end=5.0, dt=1e-2)
+            except obj as e:
+                assert {n for n in names if not n.startswith("_")} <= set(dir(e))
             continue
         assert {n for n in names if not n.startswith("_")} == public(obj), cls
 
