@@ -72,6 +72,38 @@ fn fixed<const N: usize>(field: &str, v: Vec<f64>) -> PyResult<[f64; N]> {
     })
 }
 
+/// A 1-d sequence of real numbers (a list, a tuple, or a numpy array of a real dtype); anything
+/// else is a TypeError naming the argument.
+fn real_vec(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    use pyo3::exceptions::PyTypeError;
+    let bad = |what: String| PyTypeError::new_err(format!("{name} must be a 1-d sequence of real numbers, got {what}"));
+    if v.is_instance_of::<pyo3::types::PyString>() || v.is_instance_of::<pyo3::types::PyBytes>() {
+        return Err(bad(v.get_type().name()?.to_string()));
+    }
+    if let (Ok(dtype), Ok(ndim)) = (v.getattr("dtype"), v.getattr("ndim")) {
+        let kind: String = dtype.getattr("kind")?.extract()?;
+        let ndim: usize = ndim.extract()?;
+        if !matches!(kind.as_str(), "f" | "i" | "u") {
+            return Err(bad(format!("an array of dtype {}", dtype.str()?)));
+        }
+        if ndim != 1 {
+            return Err(bad(format!("an array with {ndim} dimensions")));
+        }
+    }
+    let mut out = Vec::new();
+    for (i, item) in v.try_iter().map_err(|_| bad(v.get_type().name().map(|n| n.to_string()).unwrap_or_default()))?.enumerate() {
+        let item = item?;
+        if item.is_instance_of::<pyo3::types::PyComplex>()
+            || item.is_instance_of::<pyo3::types::PyString>()
+            || item.hasattr("imag")? && !item.is_instance_of::<pyo3::types::PyFloat>() && !item.is_instance_of::<pyo3::types::PyInt>() && item.getattr("imag")?.extract::<f64>().map_or(true, |x| x != 0.0)
+        {
+            return Err(bad(format!("{} at index {i}", item.get_type().name()?)));
+        }
+        out.push(item.extract::<f64>().map_err(|_| bad(format!("{} at index {i}", item.get_type().name().map(|n| n.to_string()).unwrap_or_default())))?);
+    }
+    Ok(out)
+}
+
 /// A positive integer argument; anything else is a ValueError (or TypeError) naming it.
 fn positive_int(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u64> {
     if v.is_instance_of::<pyo3::types::PyBool>() || !v.is_instance_of::<pyo3::types::PyInt>() {
@@ -596,7 +628,7 @@ impl Simulator {
         radius: Option<f64>,
         rate: Option<f64>,
         q1: Option<f64>,
-        q2: Option<Vec<f64>>,
+        q2: Option<Bound<'_, PyAny>>,
         r1: Option<f64>,
         r2: Option<f64>,
         k1: Option<f64>,
@@ -604,16 +636,23 @@ impl Simulator {
         gamma: Option<f64>,
         leakage: Option<f64>,
         boundary_layer: Option<f64>,
-        centers: Option<Vec<f64>>,
+        centers: Option<Bound<'_, PyAny>>,
         width: Option<f64>,
         input_map: Option<String>,
-        q0: Option<Vec<f64>>,
-        v0: Option<Vec<f64>>,
+        q0: Option<Bound<'_, PyAny>>,
+        v0: Option<Bound<'_, PyAny>>,
         integrator: Option<String>,
-        disturbance_amplitude: Option<Vec<f64>>,
-        disturbance_frequency: Option<Vec<f64>>,
-        disturbance_phase: Option<Vec<f64>>,
+        disturbance_amplitude: Option<Bound<'_, PyAny>>,
+        disturbance_frequency: Option<Bound<'_, PyAny>>,
+        disturbance_phase: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let q2 = q2.map(|o| real_vec("q2", &o)).transpose()?;
+        let centers = centers.map(|o| real_vec("centers", &o)).transpose()?;
+        let q0 = q0.map(|o| real_vec("q0", &o)).transpose()?;
+        let v0 = v0.map(|o| real_vec("v0", &o)).transpose()?;
+        let disturbance_amplitude = disturbance_amplitude.map(|o| real_vec("disturbance_amplitude", &o)).transpose()?;
+        let disturbance_frequency = disturbance_frequency.map(|o| real_vec("disturbance_frequency", &o)).transpose()?;
+        let disturbance_phase = disturbance_phase.map(|o| real_vec("disturbance_phase", &o)).transpose()?;
         let mut s = scenario.map(|p| p.inner.clone()).unwrap_or_default();
         apply_overrides(
             &mut s,
@@ -749,17 +788,21 @@ impl Simulator {
     #[pyo3(signature = (q, v, weights = None, time = None))]
     fn set_state(
         &mut self,
-        q: Vec<f64>,
-        v: Vec<f64>,
-        weights: Option<Vec<Vec<f64>>>,
+        q: Bound<'_, PyAny>,
+        v: Bound<'_, PyAny>,
+        weights: Option<Bound<'_, PyAny>>,
         time: Option<f64>,
     ) -> PyResult<()> {
-        let q = fixed::<3>("q", q)?;
-        let v = fixed::<2>("v", v)?;
+        let q = fixed::<3>("q", real_vec("q", &q)?)?;
+        let v = fixed::<2>("v", real_vec("v", &v)?)?;
         let nodes = self.nodes();
         let w = match weights {
             None => self.inner.weights().to_vec(),
-            Some(rows) => {
+            Some(obj) => {
+                let mut rows = Vec::new();
+                for (i, row) in obj.try_iter()?.enumerate() {
+                    rows.push(real_vec(&format!("weights[{i}]"), &row?)?);
+                }
                 if rows.len() != nodes || rows.iter().any(|r| r.len() != 2) {
                     return Err(PyValueError::new_err(format!(
                         "weights must have shape ({nodes}, 2)"

@@ -74,7 +74,8 @@ def run_batch(
     Returns a :class:`Table` with one row of metrics per scenario (``position_rms``,
     ``heading_iae``, ``settling_0.1``, ``peak_torque``, ``control_energy``, ``diverged``, ...).
     ``keep="decimated"`` (every ``stride``-th record) or ``"full"`` adds a ``trajectories`` list
-    (not a column). Results are bit-identical to running the scenarios one by one, whatever the
+    (not a column) and, when all runs have the same number of records, ``arrays``: each
+    trajectory field stacked into one (runs, records, ...) numpy array. Results are bit-identical to running the scenarios one by one, whatever the
     thread count. A bad scenario raises ValueError naming its index before any work starts;
     Ctrl-C stops the batch.
     """
@@ -95,6 +96,14 @@ def run_batch(
     table = Table(raw)
     if trajectories is not None:
         table.trajectories = trajectories  # type: ignore[attr-defined]
+        # stacked (runs, records, ...) arrays when every run has the same number of records
+        if trajectories and len({len(tr) for tr in trajectories}) == 1:
+            table.arrays = {  # type: ignore[attr-defined]
+                f: np.stack([np.asarray(getattr(tr, f)) for tr in trajectories])
+                for f in ("t", "q", "q_ref", "v", "u", "u_star", "tau", "tau_applied", "weights", "psi_max")
+            }
+        else:
+            table.arrays = None  # type: ignore[attr-defined]
     return table
 
 

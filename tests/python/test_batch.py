@@ -63,6 +63,8 @@ def test_decimated_trajectories():
     full = nhtrack.run_scenario(scenarios(2)[1])
     dec = table.trajectories[1]
     assert np.array_equal(dec.q, full.q[::5])
+    assert table.arrays["q"].shape == (2, len(dec), 3)
+    assert np.array_equal(table.arrays["q"][1], dec.q)
 
 
 def test_divergence_is_a_flag_not_an_exception():

@@ -117,3 +117,22 @@ def test_dt_longer_than_the_run_is_refused():
 def test_log_every_must_be_a_positive_integer(value, exc):
     with pytest.raises(exc, match="log_every"):
         nhtrack.Simulator.paper().run(t_end=0.01, log_every=value)
+
+
+@pytest.mark.parametrize("value", [np.array([1.0, 2.0, 3.0], dtype=np.float32), np.array([1, 2, 3]), (1.0, 2, 3.0),
+                                   [1.0, 2.0, 3.0]])
+def test_real_sequences_of_any_real_dtype_are_accepted(value):
+    assert np.array_equal(nhtrack.Simulator(q0=value).state.q, [1.0, 2.0, 3.0])
+
+
+@pytest.mark.parametrize("value,what", [
+    (np.zeros((3, 1)), "2 dimensions"),
+    (np.array([1 + 1j, 2, 3]), "complex128"),
+    (np.array(["a", "b", "c"]), "dtype"),
+    ("abc", "str"),
+    ([1.0, "a", 2.0], "index 1"),
+    ([1.0, 2.0, 1j], "index 2"),
+])
+def test_other_arrays_are_rejected_naming_the_field(value, what):
+    with pytest.raises(TypeError, match=f"q0 must be a 1-d sequence of real numbers.*{what}"):
+        nhtrack.Simulator(q0=value)
