@@ -24,17 +24,17 @@ pub type PaperSimulator =
 /// All settings of the paper's simulation. [`SimConfig::paper`] holds Section 4's numbers.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimConfig {
-    /// m0 [kg] (Section 4: 0.5)
+    /// m0 \[kg\] (Section 4: 0.5)
     pub mass: f64,
     /// I0 [kg m^2] (0.5)
     pub inertia: f64,
-    /// R [m] (0.1)
+    /// R \[m\] (0.1)
     pub wheel_radius: f64,
-    /// L [m] (1.0)
+    /// L \[m\] (1.0)
     pub half_axle: f64,
     /// d1(t) (none in the paper)
     pub disturbance: SinusoidalDisturbance,
-    /// Circle radius [m] (2)
+    /// Circle radius \[m\] (2)
     pub radius: f64,
     /// Circle rate [rad/s] (1)
     pub rate: f64,

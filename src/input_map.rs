@@ -101,7 +101,7 @@ impl InputMap {
 }
 
 /// The network input z: a chosen subset of an [`InputMap`]'s signals, each shifted and scaled,
-/// z_k = scale_k (signal[select_k] - offset_k). The paper uses all ten, unscaled.
+/// z_k = scale_k (signal\[select_k\] - offset_k). The paper uses all ten, unscaled.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NetworkInput {
     map: InputMap,

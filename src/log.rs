@@ -10,7 +10,7 @@ use crate::tracker::Evaluation;
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Log {
     n_weights: usize,
-    /// Time [s], one per record.
+    /// Time \[s\], one per record.
     pub t: Vec<f64>,
     /// q = [x, y, theta], 3 per record.
     pub q: Vec<f64>,

@@ -25,11 +25,11 @@ pub struct ErrorIntegrals {
 /// sqrt(position^2 + heading^2).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Metrics {
-    /// duration covered by the records [s]
+    /// duration covered by the records \[s\]
     pub duration: f64,
-    /// position error measures [m]
+    /// position error measures \[m\]
     pub position: ErrorIntegrals,
-    /// |heading error| measures [rad]
+    /// |heading error| measures \[rad\]
     pub heading: ErrorIntegrals,
     /// (threshold, first time after which the tracking norm stays below it; None if it is not
     /// below at the end)

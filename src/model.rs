@@ -8,10 +8,10 @@ use nalgebra::{Matrix2, Vector2};
 use crate::error::Result;
 use crate::validate;
 
-/// Mass m0 [kg] and yaw inertia I0 [kg m^2] of the robot, (29).
+/// Mass m0 \[kg\] and yaw inertia I0 [kg m^2] of the robot, (29).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Inertia {
-    /// Mass m0 [kg].
+    /// Mass m0 \[kg\].
     pub mass: f64,
     /// Moment of inertia I0 about the vertical axis [kg m^2].
     pub inertia: f64,
@@ -32,12 +32,12 @@ impl Inertia {
     }
 }
 
-/// Wheel radius R [m] and half axle length L [m] (the axle is 2L long), (29).
+/// Wheel radius R \[m\] and half axle length L \[m\] (the axle is 2L long), (29).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Geometry {
-    /// Wheel radius R [m].
+    /// Wheel radius R \[m\].
     pub wheel_radius: f64,
-    /// Half the distance between the driven wheels, L [m].
+    /// Half the distance between the driven wheels, L \[m\].
     pub half_axle: f64,
 }
 

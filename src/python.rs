@@ -76,7 +76,11 @@ fn fixed<const N: usize>(field: &str, v: Vec<f64>) -> PyResult<[f64; N]> {
 /// else is a TypeError naming the argument.
 fn real_vec(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     use pyo3::exceptions::PyTypeError;
-    let bad = |what: String| PyTypeError::new_err(format!("{name} must be a 1-d sequence of real numbers, got {what}"));
+    let bad = |what: String| {
+        PyTypeError::new_err(format!(
+            "{name} must be a 1-d sequence of real numbers, got {what}"
+        ))
+    };
     if v.is_instance_of::<pyo3::types::PyString>() || v.is_instance_of::<pyo3::types::PyBytes>() {
         return Err(bad(v.get_type().name()?.to_string()));
     }
@@ -91,15 +95,39 @@ fn real_vec(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
         }
     }
     let mut out = Vec::new();
-    for (i, item) in v.try_iter().map_err(|_| bad(v.get_type().name().map(|n| n.to_string()).unwrap_or_default()))?.enumerate() {
+    for (i, item) in v
+        .try_iter()
+        .map_err(|_| {
+            bad(v
+                .get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_default())
+        })?
+        .enumerate()
+    {
         let item = item?;
         if item.is_instance_of::<pyo3::types::PyComplex>()
             || item.is_instance_of::<pyo3::types::PyString>()
-            || item.hasattr("imag")? && !item.is_instance_of::<pyo3::types::PyFloat>() && !item.is_instance_of::<pyo3::types::PyInt>() && item.getattr("imag")?.extract::<f64>().map_or(true, |x| x != 0.0)
+            || item.hasattr("imag")?
+                && !item.is_instance_of::<pyo3::types::PyFloat>()
+                && !item.is_instance_of::<pyo3::types::PyInt>()
+                && item
+                    .getattr("imag")?
+                    .extract::<f64>()
+                    .map_or(true, |x| x != 0.0)
         {
             return Err(bad(format!("{} at index {i}", item.get_type().name()?)));
         }
-        out.push(item.extract::<f64>().map_err(|_| bad(format!("{} at index {i}", item.get_type().name().map(|n| n.to_string()).unwrap_or_default())))?);
+        out.push(item.extract::<f64>().map_err(|_| {
+            bad(format!(
+                "{} at index {i}",
+                item.get_type()
+                    .name()
+                    .map(|n| n.to_string())
+                    .unwrap_or_default()
+            ))
+        })?);
     }
     Ok(out)
 }
@@ -650,9 +678,15 @@ impl Simulator {
         let centers = centers.map(|o| real_vec("centers", &o)).transpose()?;
         let q0 = q0.map(|o| real_vec("q0", &o)).transpose()?;
         let v0 = v0.map(|o| real_vec("v0", &o)).transpose()?;
-        let disturbance_amplitude = disturbance_amplitude.map(|o| real_vec("disturbance_amplitude", &o)).transpose()?;
-        let disturbance_frequency = disturbance_frequency.map(|o| real_vec("disturbance_frequency", &o)).transpose()?;
-        let disturbance_phase = disturbance_phase.map(|o| real_vec("disturbance_phase", &o)).transpose()?;
+        let disturbance_amplitude = disturbance_amplitude
+            .map(|o| real_vec("disturbance_amplitude", &o))
+            .transpose()?;
+        let disturbance_frequency = disturbance_frequency
+            .map(|o| real_vec("disturbance_frequency", &o))
+            .transpose()?;
+        let disturbance_phase = disturbance_phase
+            .map(|o| real_vec("disturbance_phase", &o))
+            .transpose()?;
         let mut s = scenario.map(|p| p.inner.clone()).unwrap_or_default();
         apply_overrides(
             &mut s,
@@ -690,7 +724,7 @@ impl Simulator {
         build(Scenario::paper())
     }
 
-    /// Simulate from the current time to `t_end` [s] with step `dt`, recording every
+    /// Simulate from the current time to `t_end` \[s\] with step `dt`, recording every
     /// `log_every` steps and the start (defaults: the scenario's `[simulation]`). The GIL is
     /// released; Ctrl-C stops the run.
     #[pyo3(signature = (t_end = None, dt = None, log_every = None))]
@@ -741,7 +775,7 @@ impl Simulator {
         }
     }
 
-    /// Advance one step of size `dt` [s].
+    /// Advance one step of size `dt` \[s\].
     #[pyo3(signature = (dt = 1e-3))]
     fn step(&mut self, dt: f64) -> PyResult<()> {
         self.inner.step(dt).map(|_| ()).map_err(to_py)
@@ -752,7 +786,7 @@ impl Simulator {
         self.inner.reset();
     }
 
-    /// Current time [s].
+    /// Current time \[s\].
     #[getter]
     fn time(&self) -> f64 {
         self.inner.time()

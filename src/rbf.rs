@@ -354,7 +354,7 @@ impl RbfNetwork {
     }
 
     /// Adaptation law (23) with Gamma = gamma I: W_i' = -gamma^-1 psi u_e,i, i.e.
-    /// w_dot[k, j] = -gain * psi[k] * u_e[j] with gain = 1 / gamma; minus `leakage * W` when a
+    /// w_dot[k, j] = -gain * psi\[k\] * u_e\[j\] with gain = 1 / gamma; minus `leakage * W` when a
     /// sigma-modification is wanted (0 gives the paper's law).
     #[inline]
     pub fn weight_rate(

@@ -94,7 +94,7 @@ pub struct SampledController<R, K, C> {
 
 impl<R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> SampledController<R, K, C> {
     /// A controller with the tracker's initial weights
-    /// ([`AdaptiveController::initial_weights`]) and control period `period` [s] (finite and
+    /// ([`AdaptiveController::initial_weights`]) and control period `period` \[s\] (finite and
     /// > 0, else an error naming `control_period`).
     pub fn new(tracker: Tracker<R, K, C>, period: f64) -> Result<Self> {
         validate::positive("control_period", period)?;
@@ -111,7 +111,7 @@ impl<R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> SampledControl
         })
     }
 
-    /// One control tick at time `t` [s] for measurement `m`: evaluate the law at the current
+    /// One control tick at time `t` \[s\] for measurement `m`: evaluate the law at the current
     /// weights W_k, then advance them, W_{k+1} = W_k + T W'_k (explicit Euler, see the type's
     /// documentation). Returns the evaluation at (t, m, W_k); apply `e.output.tau` until the
     /// next tick.
@@ -160,7 +160,7 @@ impl<R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> SampledControl
         Ok(e)
     }
 
-    /// The control period T [s].
+    /// The control period T \[s\].
     pub fn period(&self) -> f64 {
         self.period
     }
@@ -341,7 +341,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
         self.bound
     }
 
-    /// Current time [s].
+    /// Current time \[s\].
     pub fn time(&self) -> f64 {
         self.t
     }
@@ -361,7 +361,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
         self.system.tau
     }
 
-    /// The control period T [s].
+    /// The control period T \[s\].
     pub fn period(&self) -> f64 {
         self.controller.period()
     }

@@ -67,13 +67,13 @@ pub struct Scenario {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Robot {
-    /// m0 [kg]
+    /// m0 \[kg\]
     pub mass: f64,
     /// I0 [kg m^2]
     pub inertia: f64,
-    /// R [m]
+    /// R \[m\]
     pub wheel_radius: f64,
-    /// L [m]
+    /// L \[m\]
     pub half_axle: f64,
     /// viscous friction on v1 [N s/m] and v2 [N m s/rad]
     pub friction: [f64; 2],
@@ -102,7 +102,7 @@ impl Default for Robot {
 }
 
 /// `[robot.disturbance]`: d1(t) = a sin(w t + phi) + band-limited noise, per channel
-/// (force [N], yaw torque [N m]).
+/// (force \[N\], yaw torque [N m]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DisturbanceSpec {
@@ -110,11 +110,11 @@ pub struct DisturbanceSpec {
     pub amplitude: [f64; 2],
     /// sinusoid angular frequencies [rad/s]
     pub frequency: [f64; 2],
-    /// sinusoid phases [rad]
+    /// sinusoid phases \[rad\]
     pub phase: [f64; 2],
     /// bound of the band-limited noise per channel (0: none)
     pub noise_amplitude: [f64; 2],
-    /// bandwidth of the noise [Hz]
+    /// bandwidth of the noise \[Hz\]
     pub noise_bandwidth: f64,
 }
 
@@ -134,11 +134,11 @@ impl Default for DisturbanceSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensorSpec {
-    /// standard deviations of x, y [m], theta [rad]
+    /// standard deviations of x, y \[m\], theta \[rad\]
     pub q_std: [f64; 3],
     /// standard deviations of v1 [m/s], v2 [rad/s]
     pub v_std: [f64; 2],
-    /// sample rate [Hz]
+    /// sample rate \[Hz\]
     pub rate: f64,
 }
 
@@ -179,7 +179,7 @@ pub struct Nominal {
 pub enum ReferenceSpec {
     /// q_d = [r sin(w t), -r cos(w t), w t]
     Circle {
-        /// r [m]
+        /// r \[m\]
         #[serde(default = "two")]
         radius: f64,
         /// w [rad/s]
@@ -188,13 +188,13 @@ pub enum ReferenceSpec {
     },
     /// constant speed and yaw rate from a start pose
     Arc {
-        /// start x [m]
+        /// start x \[m\]
         #[serde(default)]
         x0: f64,
-        /// start y [m]
+        /// start y \[m\]
         #[serde(default = "minus_two")]
         y0: f64,
-        /// start heading [rad]
+        /// start heading \[rad\]
         #[serde(default)]
         theta0: f64,
         /// v [m/s]
@@ -206,30 +206,30 @@ pub enum ReferenceSpec {
     },
     /// v_d(t), w_d(t) as sums of sines from a start pose
     Profile {
-        /// start x [m]
+        /// start x \[m\]
         #[serde(default)]
         x0: f64,
-        /// start y [m]
+        /// start y \[m\]
         #[serde(default = "minus_two")]
         y0: f64,
-        /// start heading [rad]
+        /// start heading \[rad\]
         #[serde(default)]
         theta0: f64,
         /// speed profile v_d(t)
         v: SinesSpec,
         /// turn-rate profile w_d(t), must keep one sign
         w: SinesSpec,
-        /// last time the profile is needed [s] (default: simulation.t_end)
+        /// last time the profile is needed \[s\] (default: simulation.t_end)
         #[serde(default, skip_serializing_if = "Option::is_none")]
         horizon: Option<f64>,
     },
     /// a planar path x(t), y(t) given at times t (cubic spline, flat outputs)
     Path {
-        /// times [s], increasing
+        /// times \[s\], increasing
         t: Vec<f64>,
-        /// x(t) [m]
+        /// x(t) \[m\]
         x: Vec<f64>,
-        /// y(t) [m]
+        /// y(t) \[m\]
         y: Vec<f64>,
     },
 }
@@ -244,7 +244,7 @@ pub struct SinesSpec {
     pub amplitude: Vec<f64>,
     /// angular frequencies [rad/s]
     pub frequency: Vec<f64>,
-    /// phases [rad]
+    /// phases \[rad\]
     pub phase: Vec<f64>,
 }
 
@@ -515,9 +515,9 @@ pub enum ModeSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Simulation {
-    /// end time [s]
+    /// end time \[s\]
     pub t_end: f64,
-    /// integration step [s]
+    /// integration step \[s\]
     pub dt: f64,
     /// rk4 | euler
     pub integrator: String,
@@ -527,7 +527,7 @@ pub struct Simulation {
     pub seed: u64,
     /// continuous | sampled
     pub mode: ModeSpec,
-    /// control period [s] in sampled mode
+    /// control period \[s\] in sampled mode
     pub control_period: f64,
 }
 

@@ -180,7 +180,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         self.bound
     }
 
-    /// Current time [s].
+    /// Current time \[s\].
     pub fn time(&self) -> f64 {
         self.t
     }
@@ -250,6 +250,12 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
     /// finite state (taken at time `t`, before step `step`).
     fn check_divergence(&mut self, t: f64, step: u64) -> Result<()> {
         let bound = self.bound;
+        // branch-free scan first (vectorises); find the culprit only when there is one
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+        let bad = self.y.iter().fold(false, |b, v| b | !(v.abs() <= bound));
+        if !bad {
+            return Ok(());
+        }
         let Some(i) = self.y.iter().position(|v| v.is_nan() || v.abs() > bound) else {
             return Ok(());
         };

@@ -5,7 +5,7 @@ use nalgebra::Vector2;
 use crate::error::Result;
 use crate::validate;
 
-/// d1(t) = a ⊙ sin(w t + phi), one sinusoid per channel (force along the heading [N], yaw torque
+/// d1(t) = a ⊙ sin(w t + phi), one sinusoid per channel (force along the heading \[N\], yaw torque
 /// [N m]), entering (5) as M1 v' = B1 tau - d1(t). Bounded by |a|, as Assumption 4 requires.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SinusoidalDisturbance {
@@ -13,7 +13,7 @@ pub struct SinusoidalDisturbance {
     pub amplitude: Vector2<f64>,
     /// Angular frequencies w [rad/s].
     pub frequency: Vector2<f64>,
-    /// Phases phi [rad].
+    /// Phases phi \[rad\].
     pub phase: Vector2<f64>,
 }
 

@@ -22,7 +22,7 @@ pub struct BandLimitedNoise {
 }
 
 impl BandLimitedNoise {
-    /// Validated constructor: amplitudes >= 0, bandwidth [Hz] > 0.
+    /// Validated constructor: amplitudes >= 0, bandwidth \[Hz\] > 0.
     pub fn new(amplitude: [f64; 2], bandwidth: f64, seed: u64) -> Result<Self> {
         for (i, a) in amplitude.iter().enumerate() {
             validate::non_negative(&format!("disturbance.noise_amplitude[{i}]"), *a)?;
@@ -82,7 +82,7 @@ pub struct SensorNoise {
 }
 
 impl SensorNoise {
-    /// Validated constructor: standard deviations >= 0, rate [Hz] > 0.
+    /// Validated constructor: standard deviations >= 0, rate \[Hz\] > 0.
     pub fn new(q_std: [f64; 3], v_std: [f64; 2], rate: f64, seed: u64) -> Result<Self> {
         for (i, s) in q_std.iter().enumerate() {
             validate::non_negative(&format!("sensor.q_std[{i}]"), *s)?;

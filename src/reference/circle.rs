@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 use crate::fastmath;
 use crate::validate;
 
-/// A circle of radius `radius` [m] about the origin, travelled at yaw rate `rate` [rad/s]
+/// A circle of radius `radius` \[m\] about the origin, travelled at yaw rate `rate` [rad/s]
 /// (counter-clockwise for rate > 0):
 /// q_d = [r sin(w t), -r cos(w t), w t], v_d = [r w, w], v_d' = 0.
 ///
@@ -42,7 +42,7 @@ impl Circle {
         }
     }
 
-    /// Radius [m].
+    /// Radius \[m\].
     pub fn radius(&self) -> f64 {
         self.radius
     }
