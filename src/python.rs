@@ -896,14 +896,91 @@ impl Simulator {
     }
 }
 
+/// Run `work` on a worker thread with the GIL released, while this thread polls for Ctrl-C
+/// (setting `cancel`, which the work checks) and reports `done` out of `total` to `progress`.
+/// Returns the work's result, or the pending Python error (KeyboardInterrupt, a failing
+/// progress callback).
+fn with_signals<T: Send>(
+    py: Python<'_>,
+    total: usize,
+    progress: Option<Py<PyAny>>,
+    work: impl FnOnce(&std::sync::atomic::AtomicBool, &std::sync::atomic::AtomicUsize) -> T + Send,
+) -> PyResult<T> {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let cancel = AtomicBool::new(false);
+    let done = AtomicUsize::new(0);
+    let mut pending: Option<PyErr> = None;
+    let outcome = py.detach(|| {
+        std::thread::scope(|scope| {
+            let worker = scope.spawn(|| work(&cancel, &done));
+            let mut reported = usize::MAX;
+            loop {
+                let finished = worker.is_finished();
+                Python::attach(|py| {
+                    if pending.is_none() {
+                        if let Err(e) = py.check_signals() {
+                            cancel.store(true, Ordering::Relaxed);
+                            pending = Some(e);
+                        }
+                    }
+                    let n = done.load(Ordering::Relaxed);
+                    if let Some(cb) = &progress {
+                        if n != reported && pending.is_none() {
+                            reported = n;
+                            if let Err(e) = cb.bind(py).call1((n, total)) {
+                                cancel.store(true, Ordering::Relaxed);
+                                pending = Some(e);
+                            }
+                        }
+                    }
+                });
+                if finished {
+                    break worker.join();
+                }
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+        })
+    });
+    if let Some(e) = pending {
+        return Err(e);
+    }
+    outcome.map_err(|_| PyRuntimeError::new_err("a worker thread failed"))
+}
+
 /// Run a scenario as its `[simulation]` section says (continuous or sampled-data mode), with
-/// the GIL released.
+/// the GIL released; Ctrl-C stops it; a divergence raises DivergenceError with the records up
+/// to that point.
 #[pyfunction]
 fn run_scenario(py: Python<'_>, scenario: PyRef<'_, PyScenario>) -> PyResult<Trajectory> {
     let s = scenario.inner.clone();
-    let log = py.detach(|| s.run()).map_err(to_py)?;
+    let result = with_signals(py, 1, None, |cancel, _| {
+        batch::run_one(&s, Keep::Full, &[0.1], cancel)
+    })?;
+    let r = result.map_err(to_py)?;
     let nodes = s.controller().map_err(to_py)?.nodes();
-    Trajectory::from_log(py, log, nodes)
+    let log = r.log.unwrap_or_default();
+    // the joint state [q, v, W] of the last record
+    let k = log.len().saturating_sub(1);
+    let nw = log.n_weights();
+    let mut last = Vec::with_capacity(5 + nw);
+    if !log.is_empty() {
+        last.extend_from_slice(&log.q[3 * k..3 * k + 3]);
+        last.extend_from_slice(&log.v[2 * k..2 * k + 2]);
+        last.extend_from_slice(&log.weights[nw * k..nw * (k + 1)]);
+    }
+    let traj = Trajectory::from_log(py, log, nodes)?;
+    match r.diverged_at {
+        None => Ok(traj),
+        Some(t) => {
+            let err = DivergenceError::new_err(format!("simulation diverged at t = {t}"));
+            let value = err.value(py);
+            value.setattr("time", t)?;
+            value.setattr("step", (t / s.simulation.dt).round() as u64)?;
+            value.setattr("last_state", PyArray1::from_vec(py, last))?;
+            value.setattr("trajectory", Py::new(py, traj)?)?;
+            Err(err)
+        }
+    }
 }
 
 /// Metrics of a trajectory's columns (see `nhtrack.metrics`).
@@ -1001,7 +1078,6 @@ fn run_batch<'py>(
     thresholds: Vec<f64>,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
     let threads = match threads {
         None => None,
         Some(v) => Some(positive_int("threads", &v)? as usize),
@@ -1022,48 +1098,11 @@ fn run_batch<'py>(
     };
     let list: Vec<Scenario> = scenarios.iter().map(|s| s.inner.clone()).collect();
     let total = list.len();
-    let cancel = AtomicBool::new(false);
-    let done = AtomicUsize::new(0);
-    let mut pending: Option<PyErr> = None;
     let progress = progress.map(|p| p.unbind());
-    let outcome = py.detach(|| {
-        std::thread::scope(|scope| {
-            let worker =
-                scope.spawn(|| batch::run_batch(&list, threads, keep, &thresholds, &cancel, &done));
-            let mut reported = usize::MAX;
-            loop {
-                let finished = worker.is_finished();
-                Python::attach(|py| {
-                    if pending.is_none() {
-                        if let Err(e) = py.check_signals() {
-                            cancel.store(true, Ordering::Relaxed);
-                            pending = Some(e);
-                        }
-                    }
-                    let n = done.load(Ordering::Relaxed);
-                    if let Some(cb) = &progress {
-                        if n != reported && pending.is_none() {
-                            reported = n;
-                            if let Err(e) = cb.bind(py).call1((n, total)) {
-                                cancel.store(true, Ordering::Relaxed);
-                                pending = Some(e);
-                            }
-                        }
-                    }
-                });
-                if finished {
-                    break worker.join();
-                }
-                std::thread::sleep(std::time::Duration::from_millis(20));
-            }
-        })
-    });
-    if let Some(e) = pending {
-        return Err(e);
-    }
-    let results = outcome
-        .map_err(|_| PyRuntimeError::new_err("a batch worker failed"))?
-        .map_err(to_py)?;
+    let results = with_signals(py, total, progress, |cancel, done| {
+        batch::run_batch(&list, threads, keep, &thresholds, cancel, done)
+    })?
+    .map_err(to_py)?;
     let d = PyDict::new(py);
     let n = results.len();
     if let Some(first) = results.first() {

@@ -144,3 +144,24 @@ def test_vanishing_turn_rate_is_refused_with_the_time():
     }
     with pytest.raises(ValueError, match=r"Assumption 3"):
         nhtrack.Simulator(nhtrack.Scenario.paper().with_values(figure_eight))
+
+
+def test_run_scenario_divergence_and_ctrl_c():
+    import _thread
+    import threading
+    import time
+
+    s = nhtrack.Scenario.paper().with_values({"controller.k1": 1e6, "simulation.dt": 1e-2, "simulation.t_end": 5.0})
+    with pytest.raises(nhtrack.DivergenceError) as info:
+        nhtrack.run_scenario(s)
+    e = info.value
+    assert 0 <= e.time < 5.0 and e.last_state.shape == (23,) and np.isfinite(e.last_state).all()
+    assert len(e.trajectory) >= 1 and e.trajectory.t[-1] <= e.time
+    long = nhtrack.Scenario.paper().with_values({"simulation.t_end": 1e4, "simulation.log_every": 100000})
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    start = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        nhtrack.run_scenario(long)
+    timer.cancel()
+    assert time.perf_counter() - start < 20.0
