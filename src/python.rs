@@ -886,6 +886,24 @@ impl Simulator {
         Ok(d)
     }
 
+    /// Pickle as (scenario, time, joint state): the copy continues where this one is.
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (PyScenario, f64, Vec<f64>))> {
+        let restore = py.import("nhtrack._core")?.getattr("_restore_simulator")?;
+        Ok((
+            restore,
+            (
+                PyScenario {
+                    inner: self.scenario.clone(),
+                },
+                self.inner.time(),
+                self.inner.joint_state().to_vec(),
+            ),
+        ))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Simulator(time={}, nodes={}, controller={:?})",
@@ -981,6 +999,23 @@ fn run_scenario(py: Python<'_>, scenario: PyRef<'_, PyScenario>) -> PyResult<Tra
             Err(err)
         }
     }
+}
+
+/// Rebuild a pickled Simulator (see `Simulator.__reduce__`).
+#[pyfunction]
+fn _restore_simulator(
+    scenario: PyRef<'_, PyScenario>,
+    time: f64,
+    state: Vec<f64>,
+) -> PyResult<Simulator> {
+    let mut sim = build(scenario.inner.clone())?;
+    let x = PlantState::from_slice(&state).ok_or_else(|| {
+        PyValueError::new_err("state: a pickled simulator needs at least 5 numbers")
+    })?;
+    sim.inner
+        .set_state(x, &state[PlantState::DIM..], time)
+        .map_err(to_py)?;
+    Ok(sim)
 }
 
 /// Metrics of a trajectory's columns (see `nhtrack.metrics`).
@@ -1148,6 +1183,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(metrics, m)?)?;
     m.add_function(wrap_pyfunction!(run_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(_restore_simulator, m)?)?;
     m.add_class::<Trajectory>()?;
     m.add_class::<State>()?;
     Ok(())

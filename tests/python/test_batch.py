@@ -165,9 +165,16 @@ def test_dask_engine_matches_local():
         assert np.array_equal(np.asarray(local[k]), np.asarray(remote[k]), equal_nan=True), k
 
 
-def test_scenarios_and_simulator_configs_pickle():
+def test_scenarios_and_simulators_pickle():
     import pickle
 
     s = scenarios(1)[0]
     assert pickle.loads(pickle.dumps(s)) == s
     assert json.dumps(s.to_dict())
+    sim = nhtrack.Simulator(s)
+    sim.run(t_end=0.5)
+    copy = pickle.loads(pickle.dumps(sim))
+    assert copy.time == sim.time and copy.scenario == sim.scenario
+    assert np.array_equal(copy.state.q, sim.state.q) and np.array_equal(copy.state.weights, sim.state.weights)
+    a, b = sim.run(t_end=1.0), copy.run(t_end=1.0)
+    assert np.array_equal(a.q, b.q)
