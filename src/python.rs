@@ -887,10 +887,7 @@ impl Simulator {
     }
 
     /// Pickle as (scenario, time, joint state): the copy continues where this one is.
-    fn __reduce__<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyAny>, (PyScenario, f64, Vec<f64>))> {
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, SimulatorState)> {
         let restore = py.import("nhtrack._core")?.getattr("_restore_simulator")?;
         Ok((
             restore,
@@ -1000,6 +997,9 @@ fn run_scenario(py: Python<'_>, scenario: PyRef<'_, PyScenario>) -> PyResult<Tra
         }
     }
 }
+
+/// What a pickled Simulator carries: its scenario, time and joint state [q, v, W].
+type SimulatorState = (PyScenario, f64, Vec<f64>);
 
 /// Rebuild a pickled Simulator (see `Simulator.__reduce__`).
 #[pyfunction]
