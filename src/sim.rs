@@ -24,15 +24,32 @@ pub struct ClosedLoop<P, R, K, C> {
     /// The torque applied over the last step: sum_i b_i tau_i over the integrator's stages
     /// (for RK4 with sgn switching this differs from the torque at the step's start).
     pub applied_tau: Vector2<f64>,
+    /// Keep the full evaluation of the next `rhs` call (the first stage of a step); the other
+    /// stages hand only their torque to the integrator, which saves copying the signals.
+    capture: bool,
+    captured: Option<Evaluation>,
+}
+
+impl<P, R, K, C> ClosedLoop<P, R, K, C> {
+    /// Compose a plant and a tracker.
+    pub fn new(plant: P, tracker: Tracker<R, K, C>) -> Self {
+        Self {
+            plant,
+            tracker,
+            applied_tau: Vector2::zeros(),
+            capture: false,
+            captured: None,
+        }
+    }
 }
 
 impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> OdeSystem
     for ClosedLoop<P, R, K, C>
 {
-    type Output = Evaluation;
+    type Output = Vector2<f64>;
 
     #[inline]
-    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<Evaluation> {
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<Vector2<f64>> {
         let x = PlantState::from_slice(y).ok_or_else(|| Error::Length {
             field: "state".into(),
             expected: PlantState::DIM,
@@ -52,15 +69,19 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> OdeS
         let mut dx = x;
         self.plant.derivative(t, &x, trig, &e.output.tau, &mut dx);
         dx.write_to(dx_slot);
-        Ok(e)
+        if self.capture {
+            self.capture = false;
+            self.captured = Some(e);
+        }
+        Ok(e.output.tau)
     }
 
     #[inline]
-    fn on_stage(&mut self, stage: usize, b: f64, out: &Evaluation) {
+    fn on_stage(&mut self, stage: usize, b: f64, tau: &Vector2<f64>) {
         if stage == 0 {
-            self.applied_tau = out.output.tau * b;
+            self.applied_tau = tau * b;
         } else {
-            self.applied_tau += out.output.tau * b;
+            self.applied_tau += tau * b;
         }
     }
 }
@@ -154,11 +175,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         validate::all_finite("initial_weights", &y0[PlantState::DIM..])?;
         let integrator = Integrator::new(method, y0.len());
         Ok(Self {
-            system: ClosedLoop {
-                plant,
-                tracker,
-                applied_tau: Vector2::zeros(),
-            },
+            system: ClosedLoop::new(plant, tracker),
             integrator,
             y: y0.clone(),
             y_prev: y0.clone(),
@@ -238,7 +255,18 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
 
     /// Evaluate the control law at the current state without stepping.
     pub fn evaluate(&mut self) -> Result<Evaluation> {
-        self.integrator.evaluate(&mut self.system, self.t, &self.y)
+        self.system.capture = true;
+        self.integrator
+            .evaluate(&mut self.system, self.t, &self.y)?;
+        self.take_captured()
+    }
+
+    fn take_captured(&mut self) -> Result<Evaluation> {
+        self.system.capture = false;
+        self.system.captured.take().ok_or_else(|| Error::Invalid {
+            field: "state".into(),
+            reason: "the evaluation was not recorded".into(),
+        })
     }
 
     /// The derivative of the joint state at the last evaluation or step start.
@@ -277,7 +305,9 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
     #[inline]
     fn advance(&mut self, t: f64, h: f64) -> Result<Evaluation> {
         self.y_prev.copy_from_slice(&self.y);
-        self.integrator.step(&mut self.system, t, &mut self.y, h)
+        self.system.capture = true;
+        self.integrator.step(&mut self.system, t, &mut self.y, h)?;
+        self.take_captured()
     }
 
     fn check_horizon(&self, t_end: f64) -> Result<()> {
@@ -364,9 +394,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         }
         if n % log_every == 0 {
             self.t = if n == 0 { t_start } else { t_end };
-            let e = self
-                .integrator
-                .evaluate(&mut self.system, self.t, &self.y)?;
+            let e = self.evaluate()?;
             let q_ref = self.system.tracker.reference.sample(self.t).q;
             log.push(self.t, &self.y, &q_ref, &e, &e.output.tau)?;
         }
