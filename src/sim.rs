@@ -339,7 +339,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         let records = records_for(n, log_every)?;
         let row = 16 + self.weight_len();
         let bytes = records as f64 * row as f64 * 8.0;
-        if bytes > 16.0 * (1u64 << 30) as f64 {
+        if bytes > 4.0 * (1u64 << 30) as f64 {
             return Err(Error::Invalid {
                 field: "log_every".into(),
                 reason: format!(

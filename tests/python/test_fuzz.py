@@ -50,7 +50,9 @@ def short(sim, t_end, dt, log_every):
 
 @given(st.dictionaries(st.sampled_from(KWARGS), anything, max_size=3),
        st.one_of(st.floats(allow_nan=True), st.floats(min_value=0.0, max_value=0.05)),
-       st.one_of(st.floats(allow_nan=True), st.sampled_from([1e-3, 5e-3, 1e-2, 0.0, -1e-3])),
+       # finite positive steps no smaller than 1e-4, so one example never runs millions of steps
+       st.one_of(st.floats(min_value=1e-4, max_value=10.0), st.floats(max_value=0.0),
+                 st.sampled_from([1e-3, 5e-3, 1e-2, 0.0, -1e-3, math.nan, math.inf, -math.inf])),
        st.one_of(st.integers(min_value=-3, max_value=2**65), st.floats(), st.none()))
 def test_simulator_constructor_and_run(kwargs, t_end, dt, log_every):
     try:
