@@ -45,6 +45,22 @@ fn paper_run(c: &mut Criterion) {
 
 /// Activation + W^T psi + weight rate. `rbf_eval` uses general centers (cost ~ l * dim);
 /// `rbf_eval_diagonal` the paper's layout (all coordinates of a center equal; cost ~ l + dim).
+/// The same run through the run-time-dispatched types that Python and scenario files use.
+fn scenario_run(c: &mut Criterion) {
+    let mut group = c.benchmark_group("scenario_run_into");
+    group.sample_size(20);
+    let mut sim = nhtrack::scenario::Scenario::paper().build().unwrap();
+    let mut log = sim.new_log(10.0, 1e-3, 1).unwrap();
+    group.bench_function("10s", |b| {
+        b.iter(|| {
+            sim.reset();
+            sim.run_into(10.0, 1e-3, 1, &mut log).unwrap();
+            black_box(log.len())
+        })
+    });
+    group.finish();
+}
+
 fn rbf(c: &mut Criterion) {
     rbf_group(c, "rbf_eval", false);
     rbf_group(c, "rbf_eval_diagonal", true);
@@ -97,5 +113,5 @@ fn riccati(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, paper_step, paper_run, rbf, riccati);
+criterion_group!(benches, paper_step, paper_run, scenario_run, rbf, riccati);
 criterion_main!(benches);
