@@ -3,8 +3,10 @@
 use nalgebra::{Matrix2, Vector2};
 
 use crate::chained::{b2_pinv_mul, c2, m2};
-use crate::controller::{robust_feedback, AdaptiveController, ControlOutput, NeuralGains};
-use crate::error::{Error, Result};
+use crate::controller::{
+    no_weights, robust_feedback, AdaptiveController, ControlOutput, NeuralGains,
+};
+use crate::error::Result;
 use crate::model::{Geometry, Inertia};
 use crate::signals::Signals;
 use crate::validate;
@@ -56,13 +58,7 @@ impl AdaptiveController for ComputedTorque {
 
     #[inline]
     fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
-        if !w.is_empty() || !w_dot.is_empty() {
-            return Err(Error::Length {
-                field: "weights".into(),
-                expected: 0,
-                got: w.len().max(w_dot.len()),
-            });
-        }
+        no_weights(w, w_dot)?;
         let x2 = s.x[1];
         let x2_dot = s.x_dot[1];
         let (d1, d2) = (self.friction[0], self.friction[1]);

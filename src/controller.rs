@@ -5,7 +5,7 @@
 
 use nalgebra::Vector2;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::signals::Signals;
 use crate::validate;
 
@@ -122,4 +122,18 @@ pub fn robust_feedback(gains: &NeuralGains, s: &Signals) -> Vector2<f64> {
     let u_e = s.u_e();
     let sw = Vector2::new(gains.switching.apply(u_e[0]), gains.switching.apply(u_e[1]));
     -u_e * gains.k1 - sw * gains.k2 - s.plan.cross * 2.0
+}
+
+/// For controllers without weights: both slices must be empty.
+#[inline]
+pub fn no_weights(w: &[f64], w_dot: &[f64]) -> Result<()> {
+    if w.is_empty() && w_dot.is_empty() {
+        Ok(())
+    } else {
+        Err(Error::Length {
+            field: "weights".into(),
+            expected: 0,
+            got: w.len().max(w_dot.len()),
+        })
+    }
 }

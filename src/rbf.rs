@@ -21,8 +21,7 @@ pub struct RbfNetwork {
     /// |x - c 1|^2 = |x - m 1|^2 + dim (m - c)^2 with m = mean(x), O(dim + l) instead of
     /// O(dim l), exact in algebra and free of cancellation.
     diagonal: Option<Vec<f64>>,
-    inv_width_sq: Vec<f64>,
-    /// `inv_width_sq` padded with ones to a multiple of [`LANES`].
+    /// 1 / eta_i^2 per node, padded with ones to a multiple of [`LANES`].
     inv_width_sq_padded: Vec<f64>,
     inv_dim: f64,
     /// Run the activation loop in a copy compiled for AVX2 (detected at construction). The
@@ -95,7 +94,7 @@ impl RbfNetwork {
                 v.resize(padded, PAD_CENTER);
                 v
             });
-        let mut inv_width_sq_padded = inv_width_sq.clone();
+        let mut inv_width_sq_padded = inv_width_sq;
         inv_width_sq_padded.resize(padded, 1.0);
         Ok(Self {
             dim,
@@ -104,7 +103,6 @@ impl RbfNetwork {
             centers,
             centers_by_dim,
             diagonal,
-            inv_width_sq,
             inv_width_sq_padded,
             inv_dim: 1.0 / dim as f64,
             wide: wide_simd_available(),
@@ -210,7 +208,7 @@ impl RbfNetwork {
 
     /// 1 / eta_i^2 per node.
     pub fn inv_width_sq(&self) -> &[f64] {
-        &self.inv_width_sq
+        &self.inv_width_sq_padded[..self.nodes]
     }
 
     fn check(&self, field: &str, got: usize, expected: usize) -> Result<()> {

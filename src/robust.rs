@@ -1,8 +1,10 @@
 //! The baseline "no network": (22) with W^T psi removed.
 
 use crate::chained::b2_pinv_mul;
-use crate::controller::{robust_feedback, AdaptiveController, ControlOutput, NeuralGains};
-use crate::error::{Error, Result};
+use crate::controller::{
+    no_weights, robust_feedback, AdaptiveController, ControlOutput, NeuralGains,
+};
+use crate::error::Result;
 use crate::model::Geometry;
 use crate::signals::Signals;
 
@@ -34,13 +36,7 @@ impl AdaptiveController for RobustNoNN {
 
     #[inline]
     fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
-        if !w.is_empty() || !w_dot.is_empty() {
-            return Err(Error::Length {
-                field: "weights".into(),
-                expected: 0,
-                got: w.len().max(w_dot.len()),
-            });
-        }
+        no_weights(w, w_dot)?;
         Ok(ControlOutput {
             tau: b2_pinv_mul(&self.geometry, s.x[1], &robust_feedback(&self.gains, s)),
             psi_max: 0.0,

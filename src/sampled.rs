@@ -27,7 +27,7 @@ use crate::log::Log;
 use crate::planner::KinematicPlanner;
 use crate::plant::{Measurement, Plant, PlantState};
 use crate::reference::Reference;
-use crate::sim::{steps_between, Simulator, DEFAULT_DIVERGENCE_BOUND};
+use crate::sim::{divergence, out_of_bounds, steps_between, Simulator, DEFAULT_DIVERGENCE_BOUND};
 use crate::tracker::{Evaluation, Tracker};
 use crate::validate;
 
@@ -450,17 +450,10 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
     /// Reject a non-finite entry or one beyond the bound in [q, v, W], restoring the state saved
     /// at the start of the tick.
     fn check_divergence(&mut self, t: f64, step: u64) -> Result<()> {
-        let bound = self.bound;
-        let bad = |v: &f64| v.is_nan() || v.abs() > bound;
-        let found = match self.x.iter().position(bad) {
-            Some(i) => Some((i, self.x[i])),
-            None => self
-                .controller
-                .weights()
-                .iter()
-                .position(bad)
-                .map(|i| (PlantState::DIM + i, self.controller.weights()[i])),
-        };
+        let found = out_of_bounds(&self.x, self.bound).or_else(|| {
+            out_of_bounds(self.controller.weights(), self.bound)
+                .map(|(i, v)| (PlantState::DIM + i, v))
+        });
         let Some((i, value)) = found else {
             return Ok(());
         };
@@ -469,16 +462,14 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
             .w
             .copy_from_slice(&self.joint[PlantState::DIM..]);
         self.t = t;
-        Err(Error::Divergence {
+        Err(divergence(
             t,
             step,
-            reason: if value.is_finite() {
-                format!("state[{i}] = {value:e} exceeds the bound {bound:e}")
-            } else {
-                format!("state[{i}] became {value}")
-            },
-            last_state: self.joint.clone(),
-        })
+            i,
+            value,
+            self.bound,
+            self.joint.clone(),
+        ))
     }
 
     /// One control tick from the current time: measure, compute and hold the torque for one

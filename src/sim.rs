@@ -86,6 +86,42 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> OdeS
     }
 }
 
+/// The first entry of `values` that is NaN or beyond `bound` in magnitude, with its index.
+/// A branch-free scan first (it vectorises); the culprit is searched only when there is one.
+#[inline]
+pub(crate) fn out_of_bounds(values: &[f64], bound: f64) -> Option<(usize, f64)> {
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    let bad = values.iter().fold(false, |b, v| b | !(v.abs() <= bound));
+    if !bad {
+        return None;
+    }
+    values
+        .iter()
+        .position(|v| v.is_nan() || v.abs() > bound)
+        .map(|i| (i, values[i]))
+}
+
+/// The [`Error::Divergence`] for entry `index` of the state having become `value`.
+pub(crate) fn divergence(
+    t: f64,
+    step: u64,
+    index: usize,
+    value: f64,
+    bound: f64,
+    last_state: Vec<f64>,
+) -> Error {
+    Error::Divergence {
+        t,
+        step,
+        reason: if value.is_finite() {
+            format!("state[{index}] = {value:e} exceeds the bound {bound:e}")
+        } else {
+            format!("state[{index}] became {value}")
+        },
+        last_state,
+    }
+}
+
 /// Default bound on |state entries| beyond which a run is declared divergent.
 pub const DEFAULT_DIVERGENCE_BOUND: f64 = 1e8;
 
@@ -277,29 +313,19 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
     /// Reject a state with a non-finite entry or one beyond the bound, restoring the last
     /// finite state (taken at time `t`, before step `step`).
     fn check_divergence(&mut self, t: f64, step: u64) -> Result<()> {
-        let bound = self.bound;
-        // branch-free scan first (vectorises); find the culprit only when there is one
-        #[allow(clippy::neg_cmp_op_on_partial_ord)]
-        let bad = self.y.iter().fold(false, |b, v| b | !(v.abs() <= bound));
-        if !bad {
-            return Ok(());
-        }
-        let Some(i) = self.y.iter().position(|v| v.is_nan() || v.abs() > bound) else {
+        let Some((i, value)) = out_of_bounds(&self.y, self.bound) else {
             return Ok(());
         };
-        let value = self.y[i];
         self.y.copy_from_slice(&self.y_prev);
         self.t = t;
-        Err(Error::Divergence {
+        Err(divergence(
             t,
             step,
-            reason: if value.is_finite() {
-                format!("state[{i}] = {value:e} exceeds the bound {bound:e}")
-            } else {
-                format!("state[{i}] became {value}")
-            },
-            last_state: self.y_prev.clone(),
-        })
+            i,
+            value,
+            self.bound,
+            self.y_prev.clone(),
+        ))
     }
 
     #[inline]
