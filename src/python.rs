@@ -16,7 +16,7 @@ use crate::metrics::Metrics;
 use crate::plant::PlantState;
 use crate::rbf::PAPER_CENTERS;
 use crate::reference::Reference;
-use crate::scenario::{PlannerSpec, ReferenceSpec, Scenario, SwitchingSpec};
+use crate::scenario::{ReferenceSpec, Scenario};
 
 create_exception!(
     _core,
@@ -318,6 +318,23 @@ fn scenario_from_value(v: toml::Value) -> PyResult<Scenario> {
     Scenario::from_toml_str(&text).map_err(to_py)
 }
 
+/// A copy of `s` with the dotted keys set. Setting a section's `kind` starts that section
+/// afresh, so the other keys given for it are the new kind's.
+fn set_values(s: &Scenario, mut items: Vec<(String, toml::Value)>) -> PyResult<Scenario> {
+    let mut v = scenario_value(s)?;
+    items.sort_by_key(|(k, _)| !k.ends_with(".kind"));
+    for (key, value) in items {
+        if let Some(section) = key.strip_suffix(".kind") {
+            let mut fresh = toml::map::Map::new();
+            fresh.insert("kind".into(), value);
+            set_dotted(&mut v, section, toml::Value::Table(fresh))?;
+        } else {
+            set_dotted(&mut v, &key, value)?;
+        }
+    }
+    scenario_from_value(v)
+}
+
 /// Set `value` at the dotted `key` of a scenario table, creating the last level if needed.
 fn set_dotted(root: &mut toml::Value, key: &str, value: toml::Value) -> PyResult<()> {
     let parts: Vec<&str> = key.split('.').collect();
@@ -391,24 +408,14 @@ impl PyScenario {
     /// section's `kind` (e.g. `"reference.kind": "path"`) starts that section afresh, so the
     /// other keys given for it are the new kind's.
     fn with_values(&self, values: &Bound<'_, PyDict>) -> PyResult<Self> {
-        let mut v = scenario_value(&self.inner)?;
-        let mut items: Vec<(String, Bound<'_, PyAny>)> = Vec::new();
+        let mut items = Vec::new();
         for (k, x) in values.iter() {
-            items.push((k.extract()?, x));
-        }
-        items.sort_by_key(|(k, _)| !k.ends_with(".kind"));
-        for (key, x) in items {
+            let key: String = k.extract()?;
             let value = py_to_toml(&x, &key)?;
-            if let Some(section) = key.strip_suffix(".kind") {
-                let mut fresh = toml::map::Map::new();
-                fresh.insert("kind".into(), value);
-                set_dotted(&mut v, section, toml::Value::Table(fresh))?;
-            } else {
-                set_dotted(&mut v, &key, value)?;
-            }
+            items.push((key, value));
         }
         Ok(Self {
-            inner: scenario_from_value(v)?,
+            inner: set_values(&self.inner, items)?,
         })
     }
 
@@ -452,133 +459,6 @@ impl PyScenario {
     }
 }
 
-/// Apply the Simulator's keyword overrides to a scenario.
-#[allow(clippy::too_many_arguments)]
-fn apply_overrides(
-    s: &mut Scenario,
-    mass: Option<f64>,
-    inertia: Option<f64>,
-    wheel_radius: Option<f64>,
-    half_axle: Option<f64>,
-    radius: Option<f64>,
-    rate: Option<f64>,
-    q1: Option<f64>,
-    q2: Option<Vec<f64>>,
-    r1: Option<f64>,
-    r2: Option<f64>,
-    k1: Option<f64>,
-    k2: Option<f64>,
-    gamma: Option<f64>,
-    leakage: Option<f64>,
-    boundary_layer: Option<f64>,
-    centers: Option<Vec<f64>>,
-    width: Option<f64>,
-    input_map: Option<String>,
-    q0: Option<Vec<f64>>,
-    v0: Option<Vec<f64>>,
-    integrator: Option<String>,
-    disturbance_amplitude: Option<Vec<f64>>,
-    disturbance_frequency: Option<Vec<f64>>,
-    disturbance_phase: Option<Vec<f64>>,
-) -> PyResult<()> {
-    let r = &mut s.robot;
-    if let Some(v) = mass {
-        r.mass = v;
-    }
-    if let Some(v) = inertia {
-        r.inertia = v;
-    }
-    if let Some(v) = wheel_radius {
-        r.wheel_radius = v;
-    }
-    if let Some(v) = half_axle {
-        r.half_axle = v;
-    }
-    if let Some(v) = disturbance_amplitude {
-        r.disturbance.amplitude = fixed("disturbance_amplitude", v)?;
-    }
-    if let Some(v) = disturbance_frequency {
-        r.disturbance.frequency = fixed("disturbance_frequency", v)?;
-    }
-    if let Some(v) = disturbance_phase {
-        r.disturbance.phase = fixed("disturbance_phase", v)?;
-    }
-    if radius.is_some() || rate.is_some() {
-        match &mut s.reference {
-            ReferenceSpec::Circle {
-                radius: rr,
-                rate: ww,
-            } => {
-                *rr = radius.unwrap_or(*rr);
-                *ww = rate.unwrap_or(*ww);
-            }
-            _ => {
-                return Err(PyValueError::new_err(
-                    "radius, rate: the scenario's reference is not a circle",
-                ))
-            }
-        }
-    }
-    if q1.is_some() || q2.is_some() || r1.is_some() || r2.is_some() {
-        match &mut s.planner {
-            PlannerSpec::Riccati {
-                q1: a,
-                q2: b,
-                r1: c,
-                r2: d,
-            } => {
-                *a = q1.unwrap_or(*a);
-                if let Some(v) = q2 {
-                    *b = fixed("q2", v)?;
-                }
-                *c = r1.unwrap_or(*c);
-                *d = r2.unwrap_or(*d);
-            }
-            _ => {
-                return Err(PyValueError::new_err(
-                    "q1, q2, r1, r2: the scenario's planner is not riccati",
-                ))
-            }
-        }
-    }
-    let c = &mut s.controller;
-    if let Some(v) = k1 {
-        c.k1 = v;
-    }
-    if let Some(v) = k2 {
-        c.k2 = v;
-    }
-    if let Some(v) = gamma {
-        c.gamma = v;
-    }
-    if let Some(v) = leakage {
-        c.leakage = v;
-    }
-    if let Some(v) = boundary_layer {
-        c.switching = SwitchingSpec::Boundary;
-        c.boundary = v;
-    }
-    if let Some(v) = centers {
-        c.network.centers = v;
-    }
-    if let Some(v) = width {
-        c.network.width = v;
-    }
-    if let Some(v) = input_map {
-        c.network.input = v;
-    }
-    if let Some(v) = q0 {
-        s.initial.q = fixed("q0", v)?;
-    }
-    if let Some(v) = v0 {
-        s.initial.v = fixed("v0", v)?;
-    }
-    if let Some(v) = integrator {
-        s.simulation.integrator = v;
-    }
-    Ok(())
-}
-
 /// The closed loop of a scenario (default: the paper's Section 4); keyword arguments override
 /// single numbers of it.
 #[pyclass(module = "nhtrack._core")]
@@ -587,30 +467,107 @@ pub struct Simulator {
     inner: ScenarioSimulator,
 }
 
-/// Scenario keys whose Simulator keyword has another name.
-const KEYWORD_NAMES: [(&str, &str); 7] = [
-    ("controller.boundary", "boundary_layer"),
-    ("controller.network.input", "input_map"),
-    ("initial.q", "q0"),
-    ("initial.v", "v0"),
-    ("robot.disturbance.amplitude", "disturbance_amplitude"),
-    ("robot.disturbance.frequency", "disturbance_frequency"),
-    ("robot.disturbance.phase", "disturbance_phase"),
+/// The Simulator's keyword arguments and the scenario keys they set.
+const KEYWORDS: [(&str, &str); 24] = [
+    ("mass", "robot.mass"),
+    ("inertia", "robot.inertia"),
+    ("wheel_radius", "robot.wheel_radius"),
+    ("half_axle", "robot.half_axle"),
+    ("radius", "reference.radius"),
+    ("rate", "reference.rate"),
+    ("q1", "planner.q1"),
+    ("q2", "planner.q2"),
+    ("r1", "planner.r1"),
+    ("r2", "planner.r2"),
+    ("k1", "controller.k1"),
+    ("k2", "controller.k2"),
+    ("gamma", "controller.gamma"),
+    ("leakage", "controller.leakage"),
+    ("boundary_layer", "controller.boundary"),
+    ("centers", "controller.network.centers"),
+    ("width", "controller.network.width"),
+    ("input_map", "controller.network.input"),
+    ("q0", "initial.q"),
+    ("v0", "initial.v"),
+    ("integrator", "simulation.integrator"),
+    ("disturbance_amplitude", "robot.disturbance.amplitude"),
+    ("disturbance_frequency", "robot.disturbance.frequency"),
+    ("disturbance_phase", "robot.disturbance.phase"),
 ];
 
-fn build(scenario: Scenario) -> PyResult<Simulator> {
-    let inner = scenario.build().map_err(|e| {
-        if matches!(e, Error::Divergence { .. }) {
-            return to_py(e);
+/// Keywords whose value is an array of real numbers (checked by [`real_vec`]), with the
+/// length it must have (None: any).
+const ARRAY_KEYWORDS: [(&str, Option<usize>); 7] = [
+    ("q2", Some(2)),
+    ("centers", None),
+    ("q0", Some(3)),
+    ("v0", Some(2)),
+    ("disturbance_amplitude", Some(2)),
+    ("disturbance_frequency", Some(2)),
+    ("disturbance_phase", Some(2)),
+];
+
+/// The scenario with the Simulator's keyword overrides applied.
+fn with_keywords(base: &Scenario, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Scenario> {
+    let Some(overrides) = overrides else {
+        return Ok(base.clone());
+    };
+    let mut items = Vec::new();
+    for (k, x) in overrides.iter() {
+        let kw: String = k.extract()?;
+        if x.is_none() {
+            continue;
         }
-        // name the keyword too, for the errors a keyword can cause
-        let msg = e.to_string();
-        for (key, kw) in KEYWORD_NAMES {
-            if msg.starts_with(key) {
-                return PyValueError::new_err(msg.replacen(key, &format!("{kw} ({key})"), 1));
+        let key = KEYWORDS
+            .iter()
+            .find(|(name, _)| *name == kw)
+            .map(|(_, key)| *key)
+            .ok_or_else(|| {
+                pyo3::exceptions::PyTypeError::new_err(format!(
+                    "Simulator() got an unexpected keyword argument '{kw}'"
+                ))
+            })?;
+        let value = if let Some((_, len)) = ARRAY_KEYWORDS.iter().find(|(name, _)| *name == kw) {
+            let v = real_vec(&kw, &x)?;
+            if let Some(expected) = *len {
+                if v.len() != expected {
+                    return Err(to_py(Error::Length {
+                        field: kw,
+                        expected,
+                        got: v.len(),
+                    }));
+                }
             }
+            toml::Value::Array(v.into_iter().map(toml::Value::Float).collect())
+        } else {
+            py_to_toml(&x, &kw)?
+        };
+        if kw == "boundary_layer" {
+            items.push((
+                "controller.switching".to_string(),
+                toml::Value::String("boundary".into()),
+            ));
         }
-        PyValueError::new_err(msg)
+        items.push((key.to_string(), value));
+    }
+    set_values(base, items).map_err(|e| name_keyword(e.value(overrides.py()).to_string()))
+}
+
+/// Name the keyword next to the scenario key in a message, e.g.
+/// "boundary_layer (controller.boundary) must be > 0".
+fn name_keyword(msg: String) -> PyErr {
+    for (kw, key) in KEYWORDS {
+        if !key.ends_with(kw) && msg.starts_with(key) {
+            return PyValueError::new_err(msg.replacen(key, &format!("{kw} ({key})"), 1));
+        }
+    }
+    PyValueError::new_err(msg)
+}
+
+fn build(scenario: Scenario) -> PyResult<Simulator> {
+    let inner = scenario.build().map_err(|e| match e {
+        Error::Divergence { .. } => to_py(e),
+        other => name_keyword(other.to_string()),
     })?;
     Ok(Simulator { scenario, inner })
 }
@@ -618,104 +575,13 @@ fn build(scenario: Scenario) -> PyResult<Simulator> {
 #[pymethods]
 impl Simulator {
     #[new]
-    #[pyo3(signature = (
-        scenario = None,
-        *,
-        mass = None,
-        inertia = None,
-        wheel_radius = None,
-        half_axle = None,
-        radius = None,
-        rate = None,
-        q1 = None,
-        q2 = None,
-        r1 = None,
-        r2 = None,
-        k1 = None,
-        k2 = None,
-        gamma = None,
-        leakage = None,
-        boundary_layer = None,
-        centers = None,
-        width = None,
-        input_map = None,
-        q0 = None,
-        v0 = None,
-        integrator = None,
-        disturbance_amplitude = None,
-        disturbance_frequency = None,
-        disturbance_phase = None,
-    ))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (scenario = None, **overrides))]
     fn new(
         scenario: Option<PyRef<'_, PyScenario>>,
-        mass: Option<f64>,
-        inertia: Option<f64>,
-        wheel_radius: Option<f64>,
-        half_axle: Option<f64>,
-        radius: Option<f64>,
-        rate: Option<f64>,
-        q1: Option<f64>,
-        q2: Option<Bound<'_, PyAny>>,
-        r1: Option<f64>,
-        r2: Option<f64>,
-        k1: Option<f64>,
-        k2: Option<f64>,
-        gamma: Option<f64>,
-        leakage: Option<f64>,
-        boundary_layer: Option<f64>,
-        centers: Option<Bound<'_, PyAny>>,
-        width: Option<f64>,
-        input_map: Option<String>,
-        q0: Option<Bound<'_, PyAny>>,
-        v0: Option<Bound<'_, PyAny>>,
-        integrator: Option<String>,
-        disturbance_amplitude: Option<Bound<'_, PyAny>>,
-        disturbance_frequency: Option<Bound<'_, PyAny>>,
-        disturbance_phase: Option<Bound<'_, PyAny>>,
+        overrides: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let q2 = q2.map(|o| real_vec("q2", &o)).transpose()?;
-        let centers = centers.map(|o| real_vec("centers", &o)).transpose()?;
-        let q0 = q0.map(|o| real_vec("q0", &o)).transpose()?;
-        let v0 = v0.map(|o| real_vec("v0", &o)).transpose()?;
-        let disturbance_amplitude = disturbance_amplitude
-            .map(|o| real_vec("disturbance_amplitude", &o))
-            .transpose()?;
-        let disturbance_frequency = disturbance_frequency
-            .map(|o| real_vec("disturbance_frequency", &o))
-            .transpose()?;
-        let disturbance_phase = disturbance_phase
-            .map(|o| real_vec("disturbance_phase", &o))
-            .transpose()?;
-        let mut s = scenario.map(|p| p.inner.clone()).unwrap_or_default();
-        apply_overrides(
-            &mut s,
-            mass,
-            inertia,
-            wheel_radius,
-            half_axle,
-            radius,
-            rate,
-            q1,
-            q2,
-            r1,
-            r2,
-            k1,
-            k2,
-            gamma,
-            leakage,
-            boundary_layer,
-            centers,
-            width,
-            input_map,
-            q0,
-            v0,
-            integrator,
-            disturbance_amplitude,
-            disturbance_frequency,
-            disturbance_phase,
-        )?;
-        build(s)
+        let base = scenario.map(|p| p.inner.clone()).unwrap_or_default();
+        build(with_keywords(&base, overrides)?)
     }
 
     /// The paper's simulation, Section 4.
