@@ -182,11 +182,11 @@ fn rows(py: Python<'_>, data: Vec<f64>, n: usize, w: usize) -> PyResult<Py<PyAny
 
 impl Trajectory {
     /// Move a log into numpy arrays (no element-wise copy).
-    fn from_log(py: Python<'_>, log: Log, nodes: usize) -> PyResult<Self> {
+    /// The weights are l x 2 (the unicycle has m = 2 inputs), so l = n_weights / 2.
+    fn from_log(py: Python<'_>, log: Log) -> PyResult<Self> {
         let n = log.len();
-        let nw = log.n_weights();
-        let outputs = nw.checked_div(nodes).unwrap_or(2);
-        let weights = Array3::from_shape_vec((n, nodes, outputs), log.weights)
+        let nodes = log.n_weights() / 2;
+        let weights = Array3::from_shape_vec((n, nodes, 2), log.weights)
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         Ok(Self {
             t: Array1::from_vec(log.t).into_pyarray(py).into_any().unbind(),
@@ -627,14 +627,13 @@ impl Simulator {
                 }
             })
         });
-        let nodes = self.nodes();
         match result {
-            Ok(()) => Trajectory::from_log(py, log, nodes),
+            Ok(()) => Trajectory::from_log(py, log),
             Err(Error::Interrupted { .. }) => {
                 Err(pending.unwrap_or_else(|| PyRuntimeError::new_err("interrupted")))
             }
             Err(e @ Error::Divergence { .. }) => {
-                let partial = Trajectory::from_log(py, log, nodes)?;
+                let partial = Trajectory::from_log(py, log)?;
                 Err(divergence_with_trajectory(py, e, Some(partial)))
             }
             Err(e) => Err(to_py(e)),
@@ -838,7 +837,6 @@ fn run_scenario(py: Python<'_>, scenario: PyRef<'_, PyScenario>) -> PyResult<Tra
         batch::run_one(&s, Keep::Full, &[0.1], cancel)
     })?;
     let r = result.map_err(to_py)?;
-    let nodes = s.controller().map_err(to_py)?.nodes();
     let log = r.log.unwrap_or_default();
     // the joint state [q, v, W] of the last record
     let k = log.len().saturating_sub(1);
@@ -849,7 +847,7 @@ fn run_scenario(py: Python<'_>, scenario: PyRef<'_, PyScenario>) -> PyResult<Tra
         last.extend_from_slice(&log.v[2 * k..2 * k + 2]);
         last.extend_from_slice(&log.weights[nw * k..nw * (k + 1)]);
     }
-    let traj = Trajectory::from_log(py, log, nodes)?;
+    let traj = Trajectory::from_log(py, log)?;
     match r.diverged_at {
         None => Ok(traj),
         Some(t) => {
@@ -1027,10 +1025,9 @@ fn run_batch<'py>(
     d.set_item("diverged_at", Array1::from_vec(at).into_pyarray(py))?;
     if keep != Keep::Metrics {
         let trajectories = pyo3::types::PyList::empty(py);
-        for (r, s) in results.into_iter().zip(&list) {
-            let nodes = s.controller().map_err(to_py)?.nodes();
+        for r in results {
             if let Some(log) = r.log {
-                trajectories.append(Py::new(py, Trajectory::from_log(py, log, nodes)?)?)?;
+                trajectories.append(Py::new(py, Trajectory::from_log(py, log)?)?)?;
             }
         }
         d.set_item("trajectories", trajectories)?;
