@@ -21,7 +21,7 @@ pub struct HeadingTrig {
 
 impl HeadingTrig {
     /// sin and cos of `theta` with one [`fastmath::sin_cos`] call.
-    #[inline]
+    #[inline(always)]
     pub fn of(theta: f64) -> Self {
         let (sin, cos) = fastmath::sin_cos(theta);
         Self { sin, cos }
@@ -29,7 +29,7 @@ impl HeadingTrig {
 }
 
 /// X = T1(q) with the heading's sin/cos supplied.
-#[inline]
+#[inline(always)]
 pub fn t1_with(q: &Vector3<f64>, trig: HeadingTrig) -> Vector3<f64> {
     Vector3::new(
         q[2],
@@ -60,7 +60,7 @@ pub fn t2_inverse(x2: f64) -> Matrix2<f64> {
 }
 
 /// u = T2^-1 v: u1 = v2, u2 = v1 - v2 x2.
-#[inline]
+#[inline(always)]
 pub fn velocity_to_chained(x2: f64, v: &Vector2<f64>) -> Vector2<f64> {
     Vector2::new(v[1], v[0] - v[1] * x2)
 }
@@ -72,7 +72,7 @@ pub fn chained_to_velocity(x2: f64, u: &Vector2<f64>) -> Vector2<f64> {
 }
 
 /// The single-chain kinematics (11): x1' = u1, x_i' = x_{i+1} u1 (2 <= i <= n-1), x_n' = u2.
-#[inline]
+#[inline(always)]
 pub fn chained_rate<const N: usize>(x: &SVector<f64, N>, u: &Vector2<f64>) -> SVector<f64, N> {
     let mut dx = SVector::<f64, N>::zeros();
     if N == 0 {
@@ -115,7 +115,7 @@ pub fn b2_pinv(geometry: &Geometry, x2: f64) -> Matrix2<f64> {
 }
 
 /// B2^+ f without forming the matrix.
-#[inline]
+#[inline(always)]
 pub fn b2_pinv_mul(geometry: &Geometry, x2: f64, f: &Vector2<f64>) -> Vector2<f64> {
     let l = geometry.half_axle;
     let s = geometry.wheel_radius / (2.0 * l);

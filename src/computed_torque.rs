@@ -56,7 +56,7 @@ impl AdaptiveController for ComputedTorque {
         0
     }
 
-    #[inline]
+    #[inline(always)]
     fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
         no_weights(w, w_dot)?;
         let x2 = s.x[1];

@@ -58,7 +58,7 @@ impl Switching {
     }
 
     /// sgn(e), or tanh(e / width) with a boundary layer.
-    #[inline]
+    #[inline(always)]
     pub fn apply(&self, e: f64) -> f64 {
         match *self {
             Switching::Sign => {
@@ -117,7 +117,7 @@ impl NeuralGains {
 
 /// The robust part of (22) shared by every controller:
 /// -k1 u_e - k2 sgn(u_e) - 2 (H + G)^T P x_e.
-#[inline]
+#[inline(always)]
 pub fn robust_feedback(gains: &NeuralGains, s: &Signals) -> Vector2<f64> {
     let u_e = s.u_e();
     let sw = Vector2::new(gains.switching.apply(u_e[0]), gains.switching.apply(u_e[1]));
@@ -125,7 +125,7 @@ pub fn robust_feedback(gains: &NeuralGains, s: &Signals) -> Vector2<f64> {
 }
 
 /// For controllers without weights: both slices must be empty.
-#[inline]
+#[inline(always)]
 pub fn no_weights(w: &[f64], w_dot: &[f64]) -> Result<()> {
     if w.is_empty() && w_dot.is_empty() {
         Ok(())

@@ -54,7 +54,7 @@ impl Reference for AnyReference {
         each_reference!(self, r => r.horizon())
     }
 
-    #[inline]
+    #[inline(always)]
     fn chained(&self, t: f64) -> ChainedRef {
         each_reference!(self, r => r.chained(t))
     }
@@ -71,7 +71,7 @@ pub enum AnyPlanner {
 }
 
 impl KinematicPlanner<3> for AnyPlanner {
-    #[inline]
+    #[inline(always)]
     fn plan(&self, x: &Vector3<f64>, x_dot: &Vector3<f64>, r: &ChainedRef<3>) -> Plan<3> {
         match self {
             AnyPlanner::Riccati(p) => p.plan(x, x_dot, r),
@@ -128,7 +128,7 @@ impl AdaptiveController for AnyController {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
         match self {
             AnyController::Neural(c) => c.control(s, w, w_dot),

@@ -154,7 +154,7 @@ const FAST_TRIG_LIMIT: f64 = 1.0e5;
 
 /// sin and cos of x in one call, about 1 ulp for |x| <= 1e5 (Cody-Waite reduction by pi/2 and
 /// fdlibm's kernel polynomials); larger arguments use `f64::sin_cos`.
-#[inline]
+#[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.is_nan() || x.abs() > FAST_TRIG_LIMIT {
         return x.sin_cos();

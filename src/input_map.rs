@@ -79,7 +79,7 @@ impl InputMap {
     }
 
     /// All ten signals.
-    #[inline]
+    #[inline(always)]
     pub fn signals(&self, s: &Signals) -> [f64; 10] {
         let (a, b) = match self {
             InputMap::Paper => (s.x, s.x_dot),
@@ -186,7 +186,7 @@ impl NetworkInput {
 
     /// Write z into `z` (length [`NetworkInput::dim`]; shorter slices are filled as far as
     /// they go).
-    #[inline]
+    #[inline(always)]
     pub fn fill(&self, s: &Signals, z: &mut [f64]) {
         let all = self.map.signals(s);
         if self.identity {

@@ -109,7 +109,7 @@ impl Integrator {
 
     /// Advance `y` from `t` to `t + h` in place; returns the by-product of the first stage,
     /// i.e. of the evaluation at (t, y) before the step.
-    #[inline]
+    #[inline(always)]
     pub fn step<S: OdeSystem>(
         &mut self,
         sys: &mut S,
@@ -128,6 +128,14 @@ impl Integrator {
                 Ok(out)
             }
             Method::Rk4 => {
+                // the common state sizes run on stack arrays of a length known at compile time,
+                // so the stages stay in registers; same operations in the same order as below
+                if let Ok(y) = <&mut [f64; PAPER_STATE]>::try_from(&mut *y) {
+                    return self.rk4_fixed(sys, t, y, h);
+                }
+                if let Ok(y) = <&mut [f64; PLANT_STATE]>::try_from(&mut *y) {
+                    return self.rk4_fixed(sys, t, y, h);
+                }
                 let half = 0.5 * h;
                 let out = sys.rhs(t, y, &mut self.k1)?;
                 sys.on_stage(0, 1.0 / 6.0, &out);
@@ -158,6 +166,114 @@ impl Integrator {
                 }
                 Ok(out)
             }
+        }
+    }
+
+    /// RK4 on a state of compile-time length `N`; the first stage's derivative is kept for
+    /// [`Integrator::last_derivative`].
+    #[inline(always)]
+    fn rk4_fixed<S: OdeSystem, const N: usize>(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        y: &mut [f64; N],
+        h: f64,
+    ) -> Result<S::Output> {
+        let half = 0.5 * h;
+        let (mut k1, mut k2, mut k3, mut k4) = ([0.0; N], [0.0; N], [0.0; N], [0.0; N]);
+        let mut tmp = [0.0; N];
+        let out = sys.rhs(t, y, &mut k1)?;
+        sys.on_stage(0, 1.0 / 6.0, &out);
+        for i in 0..N {
+            tmp[i] = y[i] + half * k1[i];
+        }
+        let o = sys.rhs(t + half, &tmp, &mut k2)?;
+        sys.on_stage(1, 1.0 / 3.0, &o);
+        for i in 0..N {
+            tmp[i] = y[i] + half * k2[i];
+        }
+        let o = sys.rhs(t + half, &tmp, &mut k3)?;
+        sys.on_stage(2, 1.0 / 3.0, &o);
+        for i in 0..N {
+            tmp[i] = y[i] + h * k3[i];
+        }
+        let o = sys.rhs(t + h, &tmp, &mut k4)?;
+        sys.on_stage(3, 1.0 / 6.0, &o);
+        let sixth = h / 6.0;
+        for i in 0..N {
+            y[i] += sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+        }
+        self.k1.copy_from_slice(&k1);
+        Ok(out)
+    }
+}
+
+/// Length of the paper's joint state: q, v and the 9 x 2 weights.
+const PAPER_STATE: usize = 5 + 18;
+/// Length of a joint state without weights.
+const PLANT_STATE: usize = 5;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// y_i' = sin(t + y_{i+1}) - 0.3 y_i, nonlinear and coupled, counting its calls.
+    struct Coupled {
+        calls: usize,
+    }
+
+    impl OdeSystem for Coupled {
+        type Output = ();
+        fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
+            self.calls += 1;
+            let n = y.len();
+            for i in 0..n {
+                dy[i] = (t + y[(i + 1) % n]).sin() - 0.3 * y[i];
+            }
+            Ok(())
+        }
+    }
+
+    /// The textbook RK4 step written out independently.
+    fn reference_rk4(t: f64, y: &[f64], h: f64) -> Vec<f64> {
+        let mut sys = Coupled { calls: 0 };
+        let n = y.len();
+        let eval = |sys: &mut Coupled, t: f64, y: &[f64]| {
+            let mut d = vec![0.0; n];
+            sys.rhs(t, y, &mut d).unwrap();
+            d
+        };
+        let add = |a: &[f64], b: &[f64], s: f64| -> Vec<f64> {
+            a.iter().zip(b).map(|(x, k)| x + s * k).collect()
+        };
+        let k1 = eval(&mut sys, t, y);
+        let k2 = eval(&mut sys, t + 0.5 * h, &add(y, &k1, 0.5 * h));
+        let k3 = eval(&mut sys, t + 0.5 * h, &add(y, &k2, 0.5 * h));
+        let k4 = eval(&mut sys, t + h, &add(y, &k3, h));
+        (0..n)
+            .map(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]))
+            .collect()
+    }
+
+    /// The stack-array path (lengths 5 and 23) and the heap path (other lengths) both give the
+    /// textbook step bit for bit, and keep the first stage's derivative.
+    #[test]
+    fn every_rk4_path_is_the_textbook_step() {
+        for n in [4, PLANT_STATE, 6, 22, PAPER_STATE, 24] {
+            let mut y: Vec<f64> = (0..n).map(|i| 0.1 * i as f64 - 0.7).collect();
+            let mut integ = Integrator::new(Method::Rk4, n);
+            let mut sys = Coupled { calls: 0 };
+            let mut t = 0.3;
+            for _ in 0..50 {
+                let expected = reference_rk4(t, &y, 0.01);
+                let mut k1 = vec![0.0; n];
+                Coupled { calls: 0 }.rhs(t, &y, &mut k1).unwrap();
+                integ.step(&mut sys, t, &mut y, 0.01).unwrap();
+                assert_eq!(y, expected, "state length {n}");
+                assert_eq!(integ.last_derivative(), &k1[..], "state length {n}");
+                t += 0.01;
+            }
+            assert_eq!(sys.calls, 200, "four evaluations per step");
         }
     }
 }

@@ -50,7 +50,7 @@ impl KanayamaPlanner {
 }
 
 impl KinematicPlanner<3> for KanayamaPlanner {
-    #[inline]
+    #[inline(always)]
     fn plan(&self, x: &Vector3<f64>, x_dot: &Vector3<f64>, r: &ChainedRef<3>) -> Plan<3> {
         let x_e = x - r.x;
         let x_e_dot = x_dot - r.x_dot;

@@ -96,7 +96,7 @@ impl AdaptiveController for NeuralAdaptiveController {
         self.network.weight_len()
     }
 
-    #[inline]
+    #[inline(always)]
     fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
         let n = self.network.weight_len();
         if w.len() != n || w_dot.len() != n {

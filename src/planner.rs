@@ -160,6 +160,7 @@ impl<const N: usize> RiccatiPlanner<N> {
     }
 
     /// P = diag{p1, P2} in use when the reference's u1d has the sign of `u1d`.
+    #[inline(always)]
     pub fn p(&self, u1d: f64) -> &SMatrix<f64, N, N> {
         if u1d < 0.0 {
             &self.p_neg
@@ -187,14 +188,13 @@ impl<const N: usize> RiccatiPlanner<N> {
 }
 
 impl<const N: usize> KinematicPlanner<N> for RiccatiPlanner<N> {
-    #[inline]
+    #[inline(always)]
     fn plan(&self, x: &SVector<f64, N>, x_dot: &SVector<f64, N>, r: &ChainedRef<N>) -> Plan<N> {
         let x_e = x - r.x;
         let x_e_dot = x_dot - r.x_dot;
         let (u1d, u1d_dot) = (r.u[0], r.u_dot[0]);
         let p = self.p(u1d);
-        let p_xe = p * x_e;
-        let p_xe_dot = p * x_e_dot;
+        let (p_xe, p_xe_dot) = (mat_vec(p, &x_e), mat_vec(p, &x_e_dot));
         let k1 = self.gain_x1;
         // r2(t)^-1 = |u1d| / r2 and its derivative sign(u1d) u1d' / r2.
         let g = u1d.abs() * self.inv_r2;
@@ -226,4 +226,18 @@ impl<const N: usize> KinematicPlanner<N> for RiccatiPlanner<N> {
             cross: Vector2::new(first, p_xe[last]),
         }
     }
+}
+
+/// P x for a small fixed-size P, written out so that it is always inlined and unrolled.
+#[inline(always)]
+fn mat_vec<const N: usize>(p: &SMatrix<f64, N, N>, x: &SVector<f64, N>) -> SVector<f64, N> {
+    let mut y = SVector::<f64, N>::zeros();
+    for i in 0..N {
+        let mut acc = 0.0;
+        for j in 0..N {
+            acc += p[(i, j)] * x[j];
+        }
+        y[i] = acc;
+    }
+    y
 }

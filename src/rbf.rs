@@ -227,7 +227,7 @@ impl RbfNetwork {
     /// entries past l are set to 0), processed in fixed blocks of [`LANES`] so the exp loop
     /// vectorises. Returns max_i psi_i. A buffer of another length gives wrong numbers (never a
     /// panic); the controller sizes it at construction.
-    #[inline]
+    #[inline(always)]
     pub fn activations_padded(&self, x: &[f64], psi: &mut [f64]) -> f64 {
         #[cfg(target_arch = "x86_64")]
         if self.wide {
@@ -255,6 +255,7 @@ impl RbfNetwork {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
+    #[inline]
     unsafe fn activations_avx2(&self, x: &[f64], psi: &mut [f64]) -> f64 {
         self.activations_portable(x, psi)
     }
@@ -315,7 +316,7 @@ impl RbfNetwork {
         Ok(())
     }
 
-    #[inline]
+    #[inline(always)]
     pub(crate) fn output_unchecked(&self, psi: &[f64], w: &[f64], y: &mut [f64]) {
         if self.outputs == 2 && y.len() == 2 {
             // the unicycle's case, with a chunk size the compiler can see
@@ -372,7 +373,7 @@ impl RbfNetwork {
         Ok(())
     }
 
-    #[inline]
+    #[inline(always)]
     pub(crate) fn weight_rate_unchecked(
         &self,
         psi: &[f64],

@@ -34,7 +34,7 @@ impl AdaptiveController for RobustNoNN {
         0
     }
 
-    #[inline]
+    #[inline(always)]
     fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
         no_weights(w, w_dot)?;
         Ok(ControlOutput {

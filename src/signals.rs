@@ -30,7 +30,7 @@ pub struct Signals {
 
 impl Signals {
     /// Transform the measurement, evaluate the planner. `trig` holds sin/cos of `m.q[2]`.
-    #[inline]
+    #[inline(always)]
     pub fn compute<K: KinematicPlanner<3> + ?Sized>(
         m: &Measurement,
         trig: HeadingTrig,
@@ -53,7 +53,7 @@ impl Signals {
     }
 
     /// u_e = u - u*.
-    #[inline]
+    #[inline(always)]
     pub fn u_e(&self) -> Vector2<f64> {
         self.u - self.plan.u_star
     }

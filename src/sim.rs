@@ -48,7 +48,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> OdeS
 {
     type Output = Vector2<f64>;
 
-    #[inline]
+    #[inline(always)]
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<Vector2<f64>> {
         let x = PlantState::from_slice(y).ok_or_else(|| Error::Length {
             field: "state".into(),
@@ -76,7 +76,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> OdeS
         Ok(e.output.tau)
     }
 
-    #[inline]
+    #[inline(always)]
     fn on_stage(&mut self, stage: usize, b: f64, tau: &Vector2<f64>) {
         if stage == 0 {
             self.applied_tau = tau * b;
@@ -328,7 +328,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         ))
     }
 
-    #[inline]
+    #[inline(always)]
     fn advance(&mut self, t: f64, h: f64) -> Result<Evaluation> {
         self.y_prev.copy_from_slice(&self.y);
         self.system.capture = true;

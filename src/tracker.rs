@@ -42,7 +42,7 @@ impl<R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Tracker<R, K, 
 
     /// Evaluate the control law at time `t` for measurement `m` (with `trig` = sin/cos of the
     /// measured heading) and weights `w`; the weight rate goes into `w_dot`.
-    #[inline]
+    #[inline(always)]
     pub fn evaluate(
         &mut self,
         t: f64,

@@ -47,7 +47,7 @@ impl SinusoidalDisturbance {
     }
 
     /// d1(t).
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, t: f64) -> Vector2<f64> {
         if self.is_zero() {
             return Vector2::zeros();

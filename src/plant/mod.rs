@@ -36,7 +36,7 @@ impl PlantState {
 
     /// Read a state from the first five entries of a flat slice [x, y, theta, v1, v2].
     /// Returns `None` if the slice is shorter than five.
-    #[inline]
+    #[inline(always)]
     pub fn from_slice(y: &[f64]) -> Option<Self> {
         if y.len() < Self::DIM {
             return None;
@@ -48,7 +48,7 @@ impl PlantState {
     }
 
     /// Write the state into the first five entries of `y` (no-op if `y` is too short).
-    #[inline]
+    #[inline(always)]
     pub fn write_to(&self, y: &mut [f64]) {
         if let Some(dst) = y.get_mut(..Self::DIM) {
             dst[..3].copy_from_slice(self.q.as_slice());

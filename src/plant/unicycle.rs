@@ -101,7 +101,7 @@ impl UnicycleDynamics {
     }
 
     /// The torque the wheels really apply for a command `tau` (after saturation).
-    #[inline]
+    #[inline(always)]
     pub fn saturate(&self, tau: &Vector2<f64>) -> Vector2<f64> {
         match self.torque_limit {
             None => *tau,
@@ -110,7 +110,7 @@ impl UnicycleDynamics {
     }
 
     /// d1(t): the sinusoid plus the band-limited noise.
-    #[inline]
+    #[inline(always)]
     pub fn total_disturbance(&self, t: f64) -> Vector2<f64> {
         let d = self.disturbance.at(t);
         match &self.noise {
@@ -121,7 +121,7 @@ impl UnicycleDynamics {
 }
 
 impl Plant for UnicycleDynamics {
-    #[inline]
+    #[inline(always)]
     fn derivative(
         &self,
         t: f64,
@@ -141,7 +141,7 @@ impl Plant for UnicycleDynamics {
         dx.v = Vector2::new(force * inv_m, torque * inv_i);
     }
 
-    #[inline]
+    #[inline(always)]
     fn measure(&self, t: f64, x: &PlantState) -> Measurement {
         match &self.sensor {
             None => Measurement { q: x.q, v: x.v },

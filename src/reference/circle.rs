@@ -65,7 +65,7 @@ impl Reference for Circle {
     }
 
     /// Closed form: X_d = [w t, r, 0], X_d' = [w, 0, 0], u_d = [w, 0], u_d' = 0.
-    #[inline]
+    #[inline(always)]
     fn chained(&self, t: f64) -> ChainedRef {
         let w = self.rate;
         ChainedRef {
