@@ -3,16 +3,16 @@
 //! [-708.39, 709.78]; below that it returns 0 (the true value is under 2.3e-308), above it
 //! returns +inf; NaN propagates.
 
-const LOG2E: f64 = std::f64::consts::LOG2_E;
+pub(crate) const LOG2E: f64 = std::f64::consts::LOG2_E;
 #[allow(clippy::excessive_precision)]
 /// ln 2 split so that n * LN2_HI is exact for |n| < 2^11 (Cody-Waite).
-const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
+pub(crate) const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
 #[allow(clippy::excessive_precision)]
-const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+pub(crate) const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
 /// 1.5 * 2^52: adding it rounds a double in (-2^51, 2^51) to an integer held in the low bits.
-const ROUNDER: f64 = 6_755_399_441_055_744.0;
-const MIN_ARG: f64 = -708.39;
-const MAX_ARG: f64 = 709.78;
+pub(crate) const ROUNDER: f64 = 6_755_399_441_055_744.0;
+pub(crate) const MIN_ARG: f64 = -708.39;
+pub(crate) const MAX_ARG: f64 = 709.78;
 
 /// e^x.
 #[inline(always)]

@@ -51,6 +51,8 @@ pub mod sampled;
 pub mod scenario;
 pub mod signals;
 pub mod sim;
+#[cfg(target_arch = "x86_64")]
+mod simd;
 mod suggest;
 pub mod tracker;
 mod validate;

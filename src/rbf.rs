@@ -257,12 +257,22 @@ impl RbfNetwork {
     #[target_feature(enable = "avx2")]
     #[inline]
     unsafe fn activations_avx2(&self, x: &[f64], psi: &mut [f64]) -> f64 {
-        self.activations_portable(x, psi)
+        if psi.len() % LANES != 0 || psi.len() != self.padded_nodes() {
+            return self.activations_portable(x, psi);
+        }
+        let widths = &self.inv_width_sq_padded;
+        let max = if let Some(values) = &self.diagonal {
+            let (mean, spread) = mean_and_spread(x, self.inv_dim);
+            crate::simd::diagonal_activations(mean, spread, self.dim as f64, values, widths, psi)
+        } else {
+            self.general_distances(x, psi);
+            crate::simd::exp_neg_scaled(psi, widths)
+        };
+        max_of_lanes(max)
     }
 
     #[inline(always)]
     fn activations_portable(&self, x: &[f64], psi: &mut [f64]) -> f64 {
-        let n = self.nodes;
         if let Some(values) = &self.diagonal {
             let d = self.dim as f64;
             let (mean, spread) = mean_and_spread(x, self.inv_dim);
@@ -273,16 +283,7 @@ impl RbfNetwork {
                 }
             }
         } else {
-            // padded lanes start at +inf, so their activation is exactly 0
-            for (i, p) in psi.iter_mut().enumerate() {
-                *p = if i < n { 0.0 } else { f64::INFINITY };
-            }
-            for (xj, col) in x.iter().zip(self.centers_by_dim.chunks_exact(n)) {
-                for (p, c) in psi.iter_mut().zip(col) {
-                    let d = xj - c;
-                    *p += d * d;
-                }
-            }
+            self.general_distances(x, psi);
         }
         // the running maximum stays in registers, lane by lane (reading back the stored
         // activations as scalars would stall on store forwarding)
@@ -297,12 +298,22 @@ impl RbfNetwork {
                 max[k] = if e > max[k] { e } else { max[k] };
             }
         }
-        let m01 = if max[1] > max[0] { max[1] } else { max[0] };
-        let m23 = if max[3] > max[2] { max[3] } else { max[2] };
-        if m23 > m01 {
-            m23
-        } else {
-            m01
+        max_of_lanes(max)
+    }
+
+    /// |x - c_i|^2 per node for general centers; padded lanes get +inf, so their activation is
+    /// exactly 0.
+    #[inline(always)]
+    fn general_distances(&self, x: &[f64], psi: &mut [f64]) {
+        let n = self.nodes;
+        for (i, p) in psi.iter_mut().enumerate() {
+            *p = if i < n { 0.0 } else { f64::INFINITY };
+        }
+        for (xj, col) in x.iter().zip(self.centers_by_dim.chunks_exact(n)) {
+            for (p, c) in psi.iter_mut().zip(col) {
+                let d = xj - c;
+                *p += d * d;
+            }
         }
     }
 
@@ -433,6 +444,18 @@ fn mean_and_spread(x: &[f64], inv_dim: f64) -> (f64, f64) {
     (shift + offset, if spread > 0.0 { spread } else { 0.0 })
 }
 
+/// The largest of four lane maxima.
+#[inline(always)]
+fn max_of_lanes(max: [f64; LANES]) -> f64 {
+    let m01 = if max[1] > max[0] { max[1] } else { max[0] };
+    let m23 = if max[3] > max[2] { max[3] } else { max[2] };
+    if m23 > m01 {
+        m23
+    } else {
+        m01
+    }
+}
+
 fn wide_simd_available() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
@@ -452,3 +475,47 @@ pub const LANES: usize = 4;
 
 /// The nine center values of Section 4.
 pub const PAPER_CENTERS: [f64; 9] = [-0.8, -0.5, -0.2, -0.1, 0.0, 0.1, 0.2, 0.5, 0.8];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The run-time-chosen copy (AVX2 where the CPU has it) and the portable code agree bit for
+    /// bit, for diagonal and general centers, across block counts and input dimensions.
+    #[test]
+    fn wide_and_portable_activations_are_identical() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for nodes in [1, 3, 4, 5, 9, 12, 17, 30] {
+            for dim in [1, 4, 10] {
+                let values: Vec<f64> = (0..nodes).map(|_| 2.0 * uniform() - 1.0).collect();
+                let centers: Vec<f64> = (0..nodes * dim).map(|_| 2.0 * uniform() - 1.0).collect();
+                let widths: Vec<f64> = (0..nodes).map(|_| 0.3 + uniform()).collect();
+                let nets = [
+                    RbfNetwork::diagonal(dim, 2, &values, 0.7).unwrap(),
+                    RbfNetwork::new(dim, 2, centers, &widths).unwrap(),
+                ];
+                for net in &nets {
+                    for scale in [0.1, 1.0, 30.0] {
+                        let x: Vec<f64> =
+                            (0..dim).map(|_| scale * (2.0 * uniform() - 1.0)).collect();
+                        let mut a = vec![0.0; net.padded_nodes()];
+                        let mut b = vec![0.0; net.padded_nodes()];
+                        let ma = net.activations_padded(&x, &mut a);
+                        let mb = net.activations_portable(&x, &mut b);
+                        assert_eq!(ma.to_bits(), mb.to_bits(), "max, l = {nodes}, dim = {dim}");
+                        for (p, q) in a.iter().zip(&b) {
+                            assert_eq!(p.to_bits(), q.to_bits(), "l = {nodes}, dim = {dim}");
+                        }
+                        assert!(a[nodes..].iter().all(|&p| p == 0.0), "padding is zero");
+                    }
+                }
+            }
+        }
+    }
+}
