@@ -396,6 +396,14 @@ impl RbfNetwork {
     ) {
         if self.outputs == 2 && u_e.len() == 2 {
             let (e0, e1) = (gain * u_e[0], gain * u_e[1]);
+            if leakage == 0.0 {
+                // the paper's law: the leakage term would only add zeros
+                for (p, row) in psi.iter().zip(w_dot.chunks_exact_mut(2)) {
+                    row[0] = -p * e0;
+                    row[1] = -p * e1;
+                }
+                return;
+            }
             for ((p, row), wrow) in psi
                 .iter()
                 .zip(w_dot.chunks_exact_mut(2))
