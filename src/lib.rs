@@ -43,6 +43,7 @@ pub mod neural;
 pub mod noise;
 pub mod planner;
 pub mod plant;
+pub mod pool;
 pub mod rbf;
 pub mod reference;
 pub mod riccati;

@@ -4,6 +4,7 @@
 use nalgebra::{Vector2, Vector3};
 
 use crate::error::{Error, Result};
+use crate::pool;
 use crate::tracker::Evaluation;
 
 /// Recorded trajectory. Column `k` of a field with width `w` lives in `field[k * w..(k + 1) * w]`.
@@ -34,20 +35,22 @@ pub struct Log {
 }
 
 impl Log {
-    /// An empty log with room for `records` records of `n_weights` weights each.
+    /// An empty log with room for `records` records of `n_weights` weights each. Large
+    /// columns come from [`crate::pool`] and go back to it when the log is dropped.
     pub fn with_capacity(records: usize, n_weights: usize) -> Self {
+        let col = |width: usize| pool::take(width.saturating_mul(records));
         Self {
             n_weights,
-            t: Vec::with_capacity(records),
-            q: Vec::with_capacity(3 * records),
-            q_ref: Vec::with_capacity(3 * records),
-            v: Vec::with_capacity(2 * records),
-            u: Vec::with_capacity(2 * records),
-            u_star: Vec::with_capacity(2 * records),
-            tau: Vec::with_capacity(2 * records),
-            tau_applied: Vec::with_capacity(2 * records),
-            weights: Vec::with_capacity(n_weights * records),
-            psi_max: Vec::with_capacity(records),
+            t: col(1),
+            q: col(3),
+            q_ref: col(3),
+            v: col(2),
+            u: col(2),
+            u_star: col(2),
+            tau: col(2),
+            tau_applied: col(2),
+            weights: col(n_weights),
+            psi_max: col(1),
         }
     }
 
@@ -146,5 +149,24 @@ impl Log {
         self.tau_applied.extend_from_slice(applied.as_slice());
         self.psi_max.push(e.output.psi_max);
         Ok(())
+    }
+}
+
+impl Drop for Log {
+    fn drop(&mut self) {
+        for column in [
+            &mut self.t,
+            &mut self.q,
+            &mut self.q_ref,
+            &mut self.v,
+            &mut self.u,
+            &mut self.u_star,
+            &mut self.tau,
+            &mut self.tau_applied,
+            &mut self.weights,
+            &mut self.psi_max,
+        ] {
+            pool::give(std::mem::take(column));
+        }
     }
 }

@@ -1,7 +1,7 @@
 //! Python bindings (feature "python"): the only file that knows pyo3. No control logic here:
 //! arguments are converted, validated by the core, and results moved into numpy.
 
-use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::ndarray::{Array1, Array2, ArrayView};
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -174,34 +174,54 @@ pub struct Trajectory {
     len: usize,
 }
 
+/// A small array copied into numpy (state snapshots; trajectories use [`view`]).
 fn rows(py: Python<'_>, data: Vec<f64>, n: usize, w: usize) -> PyResult<Py<PyAny>> {
     let a =
         Array2::from_shape_vec((n, w), data).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
     Ok(a.into_pyarray(py).into_any().unbind())
 }
 
+/// Owns a trajectory's log while numpy arrays borrow its columns; when the last array is gone
+/// the log is dropped and its memory goes back to [`crate::pool`] for the next run.
+#[pyclass(module = "nhtrack._core", frozen)]
+struct LogMemory {
+    log: Log,
+}
+
+/// A read-write numpy view of `data` as `shape`, kept alive by `owner`.
+fn view<Sh: numpy::ndarray::ShapeBuilder>(
+    owner: &Bound<'_, LogMemory>,
+    data: &[f64],
+    shape: Sh,
+) -> PyResult<Py<PyAny>> {
+    let array =
+        ArrayView::from_shape(shape, data).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    // SAFETY: `data` is a column of the frozen `LogMemory`, which is never modified, so the
+    // memory stays put for as long as `owner` (the array's base object) is alive.
+    let a = unsafe { numpy::PyArray::borrow_from_array(&array, owner.clone().into_any()) };
+    Ok(a.into_any().unbind())
+}
+
 impl Trajectory {
-    /// Move a log into numpy arrays (no element-wise copy).
+    /// Hand a log to numpy without copying: the arrays are views of the log's columns.
     /// The weights are l x 2 (the unicycle has m = 2 inputs), so l = n_weights / 2.
     fn from_log(py: Python<'_>, log: Log) -> PyResult<Self> {
         let n = log.len();
         let nodes = log.n_weights() / 2;
-        let weights = Array3::from_shape_vec((n, nodes, 2), log.weights)
-            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        let owner = Bound::new(py, LogMemory { log })?;
+        let log = &owner.get().log;
+        let rows = |data: &[f64], w: usize| view(&owner, data, (n, w));
         Ok(Self {
-            t: Array1::from_vec(log.t).into_pyarray(py).into_any().unbind(),
-            q: rows(py, log.q, n, 3)?,
-            q_ref: rows(py, log.q_ref, n, 3)?,
-            v: rows(py, log.v, n, 2)?,
-            u: rows(py, log.u, n, 2)?,
-            u_star: rows(py, log.u_star, n, 2)?,
-            tau: rows(py, log.tau, n, 2)?,
-            tau_applied: rows(py, log.tau_applied, n, 2)?,
-            weights: weights.into_pyarray(py).into_any().unbind(),
-            psi_max: Array1::from_vec(log.psi_max)
-                .into_pyarray(py)
-                .into_any()
-                .unbind(),
+            t: view(&owner, &log.t, n)?,
+            q: rows(&log.q, 3)?,
+            q_ref: rows(&log.q_ref, 3)?,
+            v: rows(&log.v, 2)?,
+            u: rows(&log.u, 2)?,
+            u_star: rows(&log.u_star, 2)?,
+            tau: rows(&log.tau, 2)?,
+            tau_applied: rows(&log.tau_applied, 2)?,
+            weights: view(&owner, &log.weights, (n, nodes, 2))?,
+            psi_max: view(&owner, &log.psi_max, n)?,
             len: n,
         })
     }

@@ -1,5 +1,6 @@
 """The stepping simulator from Python: shapes, run vs step, convergence, state handling."""
 
+import sys
 import threading
 import time
 
@@ -161,3 +162,43 @@ def test_run_releases_the_gil():
         stop.set()
         th.join()
     assert len(ticks) > 20
+
+
+def test_trajectory_memory_outlives_the_trajectory_and_is_recycled_after():
+    """The arrays are views of the run's log: a view kept after the trajectory is gone keeps its
+    numbers through later runs; once every array is gone the memory serves the next run."""
+    sim = nhtrack.Simulator.paper()
+    traj = sim.run(t_end=1.0, dt=1e-3, log_every=1)
+    q, weights = traj.q, traj.weights[:, 3, :]
+    expected_q, expected_w = q.copy(), weights.copy()
+    del traj
+    for _ in range(3):
+        sim.reset()
+        other = sim.run(t_end=1.0, dt=1e-3, log_every=1)
+        assert not np.shares_memory(other.q, q)
+        other.q[:] = -1.0  # writing into a new run's arrays leaves the kept ones alone
+        del other
+    np.testing.assert_array_equal(q, expected_q)
+    np.testing.assert_array_equal(weights, expected_w)
+    assert q.base is not None and not q.flags["OWNDATA"]
+
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="counts Linux page faults")
+def test_a_finished_trajectorys_memory_serves_the_next_run():
+    """Writing a fresh 10 s log into new memory costs ~700 page faults; once the previous
+    trajectory is gone its memory is reused, and the next run of the same size faults far less."""
+    import resource
+
+    sim = nhtrack.Simulator.paper()
+
+    def faults_of_one_run():
+        sim.reset()
+        before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+        traj = sim.run(t_end=10.0, dt=1e-3, log_every=1)
+        after = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+        assert traj.t[-1] == pytest.approx(10.0)
+        return after - before
+
+    faults_of_one_run()  # whatever the pool held before, it now holds this run's log
+    assert faults_of_one_run() < 200
