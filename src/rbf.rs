@@ -262,7 +262,7 @@ impl RbfNetwork {
         }
         let widths = &self.inv_width_sq_padded;
         let max = if let Some(values) = &self.diagonal {
-            let (mean, spread) = mean_and_spread(x, self.inv_dim);
+            let (mean, spread) = mean_and_spread_of(x, self.inv_dim);
             crate::simd::diagonal_activations(mean, spread, self.dim as f64, values, widths, psi)
         } else {
             self.general_distances(x, psi);
@@ -275,7 +275,7 @@ impl RbfNetwork {
     fn activations_portable(&self, x: &[f64], psi: &mut [f64]) -> f64 {
         if let Some(values) = &self.diagonal {
             let d = self.dim as f64;
-            let (mean, spread) = mean_and_spread(x, self.inv_dim);
+            let (mean, spread) = mean_and_spread_of(x, self.inv_dim);
             for (p, c) in psi.chunks_exact_mut(LANES).zip(values.chunks_exact(LANES)) {
                 for k in 0..LANES {
                     let off = mean - c[k];
@@ -423,6 +423,16 @@ impl RbfNetwork {
                 *d = -gain * p * e - leakage * wk;
             }
         }
+    }
+}
+
+/// [`mean_and_spread`], unrolled for the paper's ten inputs (the same operations in the same
+/// order: only the loop bounds become constants).
+#[inline(always)]
+fn mean_and_spread_of(x: &[f64], inv_dim: f64) -> (f64, f64) {
+    match <&[f64; 10]>::try_from(x) {
+        Ok(ten) => mean_and_spread(ten, inv_dim),
+        Err(_) => mean_and_spread(x, inv_dim),
     }
 }
 

@@ -292,14 +292,16 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
     /// Evaluate the control law at the current state without stepping.
     pub fn evaluate(&mut self) -> Result<Evaluation> {
         self.system.capture = true;
+        self.system.captured = None;
         self.integrator
             .evaluate(&mut self.system, self.t, &self.y)?;
-        self.take_captured()
+        self.captured().copied()
     }
 
-    fn take_captured(&mut self) -> Result<Evaluation> {
-        self.system.capture = false;
-        self.system.captured.take().ok_or_else(|| Error::Invalid {
+    /// The evaluation kept by the last `evaluate` or step (borrowed: the run loop logs it
+    /// without copying it).
+    fn captured(&self) -> Result<&Evaluation> {
+        self.system.captured.as_ref().ok_or_else(|| Error::Invalid {
             field: "state".into(),
             reason: "the evaluation was not recorded".into(),
         })
@@ -328,12 +330,15 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         ))
     }
 
+    /// One integrator step from (t, y); the evaluation at (t, y) is kept in the closed loop.
     #[inline(always)]
-    fn advance(&mut self, t: f64, h: f64) -> Result<Evaluation> {
+    fn advance(&mut self, t: f64, h: f64) -> Result<()> {
         self.y_prev.copy_from_slice(&self.y);
         self.system.capture = true;
+        self.system.captured = None;
         self.integrator.step(&mut self.system, t, &mut self.y, h)?;
-        self.take_captured()
+        self.system.capture = false;
+        Ok(())
     }
 
     fn check_horizon(&self, t_end: f64) -> Result<()> {
@@ -352,7 +357,8 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         validate::positive("dt", dt)?;
         self.check_horizon(self.t + dt)?;
         let t = self.t;
-        let e = self.advance(t, dt)?;
+        self.advance(t, dt)?;
+        let e = *self.captured()?;
         self.check_divergence(t, 0)?;
         self.t += dt;
         Ok(e)
@@ -407,10 +413,16 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         for k in 0..n {
             let t = t_start + k as f64 * dt;
             let h = if k + 1 == n { t_end - t } else { dt };
-            let e = self.advance(t, h)?;
+            self.advance(t, h)?;
             if k % log_every == 0 {
                 let q_ref = self.system.tracker.reference.sample(t).q;
-                log.push(t, &self.y_prev, &q_ref, &e, &self.system.applied_tau)?;
+                log.push(
+                    t,
+                    &self.y_prev,
+                    &q_ref,
+                    self.captured()?,
+                    &self.system.applied_tau,
+                )?;
             }
             self.check_divergence(t, k)?;
             self.t = t + h;
