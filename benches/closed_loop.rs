@@ -43,9 +43,8 @@ fn paper_run(c: &mut Criterion) {
     group.finish();
 }
 
-/// Activation + W^T psi + weight rate. `rbf_eval` uses general centers (cost ~ l * dim);
-/// `rbf_eval_diagonal` the paper's layout (all coordinates of a center equal; cost ~ l + dim).
-/// The same run through the run-time-dispatched types that Python and scenario files use.
+/// The same run through the run-time-chosen scenario types: dispatched per evaluation (`run_into`)
+/// and once per run (`run_into_dispatched`, what Python, batches and scenario files use).
 fn scenario_run(c: &mut Criterion) {
     let mut group = c.benchmark_group("scenario_run_into");
     group.sample_size(20);
@@ -58,9 +57,28 @@ fn scenario_run(c: &mut Criterion) {
             black_box(log.len())
         })
     });
+    // what Python, batches and scenario files run: the types chosen once per run
+    group.bench_function("10s_dispatched", |b| {
+        b.iter(|| {
+            sim.reset();
+            nhtrack::dynamic::run_into_dispatched(
+                &mut sim,
+                10.0,
+                1e-3,
+                1,
+                &mut log,
+                u64::MAX,
+                || false,
+            )
+            .unwrap();
+            black_box(log.len())
+        })
+    });
     group.finish();
 }
 
+/// Activation + W^T psi + weight rate. `rbf_eval` uses general centers (cost ~ l * dim);
+/// `rbf_eval_diagonal` the paper's layout (all coordinates of a center equal; cost ~ l + dim).
 fn rbf(c: &mut Criterion) {
     rbf_group(c, "rbf_eval", false);
     rbf_group(c, "rbf_eval_diagonal", true);

@@ -82,9 +82,16 @@ pub fn run_one(
         ModeSpec::Continuous => {
             let mut simulator = s.build()?;
             log = simulator.new_log(sim.t_end, sim.dt, sim.log_every)?;
-            simulator.run_into_with(sim.t_end, sim.dt, sim.log_every, &mut log, 5_000, || {
-                cancel.load(Ordering::Relaxed)
-            })
+            let (t_end, dt, every) = (sim.t_end, sim.dt, sim.log_every);
+            crate::dynamic::run_into_dispatched(
+                &mut simulator,
+                t_end,
+                dt,
+                every,
+                &mut log,
+                5_000,
+                || cancel.load(Ordering::Relaxed),
+            )
         }
         ModeSpec::Sampled => {
             let mut simulator = s.build_sampled()?;

@@ -37,6 +37,24 @@ pub trait AdaptiveController {
     fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput>;
 }
 
+/// A mutably borrowed controller is a controller (so a simulator can run over borrowed parts).
+impl<T: AdaptiveController + ?Sized> AdaptiveController for &mut T {
+    #[inline(always)]
+    fn weight_len(&self) -> usize {
+        (**self).weight_len()
+    }
+
+    #[inline(always)]
+    fn initial_weights(&self, w: &mut [f64]) {
+        (**self).initial_weights(w)
+    }
+
+    #[inline(always)]
+    fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
+        (**self).control(s, w, w_dot)
+    }
+}
+
 /// The robust term k2 sgn(u_e) of (22).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Switching {

@@ -6,17 +6,63 @@ use crate::computed_torque::ComputedTorque;
 use crate::controller::{AdaptiveController, ControlOutput};
 use crate::error::Result;
 use crate::kanayama::KanayamaPlanner;
+use crate::log::Log;
 use crate::neural::NeuralAdaptiveController;
 use crate::planner::{KinematicPlanner, Plan, RiccatiPlanner};
 use crate::plant::UnicycleDynamics;
 use crate::reference::{Arc, ChainedRef, Circle, PathSpline, RefSample, Reference, SpeedProfile};
 use crate::robust::RobustNoNN;
 use crate::signals::Signals;
-use crate::sim::Simulator;
+use crate::sim::{ClosedLoop, Run, Simulator};
+use crate::tracker::Tracker;
 use nalgebra::Vector3;
 
 /// The simulator a [`crate::scenario::Scenario`] builds.
 pub type ScenarioSimulator = Simulator<UnicycleDynamics, AnyReference, AnyPlanner, AnyController>;
+
+/// [`Simulator::run_into_with`] for a scenario simulator, choosing the components' types once
+/// per run rather than once per evaluation: the paper's combination (circle, Riccati planner,
+/// neural controller) runs the monomorphic loop over borrowed parts, the rest the dispatched
+/// one. Both perform the same operations, so the results are bit-identical.
+pub fn run_into_dispatched(
+    sim: &mut ScenarioSimulator,
+    t_end: f64,
+    dt: f64,
+    log_every: u64,
+    log: &mut Log,
+    check_every: u64,
+    interrupt: impl FnMut() -> bool,
+) -> Result<()> {
+    sim.run_into_via(
+        t_end,
+        dt,
+        log_every,
+        log,
+        check_every,
+        interrupt,
+        over_concrete,
+    )
+}
+
+fn over_concrete<I: FnMut() -> bool>(
+    system: &mut ClosedLoop<UnicycleDynamics, AnyReference, AnyPlanner, AnyController>,
+    run: Run<'_, I>,
+) -> Result<()> {
+    let carried = system.carried();
+    let ClosedLoop { plant, tracker, .. } = &mut *system;
+    let (AnyReference::Circle(r), AnyPlanner::Riccati(k), AnyController::Neural(c)) = (
+        &tracker.reference,
+        &tracker.planner,
+        &mut tracker.controller,
+    ) else {
+        return run.over(system);
+    };
+    let mut view = ClosedLoop::resume(&*plant, Tracker::new(r, k, c), carried);
+    let result = run.over(&mut view);
+    let carried = view.carried();
+    system.restore(carried);
+    result
+}
 
 /// Any of the crate's references.
 #[derive(Debug, Clone, PartialEq)]

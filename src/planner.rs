@@ -31,6 +31,14 @@ pub trait KinematicPlanner<const N: usize = 3> {
     fn plan(&self, x: &SVector<f64, N>, x_dot: &SVector<f64, N>, r: &ChainedRef<N>) -> Plan<N>;
 }
 
+/// A borrowed planner is a planner (so a simulator can run over borrowed parts).
+impl<const N: usize, T: KinematicPlanner<N> + ?Sized> KinematicPlanner<N> for &T {
+    #[inline(always)]
+    fn plan(&self, x: &SVector<f64, N>, x_dot: &SVector<f64, N>, r: &ChainedRef<N>) -> Plan<N> {
+        (**self).plan(x, x_dot, r)
+    }
+}
+
 /// Weights of the cost in Theorem 1: Q = diag{q1, Q2}, R = diag{r1, r2}.
 ///
 /// `q2` is the diagonal of Q2 (length N - 1). For a time-varying u1d(t) the planner uses

@@ -637,15 +637,22 @@ impl Simulator {
         let mut pending: Option<PyErr> = None;
         let inner = &mut self.inner;
         let result = py.detach(|| {
-            inner.run_into_with(t_end, dt, log_every, &mut log, SIGNAL_CHECK_EVERY, || {
-                match Python::attach(|py| py.check_signals()) {
+            let every = SIGNAL_CHECK_EVERY;
+            crate::dynamic::run_into_dispatched(
+                inner,
+                t_end,
+                dt,
+                log_every,
+                &mut log,
+                every,
+                || match Python::attach(|py| py.check_signals()) {
                     Ok(()) => false,
                     Err(e) => {
                         pending = Some(e);
                         true
                     }
-                }
-            })
+                },
+            )
         });
         match result {
             Ok(()) => Trajectory::from_log(py, log),

@@ -839,7 +839,15 @@ impl Scenario {
             ModeSpec::Continuous => {
                 let mut sim = self.build()?;
                 let mut log = sim.new_log(s.t_end, s.dt, s.log_every)?;
-                sim.run_into(s.t_end, s.dt, s.log_every, &mut log)?;
+                crate::dynamic::run_into_dispatched(
+                    &mut sim,
+                    s.t_end,
+                    s.dt,
+                    s.log_every,
+                    &mut log,
+                    u64::MAX,
+                    || false,
+                )?;
                 Ok(log)
             }
             ModeSpec::Sampled => {

@@ -41,6 +41,41 @@ impl<P, R, K, C> ClosedLoop<P, R, K, C> {
             captured: None,
         }
     }
+
+    /// The evaluation kept by the last `evaluate` or step (borrowed: the run loop logs it
+    /// without copying it).
+    fn captured(&self) -> Result<&Evaluation> {
+        self.captured.as_ref().ok_or_else(|| Error::Invalid {
+            field: "state".into(),
+            reason: "the evaluation was not recorded".into(),
+        })
+    }
+
+    /// A closed loop over other (typically borrowed) parts that carries on from another loop's
+    /// by-products (applied torque, kept evaluation; see [`ClosedLoop::carried`]).
+    pub(crate) fn resume(
+        plant: P,
+        tracker: Tracker<R, K, C>,
+        carried: (Vector2<f64>, Option<Evaluation>),
+    ) -> Self {
+        Self {
+            plant,
+            tracker,
+            applied_tau: carried.0,
+            capture: false,
+            captured: carried.1,
+        }
+    }
+
+    /// The by-products a loop carries from step to step.
+    pub(crate) fn carried(&self) -> (Vector2<f64>, Option<Evaluation>) {
+        (self.applied_tau, self.captured)
+    }
+
+    /// Take back what a loop over borrowed parts carried out.
+    pub(crate) fn restore(&mut self, carried: (Vector2<f64>, Option<Evaluation>)) {
+        (self.applied_tau, self.captured) = carried;
+    }
 }
 
 impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> OdeSystem
@@ -298,13 +333,8 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         self.captured().copied()
     }
 
-    /// The evaluation kept by the last `evaluate` or step (borrowed: the run loop logs it
-    /// without copying it).
     fn captured(&self) -> Result<&Evaluation> {
-        self.system.captured.as_ref().ok_or_else(|| Error::Invalid {
-            field: "state".into(),
-            reason: "the evaluation was not recorded".into(),
-        })
+        self.system.captured()
     }
 
     /// The derivative of the joint state at the last evaluation or step start.
@@ -312,33 +342,19 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         self.integrator.last_derivative()
     }
 
-    /// Reject a state with a non-finite entry or one beyond the bound, restoring the last
-    /// finite state (taken at time `t`, before step `step`).
-    fn check_divergence(&mut self, t: f64, step: u64) -> Result<()> {
-        let Some((i, value)) = out_of_bounds(&self.y, self.bound) else {
-            return Ok(());
-        };
-        self.y.copy_from_slice(&self.y_prev);
-        self.t = t;
-        Err(divergence(
-            t,
-            step,
-            i,
-            value,
-            self.bound,
-            self.y_prev.clone(),
-        ))
-    }
-
-    /// One integrator step from (t, y); the evaluation at (t, y) is kept in the closed loop.
+    /// The simulator split into its closed loop and the stepping state around it.
     #[inline(always)]
-    fn advance(&mut self, t: f64, h: f64) -> Result<()> {
-        self.y_prev.copy_from_slice(&self.y);
-        self.system.capture = true;
-        self.system.captured = None;
-        self.integrator.step(&mut self.system, t, &mut self.y, h)?;
-        self.system.capture = false;
-        Ok(())
+    fn split(&mut self) -> (&mut ClosedLoop<P, R, K, C>, Stepper<'_>) {
+        (
+            &mut self.system,
+            Stepper {
+                integrator: &mut self.integrator,
+                y: &mut self.y,
+                y_prev: &mut self.y_prev,
+                t: &mut self.t,
+                bound: self.bound,
+            },
+        )
     }
 
     fn check_horizon(&self, t_end: f64) -> Result<()> {
@@ -357,9 +373,10 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         validate::positive("dt", dt)?;
         self.check_horizon(self.t + dt)?;
         let t = self.t;
-        self.advance(t, dt)?;
-        let e = *self.captured()?;
-        self.check_divergence(t, 0)?;
+        let (system, mut stepper) = self.split();
+        stepper.advance(system, t, dt)?;
+        let e = *system.captured()?;
+        stepper.check_divergence(t, 0)?;
         self.t += dt;
         Ok(e)
     }
@@ -399,7 +416,32 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         log_every: u64,
         log: &mut Log,
         check_every: u64,
-        mut interrupt: impl FnMut() -> bool,
+        interrupt: impl FnMut() -> bool,
+    ) -> Result<()> {
+        self.run_into_via(
+            t_end,
+            dt,
+            log_every,
+            log,
+            check_every,
+            interrupt,
+            |system, run| run.over(system),
+        )
+    }
+
+    /// [`Simulator::run_into_with`] with the stepping loop handed to `steps`, which runs `Run`
+    /// over the closed loop or over a view of its parts (see
+    /// [`crate::dynamic::run_into_dispatched`]); checks and the final record are shared.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn run_into_via<I: FnMut() -> bool>(
+        &mut self,
+        t_end: f64,
+        dt: f64,
+        log_every: u64,
+        log: &mut Log,
+        check_every: u64,
+        interrupt: I,
+        steps: impl FnOnce(&mut ClosedLoop<P, R, K, C>, Run<'_, I>) -> Result<()>,
     ) -> Result<()> {
         let n = steps_between(self.t, t_end, dt)?;
         let records = records_for(n, log_every)?;
@@ -409,27 +451,19 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
             log.reserve(records as usize);
         }
         let t_start = self.t;
-        let check_every = check_every.max(1);
-        for k in 0..n {
-            let t = t_start + k as f64 * dt;
-            let h = if k + 1 == n { t_end - t } else { dt };
-            self.advance(t, h)?;
-            if k % log_every == 0 {
-                let q_ref = self.system.tracker.reference.sample(t).q;
-                log.push(
-                    t,
-                    &self.y_prev,
-                    &q_ref,
-                    self.captured()?,
-                    &self.system.applied_tau,
-                )?;
-            }
-            self.check_divergence(t, k)?;
-            self.t = t + h;
-            if (k + 1) % check_every == 0 && interrupt() {
-                return Err(Error::Interrupted { t: self.t });
-            }
-        }
+        let (system, stepper) = self.split();
+        let run = Run {
+            stepper,
+            log,
+            t_start,
+            t_end,
+            dt,
+            n,
+            log_every,
+            check_every: check_every.max(1),
+            interrupt,
+        };
+        steps(system, run)?;
         if n % log_every == 0 {
             self.t = if n == 0 { t_start } else { t_end };
             let e = self.evaluate()?;
@@ -438,6 +472,97 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         }
         if n > 0 {
             self.t = t_end;
+        }
+        Ok(())
+    }
+}
+
+/// Everything of a simulator but its closed loop, borrowed: steps any closed loop over the
+/// simulator's state, so a run can go over a borrowed, monomorphic view of the loop's parts.
+pub(crate) struct Stepper<'a> {
+    integrator: &'a mut Integrator,
+    y: &'a mut [f64],
+    y_prev: &'a mut [f64],
+    t: &'a mut f64,
+    bound: f64,
+}
+
+impl Stepper<'_> {
+    /// One integrator step from (t, y); the evaluation at (t, y) is kept in the closed loop.
+    #[inline(always)]
+    fn advance<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>(
+        &mut self,
+        system: &mut ClosedLoop<P, R, K, C>,
+        t: f64,
+        h: f64,
+    ) -> Result<()> {
+        self.y_prev.copy_from_slice(self.y);
+        system.capture = true;
+        system.captured = None;
+        self.integrator.step(system, t, self.y, h)?;
+        system.capture = false;
+        Ok(())
+    }
+
+    /// Reject a state with a non-finite entry or one beyond the bound, restoring the last
+    /// finite state (taken at time `t`, before step `step`).
+    fn check_divergence(&mut self, t: f64, step: u64) -> Result<()> {
+        let Some((i, value)) = out_of_bounds(self.y, self.bound) else {
+            return Ok(());
+        };
+        self.y.copy_from_slice(self.y_prev);
+        *self.t = t;
+        Err(divergence(
+            t,
+            step,
+            i,
+            value,
+            self.bound,
+            self.y_prev.to_vec(),
+        ))
+    }
+}
+
+/// The stepping loop of one run: from `t_start` to `t_end` in `n` steps, a record every
+/// `log_every` steps, `interrupt` polled every `check_every` steps.
+pub(crate) struct Run<'a, I> {
+    stepper: Stepper<'a>,
+    log: &'a mut Log,
+    t_start: f64,
+    t_end: f64,
+    dt: f64,
+    n: u64,
+    log_every: u64,
+    check_every: u64,
+    interrupt: I,
+}
+
+impl<I: FnMut() -> bool> Run<'_, I> {
+    /// Step `system` through the whole run.
+    pub(crate) fn over<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>(
+        mut self,
+        system: &mut ClosedLoop<P, R, K, C>,
+    ) -> Result<()> {
+        let (n, dt) = (self.n, self.dt);
+        for k in 0..n {
+            let t = self.t_start + k as f64 * dt;
+            let h = if k + 1 == n { self.t_end - t } else { dt };
+            self.stepper.advance(system, t, h)?;
+            if k % self.log_every == 0 {
+                let q_ref = system.tracker.reference.sample(t).q;
+                self.log.push(
+                    t,
+                    self.stepper.y_prev,
+                    &q_ref,
+                    system.captured()?,
+                    &system.applied_tau,
+                )?;
+            }
+            self.stepper.check_divergence(t, k)?;
+            *self.stepper.t = t + h;
+            if (k + 1) % self.check_every == 0 && (self.interrupt)() {
+                return Err(Error::Interrupted { t: *self.stepper.t });
+            }
         }
         Ok(())
     }

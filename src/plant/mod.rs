@@ -84,3 +84,23 @@ pub trait Plant {
         Measurement { q: x.q, v: x.v }
     }
 }
+
+/// A borrowed plant is a plant (so a simulator can run over borrowed parts).
+impl<T: Plant + ?Sized> Plant for &T {
+    #[inline(always)]
+    fn derivative(
+        &self,
+        t: f64,
+        x: &PlantState,
+        trig: HeadingTrig,
+        tau: &Vector2<f64>,
+        dx: &mut PlantState,
+    ) {
+        (**self).derivative(t, x, trig, tau, dx)
+    }
+
+    #[inline(always)]
+    fn measure(&self, t: f64, x: &PlantState) -> Measurement {
+        (**self).measure(t, x)
+    }
+}

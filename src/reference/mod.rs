@@ -78,3 +78,21 @@ pub trait Reference {
         ChainedRef::from_sample(&s, HeadingTrig::of(s.q[2]))
     }
 }
+
+/// A borrowed reference is a reference (so a simulator can run over borrowed parts).
+impl<T: Reference + ?Sized> Reference for &T {
+    #[inline(always)]
+    fn sample(&self, t: f64) -> RefSample {
+        (**self).sample(t)
+    }
+
+    #[inline(always)]
+    fn horizon(&self) -> f64 {
+        (**self).horizon()
+    }
+
+    #[inline(always)]
+    fn chained(&self, t: f64) -> ChainedRef {
+        (**self).chained(t)
+    }
+}
