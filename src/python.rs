@@ -819,10 +819,20 @@ fn with_signals<T: Send>(
     let mut pending: Option<PyErr> = None;
     let outcome = py.detach(|| {
         std::thread::scope(|scope| {
-            let worker = scope.spawn(|| work(&cancel, &done));
+            // the worker says when it is done, so a short run is not held up by the poll period
+            let (finished_tx, finished_rx) = std::sync::mpsc::channel::<()>();
+            let (c, d) = (&cancel, &done);
+            let worker = scope.spawn(move || {
+                let out = work(c, d);
+                let _ = finished_tx.send(());
+                out
+            });
             let mut reported = usize::MAX;
             loop {
-                let finished = worker.is_finished();
+                let finished = !matches!(
+                    finished_rx.recv_timeout(std::time::Duration::from_millis(20)),
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout)
+                );
                 Python::attach(|py| {
                     if pending.is_none() {
                         if let Err(e) = py.check_signals() {
@@ -844,7 +854,6 @@ fn with_signals<T: Send>(
                 if finished {
                     break worker.join();
                 }
-                std::thread::sleep(std::time::Duration::from_millis(20));
             }
         })
     });
