@@ -183,6 +183,7 @@ impl Integrator {
         let (mut k1, mut k2, mut k3, mut k4) = ([0.0; N], [0.0; N], [0.0; N], [0.0; N]);
         let mut tmp = [0.0; N];
         let out = sys.rhs(t, y, &mut k1)?;
+        self.k1.copy_from_slice(&k1);
         sys.on_stage(0, 1.0 / 6.0, &out);
         for i in 0..N {
             tmp[i] = y[i] + half * k1[i];
@@ -203,7 +204,6 @@ impl Integrator {
         for i in 0..N {
             y[i] += sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
         }
-        self.k1.copy_from_slice(&k1);
         Ok(out)
     }
 }
@@ -274,6 +274,44 @@ mod tests {
                 t += 0.01;
             }
             assert_eq!(sys.calls, 200, "four evaluations per step");
+        }
+    }
+
+    /// Fails on its second evaluation of each step.
+    struct FailsInStageTwo {
+        calls: usize,
+    }
+
+    impl OdeSystem for FailsInStageTwo {
+        type Output = ();
+        fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
+            self.calls += 1;
+            if self.calls % 4 == 2 {
+                return Err(Error::Invalid {
+                    field: "test".into(),
+                    reason: "stage two".into(),
+                });
+            }
+            for (d, v) in dy.iter_mut().zip(y) {
+                *d = t - v;
+            }
+            Ok(())
+        }
+    }
+
+    /// A step that fails after its first stage leaves y untouched and the first stage's
+    /// derivative readable, on the stack-array and heap paths alike.
+    #[test]
+    fn a_failed_step_keeps_y_and_its_first_derivative() {
+        for n in [PAPER_STATE, 24] {
+            let mut y: Vec<f64> = (0..n).map(|i| i as f64).collect();
+            let before = y.clone();
+            let mut integ = Integrator::new(Method::Rk4, n);
+            let mut sys = FailsInStageTwo { calls: 0 };
+            assert!(integ.step(&mut sys, 2.0, &mut y, 0.1).is_err());
+            assert_eq!(y, before, "state length {n}");
+            let expected: Vec<f64> = before.iter().map(|v| 2.0 - v).collect();
+            assert_eq!(integ.last_derivative(), &expected[..], "state length {n}");
         }
     }
 }

@@ -241,8 +241,9 @@ impl<const N: usize> KinematicPlanner<N> for RiccatiPlanner<N> {
 fn mat_vec<const N: usize>(p: &SMatrix<f64, N, N>, x: &SVector<f64, N>) -> SVector<f64, N> {
     let mut y = SVector::<f64, N>::zeros();
     for i in 0..N {
-        let mut acc = 0.0;
-        for j in 0..N {
+        // from the first product, as nalgebra's product does (signed zeros included)
+        let mut acc = p[(i, 0)] * x[0];
+        for j in 1..N {
             acc += p[(i, j)] * x[j];
         }
         y[i] = acc;

@@ -1,7 +1,7 @@
 //! Python bindings (feature "python"): the only file that knows pyo3. No control logic here:
 //! arguments are converted, validated by the core, and results moved into numpy.
 
-use numpy::ndarray::{Array1, Array2, ArrayView};
+use numpy::ndarray::{Array1, Array2, ArrayViewMut};
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -181,49 +181,95 @@ fn rows(py: Python<'_>, data: Vec<f64>, n: usize, w: usize) -> PyResult<Py<PyAny
     Ok(a.into_pyarray(py).into_any().unbind())
 }
 
-/// Owns a trajectory's log while numpy arrays borrow its columns; when the last array is gone
-/// the log is dropped and its memory goes back to [`crate::pool`] for the next run.
+/// Owns a trajectory's log while numpy arrays view its columns; when the last array is gone
+/// the log is dropped and its memory goes back to [`crate::pool`] for the next run. (A view
+/// of any column keeps the whole log alive.)
 #[pyclass(module = "nhtrack._core", frozen)]
 struct LogMemory {
-    log: Log,
+    /// Held only for its memory: Python reads it through the views.
+    _log: Log,
 }
 
-/// A read-write numpy view of `data` as `shape`, kept alive by `owner`.
-fn view<Sh: numpy::ndarray::ShapeBuilder>(
-    owner: &Bound<'_, LogMemory>,
-    data: &[f64],
-    shape: Sh,
-) -> PyResult<Py<PyAny>> {
-    let array =
-        ArrayView::from_shape(shape, data).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-    // SAFETY: `data` is a column of the frozen `LogMemory`, which is never modified, so the
-    // memory stays put for as long as `owner` (the array's base object) is alive.
-    let a = unsafe { numpy::PyArray::borrow_from_array(&array, owner.clone().into_any()) };
-    Ok(a.into_any().unbind())
+/// A column of a log about to be handed to numpy: where its numbers are and how many.
+struct Column {
+    ptr: *mut f64,
+    len: usize,
+}
+
+impl Column {
+    /// Taken from the owned `Vec` (a pointer with write permission; moving the `Vec` into the
+    /// owner does not move its buffer).
+    fn of(v: &mut [f64]) -> Self {
+        Self {
+            ptr: v.as_mut_ptr(),
+            len: v.len(),
+        }
+    }
+
+    /// A read-write numpy view of the column as `shape`, kept alive by `owner`.
+    ///
+    /// # Safety
+    /// The column must belong to `owner`'s log.
+    unsafe fn view<D: numpy::ndarray::Dimension>(
+        &self,
+        owner: &Bound<'_, LogMemory>,
+        shape: D,
+    ) -> PyResult<Py<PyAny>> {
+        if shape.size() != self.len {
+            return Err(PyRuntimeError::new_err(format!(
+                "a log column holds {} numbers, not {}",
+                self.len,
+                shape.size()
+            )));
+        }
+        // SAFETY: the pointer is valid for `len` numbers and writable (taken from the owned
+        // `Vec`); the frozen `LogMemory` never resizes or reads its log again, and frees it only
+        // when `owner`, the array's base object, is gone.
+        let array = unsafe { ArrayViewMut::from_shape_ptr(shape, self.ptr) };
+        let a = unsafe { numpy::PyArray::borrow_from_array(&array, owner.clone().into_any()) };
+        Ok(a.into_any().unbind())
+    }
 }
 
 impl Trajectory {
     /// Hand a log to numpy without copying: the arrays are views of the log's columns.
     /// The weights are l x 2 (the unicycle has m = 2 inputs), so l = n_weights / 2.
-    fn from_log(py: Python<'_>, log: Log) -> PyResult<Self> {
+    fn from_log(py: Python<'_>, mut log: Log) -> PyResult<Self> {
         let n = log.len();
         let nodes = log.n_weights() / 2;
-        let owner = Bound::new(py, LogMemory { log })?;
-        let log = &owner.get().log;
-        let rows = |data: &[f64], w: usize| view(&owner, data, (n, w));
-        Ok(Self {
-            t: view(&owner, &log.t, n)?,
-            q: rows(&log.q, 3)?,
-            q_ref: rows(&log.q_ref, 3)?,
-            v: rows(&log.v, 2)?,
-            u: rows(&log.u, 2)?,
-            u_star: rows(&log.u_star, 2)?,
-            tau: rows(&log.tau, 2)?,
-            tau_applied: rows(&log.tau_applied, 2)?,
-            weights: view(&owner, &log.weights, (n, nodes, 2))?,
-            psi_max: view(&owner, &log.psi_max, n)?,
-            len: n,
-        })
+        let c = [
+            &mut log.t,
+            &mut log.q,
+            &mut log.q_ref,
+            &mut log.v,
+            &mut log.u,
+            &mut log.u_star,
+            &mut log.tau,
+            &mut log.tau_applied,
+            &mut log.weights,
+            &mut log.psi_max,
+        ]
+        .map(|v| Column::of(v));
+        let owner = Bound::new(py, LogMemory { _log: log })?;
+        let o = &owner;
+        let d1 = numpy::ndarray::Ix1(n);
+        let d2 = |w: usize| numpy::ndarray::Ix2(n, w);
+        // SAFETY: every column belongs to the log now owned by `owner`.
+        unsafe {
+            Ok(Self {
+                t: c[0].view(o, d1)?,
+                q: c[1].view(o, d2(3))?,
+                q_ref: c[2].view(o, d2(3))?,
+                v: c[3].view(o, d2(2))?,
+                u: c[4].view(o, d2(2))?,
+                u_star: c[5].view(o, d2(2))?,
+                tau: c[6].view(o, d2(2))?,
+                tau_applied: c[7].view(o, d2(2))?,
+                weights: c[8].view(o, numpy::ndarray::Ix3(n, nodes, 2))?,
+                psi_max: c[9].view(o, d1)?,
+                len: n,
+            })
+        }
     }
 }
 
@@ -828,11 +874,8 @@ fn with_signals<T: Send>(
                 out
             });
             let mut reported = usize::MAX;
+            let mut finished = false;
             loop {
-                let finished = !matches!(
-                    finished_rx.recv_timeout(std::time::Duration::from_millis(20)),
-                    Err(std::sync::mpsc::RecvTimeoutError::Timeout)
-                );
                 Python::attach(|py| {
                     if pending.is_none() {
                         if let Err(e) = py.check_signals() {
@@ -854,6 +897,10 @@ fn with_signals<T: Send>(
                 if finished {
                     break worker.join();
                 }
+                finished = !matches!(
+                    finished_rx.recv_timeout(std::time::Duration::from_millis(20)),
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout)
+                );
             }
         })
     });

@@ -397,7 +397,8 @@ impl RbfNetwork {
         if self.outputs == 2 && u_e.len() == 2 {
             let (e0, e1) = (gain * u_e[0], gain * u_e[1]);
             if leakage == 0.0 {
-                // the paper's law: the leakage term would only add zeros
+                // the paper's law, which does not involve W (the leakage term would add zeros
+                // for finite weights; a non-finite state is caught by the divergence check)
                 for (p, row) in psi.iter().zip(w_dot.chunks_exact_mut(2)) {
                     row[0] = -p * e0;
                     row[1] = -p * e1;

@@ -381,8 +381,8 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         Ok(e)
     }
 
-    /// A log with exactly the capacity that `run_into(t_end, dt, log_every, ..)` needs from the
-    /// current time.
+    /// A log with (at least) the capacity that `run_into(t_end, dt, log_every, ..)` needs from
+    /// the current time; its columns may be recycled memory (see [`crate::pool`]).
     pub fn new_log(&self, t_end: f64, dt: f64, log_every: u64) -> Result<Log> {
         let n = steps_between(self.t, t_end, dt)?;
         let records = records_for(n, log_every)?;
