@@ -183,27 +183,35 @@ impl Integrator {
         let (mut k1, mut k2, mut k3, mut k4) = ([0.0; N], [0.0; N], [0.0; N], [0.0; N]);
         let mut tmp = [0.0; N];
         let out = sys.rhs(t, y, &mut k1)?;
-        self.k1.copy_from_slice(&k1);
         sys.on_stage(0, 1.0 / 6.0, &out);
         for i in 0..N {
             tmp[i] = y[i] + half * k1[i];
         }
-        let o = sys.rhs(t + half, &tmp, &mut k2)?;
+        // on failure the first stage's derivative is still kept, as on the heap path
+        let keep_k1 = |k1: &[f64; N], dst: &mut Vec<f64>| dst.copy_from_slice(k1);
+        let o = sys
+            .rhs(t + half, &tmp, &mut k2)
+            .inspect_err(|_| keep_k1(&k1, &mut self.k1))?;
         sys.on_stage(1, 1.0 / 3.0, &o);
         for i in 0..N {
             tmp[i] = y[i] + half * k2[i];
         }
-        let o = sys.rhs(t + half, &tmp, &mut k3)?;
+        let o = sys
+            .rhs(t + half, &tmp, &mut k3)
+            .inspect_err(|_| keep_k1(&k1, &mut self.k1))?;
         sys.on_stage(2, 1.0 / 3.0, &o);
         for i in 0..N {
             tmp[i] = y[i] + h * k3[i];
         }
-        let o = sys.rhs(t + h, &tmp, &mut k4)?;
+        let o = sys
+            .rhs(t + h, &tmp, &mut k4)
+            .inspect_err(|_| keep_k1(&k1, &mut self.k1))?;
         sys.on_stage(3, 1.0 / 6.0, &o);
         let sixth = h / 6.0;
         for i in 0..N {
             y[i] += sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
         }
+        self.k1.copy_from_slice(&k1);
         Ok(out)
     }
 }
