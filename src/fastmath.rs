@@ -83,8 +83,14 @@ pub fn max4(xs: &[f64]) -> f64 {
     for (a, &x) in acc.iter_mut().zip(chunks.remainder()) {
         *a = if x > *a { x } else { *a };
     }
-    let m01 = if acc[1] > acc[0] { acc[1] } else { acc[0] };
-    let m23 = if acc[3] > acc[2] { acc[3] } else { acc[2] };
+    max_of_lanes(acc)
+}
+
+/// The largest of four lane maxima (pairwise, so a NaN lane loses every comparison).
+#[inline(always)]
+pub(crate) fn max_of_lanes(max: [f64; 4]) -> f64 {
+    let m01 = if max[1] > max[0] { max[1] } else { max[0] };
+    let m23 = if max[3] > max[2] { max[3] } else { max[2] };
     if m23 > m01 {
         m23
     } else {

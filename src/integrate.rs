@@ -129,48 +129,21 @@ impl Integrator {
             }
             Method::Rk4 => {
                 // the common state sizes run on stack arrays of a length known at compile time,
-                // so the stages stay in registers; same operations in the same order as below
+                // so the stages stay in registers; the same operations in the same order
                 if let Ok(y) = <&mut [f64; PAPER_STATE]>::try_from(&mut *y) {
                     return self.rk4_fixed(sys, t, y, h);
                 }
                 if let Ok(y) = <&mut [f64; PLANT_STATE]>::try_from(&mut *y) {
                     return self.rk4_fixed(sys, t, y, h);
                 }
-                let half = 0.5 * h;
-                let out = sys.rhs(t, y, &mut self.k1)?;
-                sys.on_stage(0, 1.0 / 6.0, &out);
-                for ((s, yi), k) in self.tmp.iter_mut().zip(y.iter()).zip(&self.k1) {
-                    *s = yi + half * k;
-                }
-                let o = sys.rhs(t + half, &self.tmp, &mut self.k2)?;
-                sys.on_stage(1, 1.0 / 3.0, &o);
-                for ((s, yi), k) in self.tmp.iter_mut().zip(y.iter()).zip(&self.k2) {
-                    *s = yi + half * k;
-                }
-                let o = sys.rhs(t + half, &self.tmp, &mut self.k3)?;
-                sys.on_stage(2, 1.0 / 3.0, &o);
-                for ((s, yi), k) in self.tmp.iter_mut().zip(y.iter()).zip(&self.k3) {
-                    *s = yi + h * k;
-                }
-                let o = sys.rhs(t + h, &self.tmp, &mut self.k4)?;
-                sys.on_stage(3, 1.0 / 6.0, &o);
-                let sixth = h / 6.0;
-                for ((((yi, a), b), c), d) in y
-                    .iter_mut()
-                    .zip(&self.k1)
-                    .zip(&self.k2)
-                    .zip(&self.k3)
-                    .zip(&self.k4)
-                {
-                    *yi += sixth * (a + 2.0 * (b + c) + d);
-                }
-                Ok(out)
+                let k = [&mut self.k1, &mut self.k2, &mut self.k3, &mut self.k4];
+                rk4(sys, t, y, h, k.map(|v| v.as_mut_slice()), &mut self.tmp)
             }
         }
     }
 
     /// RK4 on a state of compile-time length `N`; the first stage's derivative is kept for
-    /// [`Integrator::last_derivative`].
+    /// [`Integrator::last_derivative`] (also when a later stage fails).
     #[inline(always)]
     fn rk4_fixed<S: OdeSystem, const N: usize>(
         &mut self,
@@ -179,41 +152,55 @@ impl Integrator {
         y: &mut [f64; N],
         h: f64,
     ) -> Result<S::Output> {
-        let half = 0.5 * h;
         let (mut k1, mut k2, mut k3, mut k4) = ([0.0; N], [0.0; N], [0.0; N], [0.0; N]);
         let mut tmp = [0.0; N];
-        let out = sys.rhs(t, y, &mut k1)?;
-        sys.on_stage(0, 1.0 / 6.0, &out);
-        for i in 0..N {
-            tmp[i] = y[i] + half * k1[i];
-        }
-        // on failure the first stage's derivative is still kept, as on the heap path
-        let keep_k1 = |k1: &[f64; N], dst: &mut Vec<f64>| dst.copy_from_slice(k1);
-        let o = sys
-            .rhs(t + half, &tmp, &mut k2)
-            .inspect_err(|_| keep_k1(&k1, &mut self.k1))?;
-        sys.on_stage(1, 1.0 / 3.0, &o);
-        for i in 0..N {
-            tmp[i] = y[i] + half * k2[i];
-        }
-        let o = sys
-            .rhs(t + half, &tmp, &mut k3)
-            .inspect_err(|_| keep_k1(&k1, &mut self.k1))?;
-        sys.on_stage(2, 1.0 / 3.0, &o);
-        for i in 0..N {
-            tmp[i] = y[i] + h * k3[i];
-        }
-        let o = sys
-            .rhs(t + h, &tmp, &mut k4)
-            .inspect_err(|_| keep_k1(&k1, &mut self.k1))?;
-        sys.on_stage(3, 1.0 / 6.0, &o);
-        let sixth = h / 6.0;
-        for i in 0..N {
-            y[i] += sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
-        }
+        let out = rk4(sys, t, y, h, [&mut k1, &mut k2, &mut k3, &mut k4], &mut tmp);
         self.k1.copy_from_slice(&k1);
-        Ok(out)
+        out
     }
+}
+
+/// One classical RK4 step of `y` in place, with the stage derivatives in `k` and `tmp` as
+/// scratch (all of `y`'s length). Returns the first stage's by-product.
+#[inline(always)]
+fn rk4<S: OdeSystem>(
+    sys: &mut S,
+    t: f64,
+    y: &mut [f64],
+    h: f64,
+    k: [&mut [f64]; 4],
+    tmp: &mut [f64],
+) -> Result<S::Output> {
+    let [k1, k2, k3, k4] = k;
+    let half = 0.5 * h;
+    let out = sys.rhs(t, y, k1)?;
+    sys.on_stage(0, 1.0 / 6.0, &out);
+    for ((s, yi), k) in tmp.iter_mut().zip(y.iter()).zip(k1.iter()) {
+        *s = yi + half * k;
+    }
+    let o = sys.rhs(t + half, tmp, k2)?;
+    sys.on_stage(1, 1.0 / 3.0, &o);
+    for ((s, yi), k) in tmp.iter_mut().zip(y.iter()).zip(k2.iter()) {
+        *s = yi + half * k;
+    }
+    let o = sys.rhs(t + half, tmp, k3)?;
+    sys.on_stage(2, 1.0 / 3.0, &o);
+    for ((s, yi), k) in tmp.iter_mut().zip(y.iter()).zip(k3.iter()) {
+        *s = yi + h * k;
+    }
+    let o = sys.rhs(t + h, tmp, k4)?;
+    sys.on_stage(3, 1.0 / 6.0, &o);
+    let sixth = h / 6.0;
+    for ((((yi, a), b), c), d) in y
+        .iter_mut()
+        .zip(k1.iter())
+        .zip(k2.iter())
+        .zip(k3.iter())
+        .zip(k4.iter())
+    {
+        *yi += sixth * (a + 2.0 * (b + c) + d);
+    }
+    Ok(out)
 }
 
 /// Length of the paper's joint state: q, v and the 9 x 2 weights.

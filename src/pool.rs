@@ -88,11 +88,6 @@ pub(crate) fn give(v: Vec<f64>) {
     }
 }
 
-/// Memory the pool holds now \[bytes\].
-pub fn pooled_bytes() -> usize {
-    POOL.lock().map(|p| p.held).unwrap_or(0)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -257,34 +257,24 @@ impl RbfNetwork {
     #[target_feature(enable = "avx2")]
     #[inline]
     unsafe fn activations_avx2(&self, x: &[f64], psi: &mut [f64]) -> f64 {
-        if psi.len() % LANES != 0 || psi.len() != self.padded_nodes() {
+        if psi.len() != self.padded_nodes() {
             return self.activations_portable(x, psi);
         }
         let widths = &self.inv_width_sq_padded;
         let max = if let Some(values) = &self.diagonal {
+            // distances and exponentials in one pass
             let (mean, spread) = mean_and_spread_of(x, self.inv_dim);
             crate::simd::diagonal_activations(mean, spread, self.dim as f64, values, widths, psi)
         } else {
             self.general_distances(x, psi);
             crate::simd::exp_neg_scaled(psi, widths)
         };
-        max_of_lanes(max)
+        fastmath::max_of_lanes(max)
     }
 
     #[inline(always)]
     fn activations_portable(&self, x: &[f64], psi: &mut [f64]) -> f64 {
-        if let Some(values) = &self.diagonal {
-            let d = self.dim as f64;
-            let (mean, spread) = mean_and_spread_of(x, self.inv_dim);
-            for (p, c) in psi.chunks_exact_mut(LANES).zip(values.chunks_exact(LANES)) {
-                for k in 0..LANES {
-                    let off = mean - c[k];
-                    p[k] = spread + d * off * off;
-                }
-            }
-        } else {
-            self.general_distances(x, psi);
-        }
+        self.distances(x, psi);
         // the running maximum stays in registers, lane by lane (reading back the stored
         // activations as scalars would stall on store forwarding)
         let mut max = [0.0f64; LANES];
@@ -298,7 +288,24 @@ impl RbfNetwork {
                 max[k] = if e > max[k] { e } else { max[k] };
             }
         }
-        max_of_lanes(max)
+        fastmath::max_of_lanes(max)
+    }
+
+    /// The squared distance of `x` to every (padded) center, into `psi`.
+    #[inline(always)]
+    fn distances(&self, x: &[f64], psi: &mut [f64]) {
+        if let Some(values) = &self.diagonal {
+            let d = self.dim as f64;
+            let (mean, spread) = mean_and_spread_of(x, self.inv_dim);
+            for (p, c) in psi.chunks_exact_mut(LANES).zip(values.chunks_exact(LANES)) {
+                for k in 0..LANES {
+                    let off = mean - c[k];
+                    p[k] = spread + d * off * off;
+                }
+            }
+        } else {
+            self.general_distances(x, psi);
+        }
     }
 
     /// |x - c_i|^2 per node for general centers; padded lanes get +inf, so their activation is
@@ -461,18 +468,6 @@ fn mean_and_spread(x: &[f64], inv_dim: f64) -> (f64, f64) {
     let offset = sum * inv_dim;
     let spread = sum2 - sum * offset;
     (shift + offset, if spread > 0.0 { spread } else { 0.0 })
-}
-
-/// The largest of four lane maxima.
-#[inline(always)]
-fn max_of_lanes(max: [f64; LANES]) -> f64 {
-    let m01 = if max[1] > max[0] { max[1] } else { max[0] };
-    let m23 = if max[3] > max[2] { max[3] } else { max[2] };
-    if m23 > m01 {
-        m23
-    } else {
-        m01
-    }
 }
 
 fn wide_simd_available() -> bool {

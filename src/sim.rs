@@ -330,11 +330,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         self.system.captured = None;
         self.integrator
             .evaluate(&mut self.system, self.t, &self.y)?;
-        self.captured().copied()
-    }
-
-    fn captured(&self) -> Result<&Evaluation> {
-        self.system.captured()
+        self.system.captured().copied()
     }
 
     /// The derivative of the joint state at the last evaluation or step start.

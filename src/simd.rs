@@ -83,16 +83,12 @@ pub(crate) unsafe fn diagonal_activations(
         .zip(values.chunks_exact(4))
         .zip(inv_width_sq.chunks_exact(4))
     {
-        let off = _mm256_sub_pd(mean, _mm256_loadu_pd(v.as_ptr()));
+        let off = _mm256_sub_pd(mean, load(v));
         let dist = _mm256_add_pd(spread, _mm256_mul_pd(_mm256_mul_pd(d, off), off));
-        let arg = _mm256_mul_pd(_mm256_xor_pd(dist, sign), _mm256_loadu_pd(w.as_ptr()));
-        let e = exp4(arg);
-        _mm256_storeu_pd(p.as_mut_ptr(), e);
-        max = _mm256_max_pd(e, max);
+        let arg = _mm256_mul_pd(_mm256_xor_pd(dist, sign), load(w));
+        max = exp_into(p, arg, max);
     }
-    let mut out = [0.0; 4];
-    _mm256_storeu_pd(out.as_mut_ptr(), max);
-    out
+    lanes(max)
 }
 
 /// exp(-dist * inv_width_sq) in place for every block (the general layout's second pass).
@@ -105,14 +101,36 @@ pub(crate) unsafe fn exp_neg_scaled(psi: &mut [f64], inv_width_sq: &[f64]) -> [f
     let sign = _mm256_set1_pd(-0.0);
     let mut max = _mm256_setzero_pd();
     for (p, w) in psi.chunks_exact_mut(4).zip(inv_width_sq.chunks_exact(4)) {
-        let dist = _mm256_loadu_pd(p.as_ptr());
-        let arg = _mm256_mul_pd(_mm256_xor_pd(dist, sign), _mm256_loadu_pd(w.as_ptr()));
-        let e = exp4(arg);
-        _mm256_storeu_pd(p.as_mut_ptr(), e);
-        max = _mm256_max_pd(e, max);
+        let arg = _mm256_mul_pd(_mm256_xor_pd(load(p), sign), load(w));
+        max = exp_into(p, arg, max);
     }
+    lanes(max)
+}
+
+/// Four numbers from a block of (at least) four.
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn load(block: &[f64]) -> __m256d {
+    debug_assert!(block.len() >= 4);
+    _mm256_loadu_pd(block.as_ptr())
+}
+
+/// e^arg into the block `dst`; returns the running maximum (if e > max { e } else { max }).
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn exp_into(dst: &mut [f64], arg: __m256d, max: __m256d) -> __m256d {
+    debug_assert!(dst.len() >= 4);
+    let e = exp4(arg);
+    _mm256_storeu_pd(dst.as_mut_ptr(), e);
+    _mm256_max_pd(e, max)
+}
+
+/// The four lanes of a register.
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn lanes(v: __m256d) -> [f64; 4] {
     let mut out = [0.0; 4];
-    _mm256_storeu_pd(out.as_mut_ptr(), max);
+    _mm256_storeu_pd(out.as_mut_ptr(), v);
     out
 }
 
