@@ -5,6 +5,11 @@
 //! much the library's generality costs. It first checks that it reproduces the library's
 //! trajectory, then times a 10 s run with a log, plain and compiled for AVX2.
 //!
+//! A third timing bounds what any exact implementation can reach: the same AVX2 loop with the
+//! transcendentals replaced by cheaper stand-ins (sin/cos by two multiply-adds, each exp by one
+//! division). It no longer computes the paper's closed loop; it shows how long the remaining
+//! arithmetic (planner, network input, distances, sums, torque, RK4) takes on its own.
+//!
 //! cargo bench --bench fused_floor
 
 use std::hint::black_box;
@@ -46,11 +51,17 @@ impl Gains {
     }
 }
 
-/// The joint derivative at (t, y) and the torque: (29), T1/T2, (17), (22), (23).
+/// The joint derivative at (t, y) and the torque: (29), T1/T2, (17), (22), (23). With
+/// `EXACT` false, sin/cos and exp are replaced by cheap stand-ins of the same data flow (the
+/// timing floor of everything else; the result is then not the paper's loop).
 #[inline(always)]
-fn rhs(g: &Gains, t: f64, y: &[f64; DIM], dy: &mut [f64; DIM]) -> (f64, f64) {
+fn rhs<const EXACT: bool>(g: &Gains, t: f64, y: &[f64; DIM], dy: &mut [f64; DIM]) -> (f64, f64) {
     let (x, yy, th, v1, v2) = (y[0], y[1], y[2], y[3], y[4]);
-    let (s, c) = sin_cos(th);
+    let (s, c) = if EXACT {
+        sin_cos(th)
+    } else {
+        (th * 1e-3, 1.0 - th * 1e-3)
+    };
     let (x1, x2, x3) = (th, x * s - yy * c, x * c + yy * s);
     let (u1, u2) = (v2, v1 - v2 * x2);
     let (xd1, xd2) = (u1, x3 * u1);
@@ -69,7 +80,8 @@ fn rhs(g: &Gains, t: f64, y: &[f64; DIM], dy: &mut [f64; DIM]) -> (f64, f64) {
     let mut psi = [0.0; 12];
     for (p, c) in psi.iter_mut().zip(CENTERS) {
         let o = mean - c;
-        *p = exp(-(spread + 10.0 * o * o));
+        let a = spread + 10.0 * o * o;
+        *p = if EXACT { exp(-a) } else { 1.0 / (1.0 + a) };
     }
     let (mut n1, mut n2) = (0.0, 0.0);
     for i in 0..NODES {
@@ -102,14 +114,14 @@ fn rhs(g: &Gains, t: f64, y: &[f64; DIM], dy: &mut [f64; DIM]) -> (f64, f64) {
 
 /// 10 s of RK4 from the paper's initial state, one record per step into `log`.
 #[inline(always)]
-fn run(g: &Gains, log: &mut Vec<f64>) -> [f64; DIM] {
+fn run<const EXACT: bool>(g: &Gains, log: &mut Vec<f64>) -> [f64; DIM] {
     let mut y = [0.0; DIM];
     (y[0], y[2]) = (3.0, 0.5);
     let (mut k1, mut k2, mut k3, mut k4) = ([0.0; DIM], [0.0; DIM], [0.0; DIM], [0.0; DIM]);
     log.clear();
     for k in 0..STEPS {
         let t = k as f64 * DT;
-        let (a, b) = rhs(g, t, &y, &mut k1);
+        let (a, b) = rhs::<EXACT>(g, t, &y, &mut k1);
         log.push(t);
         log.extend_from_slice(&y);
         log.extend_from_slice(&[a, b]);
@@ -117,15 +129,15 @@ fn run(g: &Gains, log: &mut Vec<f64>) -> [f64; DIM] {
         for j in 0..DIM {
             tmp[j] = y[j] + 0.5 * DT * k1[j];
         }
-        rhs(g, t + 0.5 * DT, &tmp, &mut k2);
+        rhs::<EXACT>(g, t + 0.5 * DT, &tmp, &mut k2);
         for j in 0..DIM {
             tmp[j] = y[j] + 0.5 * DT * k2[j];
         }
-        rhs(g, t + 0.5 * DT, &tmp, &mut k3);
+        rhs::<EXACT>(g, t + 0.5 * DT, &tmp, &mut k3);
         for j in 0..DIM {
             tmp[j] = y[j] + DT * k3[j];
         }
-        rhs(g, t + DT, &tmp, &mut k4);
+        rhs::<EXACT>(g, t + DT, &tmp, &mut k4);
         for j in 0..DIM {
             y[j] += DT / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
         }
@@ -135,8 +147,8 @@ fn run(g: &Gains, log: &mut Vec<f64>) -> [f64; DIM] {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn run_avx2(g: &Gains, log: &mut Vec<f64>) -> [f64; DIM] {
-    run(g, log)
+unsafe fn run_avx2<const EXACT: bool>(g: &Gains, log: &mut Vec<f64>) -> [f64; DIM] {
+    run::<EXACT>(g, log)
 }
 
 fn fused_floor(c: &mut Criterion) {
@@ -146,7 +158,7 @@ fn fused_floor(c: &mut Criterion) {
     let mut sim = PaperSimulator::paper().unwrap();
     let mut lib_log = sim.new_log(10.0, DT, 1).unwrap();
     sim.run_into(10.0, DT, 1, &mut lib_log).unwrap();
-    let fused = run(&g, &mut log);
+    let fused = run::<true>(&g, &mut log);
     let gap = fused
         .iter()
         .zip(sim.joint_state())
@@ -160,12 +172,16 @@ fn fused_floor(c: &mut Criterion) {
     let mut group = c.benchmark_group("fused_floor");
     group.sample_size(20);
     group.throughput(Throughput::Elements(STEPS as u64));
-    group.bench_function("10s", |b| b.iter(|| black_box(run(&g, &mut log))));
+    group.bench_function("10s", |b| b.iter(|| black_box(run::<true>(&g, &mut log))));
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU reports AVX2.
         group.bench_function("10s_avx2", |b| {
-            b.iter(|| black_box(unsafe { run_avx2(&g, &mut log) }))
+            b.iter(|| black_box(unsafe { run_avx2::<true>(&g, &mut log) }))
+        });
+        // SAFETY: as above.
+        group.bench_function("10s_avx2_without_transcendentals", |b| {
+            b.iter(|| black_box(unsafe { run_avx2::<false>(&g, &mut log) }))
         });
     }
     group.bench_function("library_10s", |b| {
