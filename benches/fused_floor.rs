@@ -5,10 +5,10 @@
 //! much the library's generality costs. It first checks that it reproduces the library's
 //! trajectory, then times a 10 s run with a log, plain and compiled for AVX2.
 //!
-//! A third timing bounds what any exact implementation can reach: the same AVX2 loop with the
-//! transcendentals replaced by cheaper stand-ins (sin/cos by two multiply-adds, each exp by one
-//! division). It no longer computes the paper's closed loop; it shows how long the remaining
-//! arithmetic (planner, network input, distances, sums, torque, RK4) takes on its own.
+//! A third timing shows what the rest of the arithmetic costs on its own: the same AVX2 loop with
+//! the transcendentals replaced by cheaper stand-ins (sin/cos by two multiply-adds, each exp by
+//! one division). It no longer computes the paper's closed loop (its state stays finite, which is
+//! checked); it times the planner, network input, distances, sums, torque and RK4 updates.
 //!
 //! cargo bench --bench fused_floor
 
@@ -179,6 +179,12 @@ fn fused_floor(c: &mut Criterion) {
         group.bench_function("10s_avx2", |b| {
             b.iter(|| black_box(unsafe { run_avx2::<true>(&g, &mut log) }))
         });
+        // SAFETY: as above.
+        let stand_in = unsafe { run_avx2::<false>(&g, &mut log) };
+        assert!(
+            stand_in.iter().all(|v| v.is_finite()),
+            "the stand-in loop left the finite range: its timing would mean nothing"
+        );
         // SAFETY: as above.
         group.bench_function("10s_avx2_without_transcendentals", |b| {
             b.iter(|| black_box(unsafe { run_avx2::<false>(&g, &mut log) }))
