@@ -175,32 +175,59 @@ fn rk4<S: OdeSystem>(
     let half = 0.5 * h;
     let out = sys.rhs(t, y, k1)?;
     sys.on_stage(0, 1.0 / 6.0, &out);
-    for ((s, yi), k) in tmp.iter_mut().zip(y.iter()).zip(k1.iter()) {
-        *s = yi + half * k;
-    }
+    stage_input(tmp, y, half, k1);
     let o = sys.rhs(t + half, tmp, k2)?;
     sys.on_stage(1, 1.0 / 3.0, &o);
-    for ((s, yi), k) in tmp.iter_mut().zip(y.iter()).zip(k2.iter()) {
-        *s = yi + half * k;
-    }
+    stage_input(tmp, y, half, k2);
     let o = sys.rhs(t + half, tmp, k3)?;
     sys.on_stage(2, 1.0 / 3.0, &o);
-    for ((s, yi), k) in tmp.iter_mut().zip(y.iter()).zip(k3.iter()) {
-        *s = yi + h * k;
-    }
+    stage_input(tmp, y, h, k3);
     let o = sys.rhs(t + h, tmp, k4)?;
     sys.on_stage(3, 1.0 / 6.0, &o);
     let sixth = h / 6.0;
-    for ((((yi, a), b), c), d) in y
-        .iter_mut()
-        .zip(k1.iter())
-        .zip(k2.iter())
-        .zip(k3.iter())
-        .zip(k4.iter())
-    {
-        *yi += sixth * (a + 2.0 * (b + c) + d);
+    let (ya, yb) = split_mut(y);
+    let k = [&*k1, &*k2, &*k3, &*k4];
+    for (y, k) in [(ya, k.map(head)), (yb, k.map(tail))] {
+        let [a, b, c, d] = k;
+        for ((((yi, a), b), c), d) in y.iter_mut().zip(a).zip(b).zip(c).zip(d) {
+            *yi += sixth * (a + 2.0 * (b + c) + d);
+        }
     }
     Ok(out)
+}
+
+/// Where the elementwise loops split the state. A closed loop's state is q (three numbers),
+/// then v and the rows of W in pairs, and its derivative is written in those pieces; running
+/// each loop over the two parts separately keeps its paired loads aligned with the stores that
+/// wrote the stage derivative (a load that straddles two stores is not forwarded and stalls
+/// the next stage). The arithmetic is elementwise, so no result depends on the split.
+const SPLIT: usize = 3;
+
+#[inline(always)]
+fn head(v: &[f64]) -> &[f64] {
+    &v[..SPLIT.min(v.len())]
+}
+
+#[inline(always)]
+fn tail(v: &[f64]) -> &[f64] {
+    &v[SPLIT.min(v.len())..]
+}
+
+#[inline(always)]
+fn split_mut(v: &mut [f64]) -> (&mut [f64], &mut [f64]) {
+    let at = SPLIT.min(v.len());
+    v.split_at_mut(at)
+}
+
+/// tmp = y + c k, the input of the next stage.
+#[inline(always)]
+fn stage_input(tmp: &mut [f64], y: &[f64], c: f64, k: &[f64]) {
+    let (ta, tb) = split_mut(tmp);
+    for (t, y, k) in [(ta, head(y), head(k)), (tb, tail(y), tail(k))] {
+        for ((s, yi), ki) in t.iter_mut().zip(y).zip(k) {
+            *s = yi + c * ki;
+        }
+    }
 }
 
 /// Length of the paper's joint state: q, v and the 9 x 2 weights.
