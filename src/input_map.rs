@@ -184,6 +184,13 @@ impl NetworkInput {
         self.select.len()
     }
 
+    /// z itself when it is every signal of the map, unscaled (the paper's input), else None.
+    /// A caller that keeps it as a local value saves a round trip through memory.
+    #[inline(always)]
+    pub fn identity_values(&self, s: &Signals) -> Option<[f64; 10]> {
+        self.identity.then(|| self.map.signals(s))
+    }
+
     /// Write z into `z` (length [`NetworkInput::dim`]; shorter slices are filled as far as
     /// they go).
     #[inline(always)]

@@ -112,8 +112,15 @@ impl AdaptiveController for NeuralAdaptiveController {
             });
         }
         // z and psi were sized at construction
-        self.input.fill(s, &mut self.z);
-        let psi_max = self.network.activations_padded(&self.z, &mut self.psi);
+        let psi_max = match self.input.identity_values(s) {
+            // the paper's input stays a local value on its way into the network (no store and
+            // reload of z on the critical path of the step)
+            Some(z) => self.network.activations_padded(&z, &mut self.psi),
+            None => {
+                self.input.fill(s, &mut self.z);
+                self.network.activations_padded(&self.z, &mut self.psi)
+            }
+        };
         let mut nn = [0.0; 2];
         self.network.output_unchecked(&self.psi, w, &mut nn);
         let u_e = s.u_e();

@@ -230,9 +230,21 @@ impl RbfNetwork {
     #[inline(always)]
     pub fn activations_padded(&self, x: &[f64], psi: &mut [f64]) -> f64 {
         #[cfg(target_arch = "x86_64")]
-        if self.wide {
-            // SAFETY: `wide` is set only when the CPU reports AVX2.
-            return unsafe { self.activations_avx2(x, psi) };
+        if self.wide && psi.len() == self.padded_nodes() {
+            if let Some(values) = &self.diagonal {
+                // the input's moments are taken here, in the caller's code, so an input that was
+                // just computed is used from registers rather than stored and reloaded on the way
+                // into the AVX2 code (a store-forwarding stall on the critical path)
+                let (mean, spread) = mean_and_spread_of(x, self.inv_dim);
+                let (d, widths) = (self.dim as f64, &self.inv_width_sq_padded);
+                // SAFETY: `wide` is set only when the CPU reports AVX2.
+                let max = unsafe {
+                    crate::simd::diagonal_activations(mean, spread, d, values, widths, psi)
+                };
+                return fastmath::max_of_lanes(max);
+            }
+            // SAFETY: as above.
+            return unsafe { self.general_activations_avx2(x, psi) };
         }
         self.activations_portable(x, psi)
     }
@@ -253,23 +265,13 @@ impl RbfNetwork {
         }
     }
 
+    /// The general layout's activations on AVX2; `psi` has [`RbfNetwork::padded_nodes`] entries.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn activations_avx2(&self, x: &[f64], psi: &mut [f64]) -> f64 {
-        if psi.len() != self.padded_nodes() {
-            return self.activations_portable(x, psi);
-        }
-        let widths = &self.inv_width_sq_padded;
-        let max = if let Some(values) = &self.diagonal {
-            // distances and exponentials in one pass
-            let (mean, spread) = mean_and_spread_of(x, self.inv_dim);
-            crate::simd::diagonal_activations(mean, spread, self.dim as f64, values, widths, psi)
-        } else {
-            self.general_distances(x, psi);
-            crate::simd::exp_neg_scaled(psi, widths)
-        };
-        fastmath::max_of_lanes(max)
+    unsafe fn general_activations_avx2(&self, x: &[f64], psi: &mut [f64]) -> f64 {
+        self.general_distances(x, psi);
+        fastmath::max_of_lanes(crate::simd::exp_neg_scaled(psi, &self.inv_width_sq_padded))
     }
 
     #[inline(always)]
