@@ -11,6 +11,15 @@ pub trait OdeSystem {
     /// Write f(t, y) into `dy` (same length as `y`).
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<Self::Output>;
 
+    /// The evaluation at the start of a step (and of [`Integrator::evaluate`]), whose
+    /// by-product the step returns; the default is [`OdeSystem::rhs`]. A system that keeps more
+    /// of that evaluation than its output overrides this, so the code that keeps it appears in
+    /// the first stage only and the other stages' values can stay in registers.
+    #[inline(always)]
+    fn first_stage(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<Self::Output> {
+        self.rhs(t, y, dy)
+    }
+
     /// Called by [`Integrator::step`] after stage `stage` (0-based) with that stage's weight
     /// `b` in the update y+ = y + h sum_i b_i k_i, so a system can average what it applied
     /// over the step. The default does nothing.
@@ -87,7 +96,7 @@ impl Integrator {
     /// Evaluate f(t, y) once (into the first stage buffer) and return its by-product.
     pub fn evaluate<S: OdeSystem>(&mut self, sys: &mut S, t: f64, y: &[f64]) -> Result<S::Output> {
         self.check(y.len())?;
-        sys.rhs(t, y, &mut self.k1)
+        sys.first_stage(t, y, &mut self.k1)
     }
 
     /// The derivative from the last [`Integrator::evaluate`] or the first stage of the last step.
@@ -120,7 +129,7 @@ impl Integrator {
         self.check(y.len())?;
         match self.method {
             Method::Euler => {
-                let out = sys.rhs(t, y, &mut self.k1)?;
+                let out = sys.first_stage(t, y, &mut self.k1)?;
                 sys.on_stage(0, 1.0, &out);
                 for (yi, k) in y.iter_mut().zip(&self.k1) {
                     *yi += h * k;
@@ -173,7 +182,7 @@ fn rk4<S: OdeSystem>(
 ) -> Result<S::Output> {
     let [k1, k2, k3, k4] = k;
     let half = 0.5 * h;
-    let out = sys.rhs(t, y, k1)?;
+    let out = sys.first_stage(t, y, k1)?;
     sys.on_stage(0, 1.0 / 6.0, &out);
     stage_input(tmp, y, half, k1);
     let o = sys.rhs(t + half, tmp, k2)?;

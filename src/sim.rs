@@ -78,13 +78,16 @@ impl<P, R, K, C> ClosedLoop<P, R, K, C> {
     }
 }
 
-impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> OdeSystem
-    for ClosedLoop<P, R, K, C>
-{
-    type Output = Vector2<f64>;
-
+impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> ClosedLoop<P, R, K, C> {
+    /// One evaluation of the closed loop at (t, y); with `KEEP`, the evaluation is kept when
+    /// `capture` asks for it (a compile-time switch: the other stages carry no such code).
     #[inline(always)]
-    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<Vector2<f64>> {
+    fn stage<const KEEP: bool>(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        dy: &mut [f64],
+    ) -> Result<Vector2<f64>> {
         let x = PlantState::from_slice(y).ok_or_else(|| Error::Length {
             field: "state".into(),
             expected: PlantState::DIM,
@@ -104,11 +107,28 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> OdeS
         let mut dx = x;
         self.plant.derivative(t, &x, trig, &e.output.tau, &mut dx);
         dx.write_to(dx_slot);
-        if self.capture {
+        if KEEP && self.capture {
             self.capture = false;
             self.captured = Some(e);
         }
         Ok(e.output.tau)
+    }
+}
+
+impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> OdeSystem
+    for ClosedLoop<P, R, K, C>
+{
+    type Output = Vector2<f64>;
+
+    #[inline(always)]
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<Vector2<f64>> {
+        self.stage::<false>(t, y, dy)
+    }
+
+    /// The first stage keeps its whole evaluation when asked to (for the log and `evaluate`).
+    #[inline(always)]
+    fn first_stage(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<Vector2<f64>> {
+        self.stage::<true>(t, y, dy)
     }
 
     #[inline(always)]
