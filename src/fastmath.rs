@@ -17,10 +17,12 @@ pub(crate) const MAX_ARG: f64 = 709.78;
 /// e^x.
 #[inline(always)]
 pub fn exp(x: f64) -> f64 {
-    let xc = x.clamp(MIN_ARG, MAX_ARG);
-    let k = xc * LOG2E + ROUNDER;
+    // no clamp on the way in: every x outside [MIN_ARG, MAX_ARG] (and NaN) has its result
+    // replaced below, so the reduction only needs to be right inside the range, and a clamp
+    // would only lengthen the dependency chain
+    let k = x * LOG2E + ROUNDER;
     let n = k - ROUNDER;
-    let r = (xc - n * LN2_HI) - n * LN2_LO;
+    let r = (x - n * LN2_HI) - n * LN2_LO;
     // e^r on |r| <= ln2 / 2 by its Taylor polynomial to degree 13, evaluated by Estrin's
     // scheme (a short dependency chain: the evaluation is latency-bound, not flop-bound)
     let r2 = r * r;

@@ -19,11 +19,10 @@ use crate::fastmath::{LN2_HI, LN2_LO, LOG2E, MAX_ARG, MIN_ARG, ROUNDER};
 pub(crate) unsafe fn exp4(x: __m256d) -> __m256d {
     let c = _mm256_set1_pd;
     let (add, mul, sub) = (_mm256_add_pd, _mm256_mul_pd, _mm256_sub_pd);
-    // clamp: the same result as f64::clamp for every non-NaN lane (NaN lanes are fixed below)
-    let xc = _mm256_min_pd(_mm256_max_pd(x, c(MIN_ARG)), c(MAX_ARG));
-    let k = add(mul(xc, c(LOG2E)), c(ROUNDER));
+    // no clamp (as in the scalar exp): lanes outside the range are replaced at the end
+    let k = add(mul(x, c(LOG2E)), c(ROUNDER));
     let n = sub(k, c(ROUNDER));
-    let r = sub(sub(xc, mul(n, c(LN2_HI))), mul(n, c(LN2_LO)));
+    let r = sub(sub(x, mul(n, c(LN2_HI))), mul(n, c(LN2_LO)));
     let r2 = mul(r, r);
     let r4 = mul(r2, r2);
     let r8 = mul(r4, r4);
