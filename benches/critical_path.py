@@ -20,13 +20,17 @@ shortens the chain shortens the step.
 
     python benches/critical_path.py [--steps 20] [--top 25]
 
-Needs valgrind, objdump and addr2line (binutils).
+Needs cargo, valgrind, objdump and addr2line (binutils), on x86-64 Linux (it reads AT&T
+disassembly, and assumes valgrind maps the position-independent binary at 0x108000). The
+trace is cut to the run loop itself (`sim::Run::over` and what it calls), so setup and the
+final report do not count. Instructions with a rep or lock prefix are not modelled.
 """
 
 import argparse
 import collections
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -49,11 +53,14 @@ for _i in range(8, 16):
     for _s in ["", "d", "w", "b"]:
         GPR[f"r{_i}{_s}"] = f"r{_i}"
 
-WRITE_ONLY = re.compile(r"^(v?mov(?!hpd|lpd|hps|lps)\w*|lea\w*|cvt\w*|set\w+|v?p?broadcast\w*|vcvt\w*)$")
+WRITE_ONLY = re.compile(r"^(v?mov(?!hpd|lpd|hps|lps|lhps|hlps)\w*|lea\w*|cvt\w*|set\w+|v?p?broadcast\w*|vcvt\w*)$")
 NO_DEST = re.compile(r"^(cmp\w*|test\w*|v?u?comis[sd]|bt\w*)$")
-IGNORED = re.compile(r"^(j\w+|call\w*|ret\w*|nop\w*|endbr64|push\w*|pop\w*|cs|data16|ud2|int3|hlt|xchg\w*)$")
+IGNORED = re.compile(r"^(j\w+|call\w*|ret\w*|nop\w*|endbr64|push\w*|pop\w*|cs|data16|ud2|int3|hlt|"
+                     r"xchg\w*|rep\w*|lock|notrack|bnd)$")
 READS_FLAGS = re.compile(r"^(cmov\w+|set\w+|adc\w*|sbb\w*)$")
 ZERO_IDIOMS = {"xorpd", "xorps", "pxor", "xor", "sub", "vxorpd", "vxorps", "vpxor"}
+# legacy three-operand forms (immediate, source, destination) that do not read the destination
+IMMEDIATE_DEST_ONLY = {"pshufd", "pshuflw", "pshufhw", "imul"}
 
 
 def register(name):
@@ -97,17 +104,20 @@ def latency(mnemonic):
 def disassemble():
     text = subprocess.run(["objdump", "-d", "--no-show-raw-insn", BINARY],
                           capture_output=True, text=True, check=True).stdout
-    code, entry = {}, None
+    code, entry, symbols = {}, None, []
     for line in text.splitlines():
-        if entry is None and re.search(r"Run\$LT\$I\$GT\$4over.*>:$", line):
-            entry = int(line.split()[0], 16)
+        if re.match(r"^[0-9a-f]+ <.*>:$", line):
+            symbols.append(int(line.split()[0], 16))
+            if entry is None and re.search(r"Run\$LT\$I\$GT\$4over.*>:$", line):
+                entry = symbols[-1]
         m = re.match(r"\s*([0-9a-f]+):\s+(\S+)\s*(.*)$", line)
         if m:
             ops = re.sub(r"<[^>]*>", "", m.group(3).split("#")[0]).strip()
             code[int(m.group(1), 16)] = (m.group(2), ops)
     if entry is None:
         sys.exit("the run loop (sim::Run::over) was not found in the binary")
-    return code, entry
+    end = min((a for a in symbols if a > entry), default=max(code) + 1)
+    return code, entry, end
 
 
 def trace(path):
@@ -146,7 +156,8 @@ def replay(code, instructions):
                 last = i == len(ops) - 1
                 if last and len(ops) > 1 and not NO_DEST.match(mnemonic):
                     writes.append(register(o))
-                    three = mnemonic.startswith("v") and len(ops) >= 3
+                    three = len(ops) >= 3 and (mnemonic.startswith("v")
+                                               or mnemonic in IMMEDIATE_DEST_ONLY)
                     if not WRITE_ONLY.match(mnemonic) and not three:
                         reads.append(register(o))
                     if mnemonic == "movsd" and ops[0].startswith("%"):
@@ -214,6 +225,9 @@ def main():
     args = parser.parse_args()
     if args.steps < 2:
         sys.exit("--steps must be at least 2")
+    missing = [t for t in ("cargo", "valgrind", "objdump", "addr2line") if shutil.which(t) is None]
+    if missing:
+        sys.exit(f"needs {', '.join(missing)} on PATH")
     env = dict(os.environ, CARGO_TARGET_DIR=TARGET,
                CARGO_PROFILE_RELEASE_DEBUG="line-tables-only")
     subprocess.run(["cargo", "build", "--release", "--example", "profile"], cwd=ROOT, env=env,
@@ -222,10 +236,13 @@ def main():
         log = os.path.join(tmp, "lackey.txt")
         subprocess.run(["valgrind", "--tool=lackey", "--trace-mem=yes", f"--log-file={log}",
                         BINARY, str(args.steps * 1e-3)], check=True, stdout=subprocess.DEVNULL)
-        code, entry = disassemble()
+        code, entry, end = disassemble()
         instructions = trace(log)
-    first = next(i for i, (a, _) in enumerate(instructions) if a == entry)
-    instructions = instructions[first:]
+    inside = [i for i, (a, _) in enumerate(instructions) if entry <= a < end]
+    if not inside:
+        sys.exit("the trace never entered the run loop")
+    # from the loop's entry to its last instruction: what it calls is in, setup and report out
+    instructions = instructions[inside[0]:inside[-1] + 1]
     done, before = replay(code, instructions)
     end = max(range(len(done)), key=done.__getitem__)
     chain = []

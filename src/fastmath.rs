@@ -1,7 +1,8 @@
 //! A branch-free exp for the RBF activations (10), written so that a loop over nodes
 //! vectorises (no libm call, no data-dependent branches). Accurate to about 1 ulp on
-//! [-708.39, 709.78]; below that it returns 0 (the true value is under 2.3e-308), above it
-//! returns +inf; NaN propagates.
+//! [-708.39, 709.436]; below that it returns 0 (the true value is under 2.3e-308), above it
+//! +inf (its power-of-two scale would overflow; the true value is above 1.27e308 there, and
+//! overflows past 709.78); NaN propagates. The RBF activations only take arguments <= 0.
 
 pub(crate) const LOG2E: f64 = std::f64::consts::LOG2_E;
 #[allow(clippy::excessive_precision)]
@@ -12,7 +13,8 @@ pub(crate) const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
 /// 1.5 * 2^52: adding it rounds a double in (-2^51, 2^51) to an integer held in the low bits.
 pub(crate) const ROUNDER: f64 = 6_755_399_441_055_744.0;
 pub(crate) const MIN_ARG: f64 = -708.39;
-pub(crate) const MAX_ARG: f64 = 709.78;
+/// The largest argument whose reduction has n <= 1023 (x log2(e) < 1023.5).
+pub(crate) const MAX_ARG: f64 = 709.436;
 
 /// e^x.
 #[inline(always)]
@@ -134,6 +136,17 @@ mod tests {
             assert_eq!(super::max4(&xs), m, "n = {n}");
         }
         assert_eq!(super::max4(&[-1.0, f64::NAN, -2.0]), 0.0);
+    }
+
+    /// Accurate up to the top of the range; above it +inf, as documented.
+    #[test]
+    fn top_of_the_range() {
+        for i in 0..=10_000 {
+            let x = 709.0 + (super::MAX_ARG - 709.0) * i as f64 / 10_000.0;
+            let (a, b) = (exp(x), x.exp());
+            assert!(((a - b) / b).abs() < 4.5e-16, "exp({x}) = {a:e}, std {b:e}");
+        }
+        assert_eq!(exp(709.437), f64::INFINITY);
     }
 
     #[test]

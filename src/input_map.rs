@@ -187,7 +187,7 @@ impl NetworkInput {
     /// z itself when it is every signal of the map, unscaled (the paper's input), else None.
     /// A caller that keeps it as a local value saves a round trip through memory.
     #[inline(always)]
-    pub fn identity_values(&self, s: &Signals) -> Option<[f64; 10]> {
+    pub(crate) fn identity_values(&self, s: &Signals) -> Option<[f64; 10]> {
         self.identity.then(|| self.map.signals(s))
     }
 

@@ -22,6 +22,8 @@ pub struct NeuralAdaptiveController {
     gains: NeuralGains,
     network: RbfNetwork,
     input: NetworkInput,
+    /// The network input when it is scaled or a subset (the paper's full, unscaled input is
+    /// kept as a local value instead).
     z: Vec<f64>,
     psi: Vec<f64>,
     /// 1 / gamma

@@ -24,8 +24,8 @@ pub struct ClosedLoop<P, R, K, C> {
     /// The torque applied over the last step: sum_i b_i tau_i over the integrator's stages
     /// (for RK4 with sgn switching this differs from the torque at the step's start).
     pub applied_tau: Vector2<f64>,
-    /// Keep the full evaluation of the next `rhs` call (the first stage of a step); the other
-    /// stages hand only their torque to the integrator, which saves copying the signals.
+    /// Keep the full evaluation of the next `first_stage` call (the first stage of a step); the
+    /// other stages hand only their torque to the integrator, which saves copying the signals.
     capture: bool,
     captured: Option<Evaluation>,
 }

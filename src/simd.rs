@@ -138,7 +138,7 @@ mod tests {
     use super::*;
     use crate::fastmath::exp;
 
-    /// Bit-identical to the scalar exp on a dense sweep, the clamp limits, the underflow and
+    /// Bit-identical to the scalar exp on a dense sweep, the range limits, the underflow and
     /// overflow edges, signed zeros, infinities and NaN.
     #[test]
     fn exp4_is_the_scalar_exp_bit_for_bit() {
