@@ -82,12 +82,11 @@ pub fn run_one(
         ModeSpec::Continuous => {
             let mut simulator = s.build()?;
             log = simulator.new_log(sim.t_end, sim.dt, sim.log_every)?;
-            let (t_end, dt, every) = (sim.t_end, sim.dt, sim.log_every);
             crate::dynamic::run_into_dispatched(
                 &mut simulator,
-                t_end,
-                dt,
-                every,
+                sim.t_end,
+                sim.dt,
+                sim.log_every,
                 &mut log,
                 5_000,
                 || cancel.load(Ordering::Relaxed),

@@ -92,16 +92,26 @@ impl Log {
     /// Empty the log (keeping its capacity) and set the weight count.
     pub fn clear(&mut self, n_weights: usize) {
         self.n_weights = n_weights;
-        self.t.clear();
-        self.q.clear();
-        self.q_ref.clear();
-        self.v.clear();
-        self.u.clear();
-        self.u_star.clear();
-        self.tau.clear();
-        self.tau_applied.clear();
-        self.weights.clear();
-        self.psi_max.clear();
+        for column in self.columns_mut() {
+            column.clear();
+        }
+    }
+
+    /// Every column, in field order: t, q, q_ref, v, u, u_star, tau, tau_applied, weights,
+    /// psi_max.
+    pub(crate) fn columns_mut(&mut self) -> [&mut Vec<f64>; 10] {
+        [
+            &mut self.t,
+            &mut self.q,
+            &mut self.q_ref,
+            &mut self.v,
+            &mut self.u,
+            &mut self.u_star,
+            &mut self.tau,
+            &mut self.tau_applied,
+            &mut self.weights,
+            &mut self.psi_max,
+        ]
     }
 
     /// Make room for `additional` more records (allocates only if the capacity is short).
@@ -154,18 +164,7 @@ impl Log {
 
 impl Drop for Log {
     fn drop(&mut self) {
-        for column in [
-            &mut self.t,
-            &mut self.q,
-            &mut self.q_ref,
-            &mut self.v,
-            &mut self.u,
-            &mut self.u_star,
-            &mut self.tau,
-            &mut self.tau_applied,
-            &mut self.weights,
-            &mut self.psi_max,
-        ] {
+        for column in self.columns_mut() {
             pool::give(std::mem::take(column));
         }
     }

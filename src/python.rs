@@ -237,19 +237,7 @@ impl Trajectory {
     fn from_log(py: Python<'_>, mut log: Log) -> PyResult<Self> {
         let n = log.len();
         let nodes = log.n_weights() / 2;
-        let c = [
-            &mut log.t,
-            &mut log.q,
-            &mut log.q_ref,
-            &mut log.v,
-            &mut log.u,
-            &mut log.u_star,
-            &mut log.tau,
-            &mut log.tau_applied,
-            &mut log.weights,
-            &mut log.psi_max,
-        ]
-        .map(|v| Column::of(v));
+        let c = log.columns_mut().map(|v| Column::of(v));
         let owner = Bound::new(py, LogMemory { _log: log })?;
         let o = &owner;
         let d1 = numpy::ndarray::Ix1(n);
@@ -683,14 +671,13 @@ impl Simulator {
         let mut pending: Option<PyErr> = None;
         let inner = &mut self.inner;
         let result = py.detach(|| {
-            let every = SIGNAL_CHECK_EVERY;
             crate::dynamic::run_into_dispatched(
                 inner,
                 t_end,
                 dt,
                 log_every,
                 &mut log,
-                every,
+                SIGNAL_CHECK_EVERY,
                 || match Python::attach(|py| py.check_signals()) {
                     Ok(()) => false,
                     Err(e) => {
