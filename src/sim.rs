@@ -24,9 +24,8 @@ pub struct ClosedLoop<P, R, K, C> {
     /// The torque applied over the last step: sum_i b_i tau_i over the integrator's stages
     /// (for RK4 with sgn switching this differs from the torque at the step's start).
     pub applied_tau: Vector2<f64>,
-    /// Keep the full evaluation of the next `first_stage` call (the first stage of a step); the
+    /// The full evaluation of the last `first_stage` call (the first stage of a step); the
     /// other stages hand only their torque to the integrator, which saves copying the signals.
-    capture: bool,
     captured: Option<Evaluation>,
 }
 
@@ -37,7 +36,6 @@ impl<P, R, K, C> ClosedLoop<P, R, K, C> {
             plant,
             tracker,
             applied_tau: Vector2::zeros(),
-            capture: false,
             captured: None,
         }
     }
@@ -62,7 +60,6 @@ impl<P, R, K, C> ClosedLoop<P, R, K, C> {
             plant,
             tracker,
             applied_tau: carried.0,
-            capture: false,
             captured: carried.1,
         }
     }
@@ -79,8 +76,8 @@ impl<P, R, K, C> ClosedLoop<P, R, K, C> {
 }
 
 impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> ClosedLoop<P, R, K, C> {
-    /// One evaluation of the closed loop at (t, y); with `KEEP`, the evaluation is kept when
-    /// `capture` asks for it (a compile-time switch: the other stages carry no such code).
+    /// One evaluation of the closed loop at (t, y); with `KEEP`, the evaluation is kept (a
+    /// compile-time switch: the other stages carry no such code).
     #[inline(always)]
     fn stage<const KEEP: bool>(
         &mut self,
@@ -107,8 +104,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Clos
         let mut dx = x;
         self.plant.derivative(t, &x, trig, &e.output.tau, &mut dx);
         dx.write_to(dx_slot);
-        if KEEP && self.capture {
-            self.capture = false;
+        if KEEP {
             self.captured = Some(e);
         }
         Ok(e.output.tau)
@@ -346,7 +342,6 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
 
     /// Evaluate the control law at the current state without stepping.
     pub fn evaluate(&mut self) -> Result<Evaluation> {
-        self.system.capture = true;
         self.system.captured = None;
         self.integrator
             .evaluate(&mut self.system, self.t, &self.y)?;
@@ -513,10 +508,8 @@ impl Stepper<'_> {
         h: f64,
     ) -> Result<()> {
         self.y_prev.copy_from_slice(self.y);
-        system.capture = true;
         system.captured = None;
         self.integrator.step(system, t, self.y, h)?;
-        system.capture = false;
         Ok(())
     }
 
