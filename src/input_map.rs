@@ -197,10 +197,6 @@ impl NetworkInput {
     pub fn fill(&self, s: &Signals, z: &mut [f64]) {
         let all = self.map.signals(s);
         if self.identity {
-            if let Some(z) = z.get_mut(..all.len()) {
-                z.copy_from_slice(&all);
-                return;
-            }
             for (d, v) in z.iter_mut().zip(all) {
                 *d = v;
             }

@@ -161,6 +161,8 @@ impl Integrator {
         y: &mut [f64; N],
         h: f64,
     ) -> Result<S::Output> {
+        // stack arrays (fixed-length views of the heap buffers, which would save the zeroing and
+        // the copy below, measured slower: the step's chain got longer)
         let (mut k1, mut k2, mut k3, mut k4) = ([0.0; N], [0.0; N], [0.0; N], [0.0; N]);
         let mut tmp = [0.0; N];
         let out = rk4(sys, t, y, h, [&mut k1, &mut k2, &mut k3, &mut k4], &mut tmp);
