@@ -7,7 +7,7 @@
 //!
 //! A third timing shows what the rest of the arithmetic costs on its own: the same AVX2 loop with
 //! the transcendentals replaced by cheaper stand-ins (sin/cos by two multiply-adds, each exp by
-//! one division). It no longer computes the paper's closed loop (its state stays finite, which is
+//! a multiply-add and a max). It no longer computes the paper's closed loop (its state stays finite, which is
 //! checked); it times the planner, network input, distances, sums, torque and RK4 updates.
 //!
 //! cargo bench --bench fused_floor
@@ -81,7 +81,11 @@ fn rhs<const EXACT: bool>(g: &Gains, t: f64, y: &[f64; DIM], dy: &mut [f64; DIM]
     for (p, c) in psi.iter_mut().zip(CENTERS) {
         let o = mean - c;
         let a = spread + 10.0 * o * o;
-        *p = if EXACT { exp(-a) } else { 1.0 / (1.0 + a) };
+        *p = if EXACT {
+            exp(-a)
+        } else {
+            (1.0 - 1e-3 * a).max(0.0)
+        };
     }
     let (mut n1, mut n2) = (0.0, 0.0);
     for i in 0..NODES {
@@ -200,5 +204,49 @@ fn fused_floor(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, fused_floor);
+/// One link per evaluation of a 10 s run (4 RK4 stages x 10 000 steps) of the part of the chain
+/// that no exact implementation can avoid: each evaluation needs sin/cos of its stage's heading,
+/// an exp whose argument depends on them (the activations), and a multiply-add that forms the
+/// next stage's input from the result. Every closed-loop implementation's 10 s run takes at
+/// least this long on this machine with these functions.
+#[inline(always)]
+fn transcendental_chain(
+    mut th: f64,
+    sin_cos: impl Fn(f64) -> (f64, f64),
+    exp: impl Fn(f64) -> f64,
+) -> f64 {
+    for _ in 0..4 * STEPS {
+        let (s, c) = sin_cos(th);
+        th += DT * exp(-(s * s + c));
+    }
+    th
+}
+
+/// A chain of 4 x 40 000 dependent multiplies: at 4 cycles each (the multiply latency of every
+/// recent x86-64 core) its time gives the clock, to read the chain above in cycles per link.
+fn multiply_chain(mut x: f64) -> f64 {
+    for _ in 0..16 * STEPS {
+        x *= 1.000_000_1;
+    }
+    x
+}
+
+fn chain_floor(c: &mut Criterion) {
+    let mut group = c.benchmark_group("chain_floor");
+    group.sample_size(30);
+    group.throughput(Throughput::Elements(4 * STEPS as u64));
+    group.bench_function("sin_cos_exp_chain_40000", |b| {
+        b.iter(|| transcendental_chain(black_box(0.5), sin_cos, exp))
+    });
+    // the same chain with the standard library's (the platform libm's) functions
+    group.bench_function("sin_cos_exp_chain_40000_std", |b| {
+        b.iter(|| transcendental_chain(black_box(0.5), f64::sin_cos, f64::exp))
+    });
+    group.bench_function("multiply_chain_160000", |b| {
+        b.iter(|| multiply_chain(black_box(1.0)))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, fused_floor, chain_floor);
 criterion_main!(benches);
