@@ -32,6 +32,7 @@ pub mod config;
 pub mod controller;
 pub mod dynamic;
 pub mod error;
+mod exact_array;
 pub mod fastmath;
 pub mod input_map;
 pub mod integrate;

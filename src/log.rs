@@ -25,8 +25,10 @@ pub struct Log {
     pub u_star: Vec<f64>,
     /// Torques tau of (22) at the recorded state, 2 per record.
     pub tau: Vec<f64>,
-    /// Torque applied over the step that starts at the record (the integrator's stage-weighted
-    /// mean; equal to `tau` for Euler and at the final record), 2 per record.
+    /// Torque the wheels applied over the step that starts at the record: the integrator's
+    /// stage-weighted mean of the plant's applied torque (after its torque limit, if any). For
+    /// Euler, and at the final record (no step follows it), it is the torque applied at the
+    /// record's state: `tau` clipped to the limit. 2 per record.
     pub tau_applied: Vec<f64>,
     /// Weights W (l x m row-major), `n_weights` per record.
     pub weights: Vec<f64>,

@@ -27,7 +27,9 @@ use crate::log::Log;
 use crate::planner::KinematicPlanner;
 use crate::plant::{Measurement, Plant, PlantState};
 use crate::reference::Reference;
-use crate::sim::{divergence, out_of_bounds, steps_between, Simulator, DEFAULT_DIVERGENCE_BOUND};
+use crate::sim::{
+    divergence, out_of_bounds, records_for, steps_between, Simulator, DEFAULT_DIVERGENCE_BOUND,
+};
 use crate::tracker::{Evaluation, Tracker};
 use crate::validate;
 
@@ -485,14 +487,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
     /// Records that `run_into(t_end, log_every, ..)` writes: one at every tick k with
     /// k % log_every == 0, and the final state.
     fn records(&self, t_end: f64, log_every: u64) -> Result<u64> {
-        let n = steps_between(self.t, t_end, self.period())?;
-        if log_every == 0 {
-            return Err(Error::Invalid {
-                field: "log_every".into(),
-                reason: "must be >= 1, got 0".into(),
-            });
-        }
-        Ok(n.div_ceil(log_every) + 1)
+        records_for(steps_between(self.t, t_end, self.period())?, log_every)
     }
 
     /// A log with exactly the capacity that `run_into(t_end, log_every_ticks, ..)` needs from
@@ -535,7 +530,8 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
             let e = self.advance(t, h, k)?;
             if k % log_every_ticks == 0 {
                 let q_ref = self.controller.tracker().reference.sample(t).q;
-                log.push(t, &self.joint, &q_ref, &e, &e.output.tau)?;
+                let applied = self.system.plant.applied_torque(&e.output.tau);
+                log.push(t, &self.joint, &q_ref, &e, &applied)?;
             }
             self.t = t + h;
         }
@@ -547,7 +543,8 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
         let e = self.controller.evaluate(t, &m)?;
         self.save_joint();
         let q_ref = self.controller.tracker().reference.sample(t).q;
-        log.push(t, &self.joint, &q_ref, &e, &e.output.tau)
+        let applied = self.system.plant.applied_torque(&e.output.tau);
+        log.push(t, &self.joint, &q_ref, &e, &applied)
     }
 }
 

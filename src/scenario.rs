@@ -76,6 +76,7 @@ pub struct Robot {
     /// L \[m\]
     pub half_axle: f64,
     /// viscous friction on v1 [N s/m] and v2 [N m s/rad]
+    #[serde(deserialize_with = "crate::exact_array::exact")]
     pub friction: [f64; 2],
     /// symmetric limit on each wheel torque [N m]; absent: none
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -107,12 +108,16 @@ impl Default for Robot {
 #[serde(deny_unknown_fields, default)]
 pub struct DisturbanceSpec {
     /// sinusoid amplitudes
+    #[serde(deserialize_with = "crate::exact_array::exact")]
     pub amplitude: [f64; 2],
     /// sinusoid angular frequencies [rad/s]
+    #[serde(deserialize_with = "crate::exact_array::exact")]
     pub frequency: [f64; 2],
     /// sinusoid phases \[rad\]
+    #[serde(deserialize_with = "crate::exact_array::exact")]
     pub phase: [f64; 2],
     /// bound of the band-limited noise per channel (0: none)
+    #[serde(deserialize_with = "crate::exact_array::exact")]
     pub noise_amplitude: [f64; 2],
     /// bandwidth of the noise \[Hz\]
     pub noise_bandwidth: f64,
@@ -135,8 +140,10 @@ impl Default for DisturbanceSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct SensorSpec {
     /// standard deviations of x, y \[m\], theta \[rad\]
+    #[serde(deserialize_with = "crate::exact_array::exact")]
     pub q_std: [f64; 3],
     /// standard deviations of v1 [m/s], v2 [rad/s]
+    #[serde(deserialize_with = "crate::exact_array::exact")]
     pub v_std: [f64; 2],
     /// sample rate \[Hz\]
     pub rate: f64,
@@ -170,6 +177,7 @@ pub struct Nominal {
     pub half_axle: Option<f64>,
     /// friction the controller believes
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, deserialize_with = "crate::exact_array::optional")]
     pub friction: Option<[f64; 2]>,
 }
 
@@ -297,8 +305,10 @@ impl Default for ReferenceSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct Initial {
     /// q(0) = [x, y, theta]
+    #[serde(deserialize_with = "crate::exact_array::exact")]
     pub q: [f64; 3],
     /// v(0) = [v1, v2]
+    #[serde(deserialize_with = "crate::exact_array::exact")]
     pub v: [f64; 2],
 }
 
@@ -321,7 +331,7 @@ pub enum PlannerSpec {
         #[serde(default = "ten")]
         q1: f64,
         /// diag(Q2)
-        #[serde(default = "ten_ten")]
+        #[serde(default = "ten_ten", deserialize_with = "crate::exact_array::exact")]
         q2: [f64; 2],
         /// r1
         #[serde(default = "hundredth")]

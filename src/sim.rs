@@ -21,8 +21,9 @@ pub struct ClosedLoop<P, R, K, C> {
     pub plant: P,
     /// Reference, planner and controller.
     pub tracker: Tracker<R, K, C>,
-    /// The torque applied over the last step: sum_i b_i tau_i over the integrator's stages
-    /// (for RK4 with sgn switching this differs from the torque at the step's start).
+    /// The torque applied over the last step: sum_i b_i tau_i over the integrator's stages of
+    /// what the plant applied ([`Plant::applied_torque`]: after its torque limit, if any). For
+    /// RK4 with sgn switching this differs from the torque at the step's start.
     pub applied_tau: Vector2<f64>,
     /// The full evaluation of the last `first_stage` call (the first stage of a step); the
     /// other stages hand only their torque to the integrator, which saves copying the signals.
@@ -107,7 +108,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Clos
         if KEEP {
             self.captured = Some(e);
         }
-        Ok(e.output.tau)
+        Ok(self.plant.applied_torque(&e.output.tau))
     }
 }
 
@@ -212,8 +213,9 @@ pub fn steps_between(t_start: f64, t_end: f64, dt: f64) -> Result<u64> {
     Ok(n as u64)
 }
 
-/// Number of records a run of `steps` steps writes with `log_every`: one at the start and one
-/// after every `log_every` steps.
+/// Number of records a run of `steps` steps writes with `log_every`: one before every step k
+/// with k % log_every == 0, and one of the final state (so a run's log always ends at its
+/// t_end, whether or not `log_every` divides `steps`).
 pub fn records_for(steps: u64, log_every: u64) -> Result<u64> {
     if log_every == 0 {
         return Err(Error::Invalid {
@@ -221,7 +223,7 @@ pub fn records_for(steps: u64, log_every: u64) -> Result<u64> {
             reason: "must be >= 1, got 0".into(),
         });
     }
-    Ok(steps / log_every + 1)
+    Ok(steps.div_ceil(log_every) + 1)
 }
 
 /// The closed-loop simulator.
@@ -411,8 +413,9 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         Ok(Log::with_capacity(records as usize, self.weight_len()))
     }
 
-    /// Simulate from the current time to `t_end` with step `dt`, recording every `log_every`
-    /// steps (and the initial state) into `log`, which is cleared first. Allocation-free when
+    /// Simulate from the current time to `t_end` with step `dt`, recording the state before
+    /// every `log_every`-th step (starting with the initial state) and the final state at
+    /// `t_end` into `log`, which is cleared first. Allocation-free when
     /// `log` already has the capacity (see [`Simulator::new_log`]).
     pub fn run_into(&mut self, t_end: f64, dt: f64, log_every: u64, log: &mut Log) -> Result<()> {
         self.run_into_with(t_end, dt, log_every, log, u64::MAX, || false)
@@ -475,16 +478,12 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
             interrupt,
         };
         steps(system, run)?;
-        if n % log_every == 0 {
-            self.t = if n == 0 { t_start } else { t_end };
-            let e = self.evaluate()?;
-            let q_ref = self.system.tracker.reference.sample(self.t).q;
-            log.push(self.t, &self.y, &q_ref, &e, &e.output.tau)?;
-        }
-        if n > 0 {
-            self.t = t_end;
-        }
-        Ok(())
+        // the final state, whether or not log_every divides the step count
+        self.t = if n == 0 { t_start } else { t_end };
+        let e = self.evaluate()?;
+        let q_ref = self.system.tracker.reference.sample(self.t).q;
+        let applied = self.system.plant.applied_torque(&e.output.tau);
+        log.push(self.t, &self.y, &q_ref, &e, &applied)
     }
 }
 

@@ -89,6 +89,25 @@ fn errors_name_the_key() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("square"), "{e}");
+    // fixed-length arrays take exactly their length (serde alone would drop the extra entries)
+    for (text, key) in [
+        ("[initial]\nq = [1.0, 0.0, 0.0, 7.0]\n", "q"),
+        ("[robot]\nfriction = [1.0, 0.0, 0.0]\n", "friction"),
+        (
+            "[robot.disturbance]\namplitude = [1.0, 2.0, 3.0]\n",
+            "amplitude",
+        ),
+        ("[robot.sensor]\nq_std = [0.0, 0.0, 0.0, 0.0]\n", "q_std"),
+        ("[nominal]\nfriction = [0.1]\n", "friction"),
+        // inside a tagged section serde reports the section, not the key
+        (
+            "[planner]\nkind = \"riccati\"\nq2 = [1.0, 2.0, 3.0]\n",
+            "planner",
+        ),
+    ] {
+        let e = Scenario::from_toml_str(text).unwrap_err().to_string();
+        assert!(e.contains(key) && e.contains("exactly"), "{text}: {e}");
+    }
     let bad = |text: &str| {
         Scenario::from_toml_str(text)
             .unwrap()
@@ -288,4 +307,63 @@ w = { offset = 0.3, amplitude = [0.5], frequency = [1.0] }
         .unwrap_err()
         .to_string();
     assert!(e.contains("Assumption 3"), "{e}");
+}
+
+#[test]
+fn the_logged_applied_torque_respects_the_torque_limit_in_both_modes() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/uncertain_robot.toml");
+    let mut s = Scenario::from_toml_file(&path).unwrap();
+    let limit = s
+        .robot
+        .torque_limit
+        .expect("the scenario sets a torque limit");
+    s.simulation.t_end = 3.0;
+    let continuous = s.run().unwrap();
+    let mut sampled = s.clone();
+    sampled.simulation.mode = nhtrack::scenario::ModeSpec::Sampled;
+    sampled.simulation.control_period = 1e-3;
+    let sampled = sampled.run().unwrap();
+    for log in [&continuous, &sampled] {
+        let commanded = log.tau.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let applied = log.tau_applied.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        // the command exceeds the limit, so the check below is not vacuous
+        assert!(
+            commanded > limit,
+            "commanded {commanded} never exceeds {limit}"
+        );
+        assert!(
+            applied <= limit,
+            "applied {applied} exceeds the limit {limit}"
+        );
+    }
+    // at the final record (no step follows) the applied torque is the clipped command
+    let k = continuous.len() - 1;
+    for j in 0..2 {
+        let tau = continuous.tau[2 * k + j];
+        assert_eq!(continuous.tau_applied[2 * k + j], tau.clamp(-limit, limit));
+    }
+}
+
+#[test]
+fn a_run_logs_its_final_state_whatever_log_every_is() {
+    for (dt, log_every) in [(3e-3, 7u64), (1e-3, 10), (1e-3, 1), (1e-3, 2000)] {
+        let mut sim = Scenario::paper().build().unwrap();
+        let mut log = sim.new_log(1.0, dt, log_every).unwrap();
+        sim.run_into(1.0, dt, log_every, &mut log).unwrap();
+        let n = nhtrack::sim::steps_between(0.0, 1.0, dt).unwrap();
+        assert_eq!(
+            log.len() as u64,
+            n.div_ceil(log_every) + 1,
+            "dt {dt}, log_every {log_every}"
+        );
+        let k = log.len() - 1;
+        assert_eq!(log.t[k], 1.0);
+        assert_eq!(sim.time(), 1.0);
+        assert_eq!(&log.q[3 * k..3 * k + 3], &sim.joint_state()[..3]);
+        // the records before it are every log_every-th step
+        for (i, t) in log.t[..k].iter().enumerate() {
+            assert!((t - (i as u64 * log_every) as f64 * dt).abs() < 1e-12);
+        }
+    }
 }

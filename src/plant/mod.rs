@@ -83,6 +83,13 @@ pub trait Plant {
     fn measure(&self, _t: f64, x: &PlantState) -> Measurement {
         Measurement { q: x.q, v: x.v }
     }
+
+    /// The torque the wheels really apply for a command `tau` (default: all of it). A plant
+    /// with actuator limits saturates here, and [`Plant::derivative`] must use the same torque;
+    /// the log's `tau_applied` records it.
+    fn applied_torque(&self, tau: &Vector2<f64>) -> Vector2<f64> {
+        *tau
+    }
 }
 
 /// A borrowed plant is a plant (so a simulator can run over borrowed parts).
@@ -102,5 +109,10 @@ impl<T: Plant + ?Sized> Plant for &T {
     #[inline(always)]
     fn measure(&self, t: f64, x: &PlantState) -> Measurement {
         (**self).measure(t, x)
+    }
+
+    #[inline(always)]
+    fn applied_torque(&self, tau: &Vector2<f64>) -> Vector2<f64> {
+        (**self).applied_torque(tau)
     }
 }

@@ -133,12 +133,18 @@ impl Plant for UnicycleDynamics {
         let v1 = x.v[0];
         dx.q = Vector3::new(v1 * trig.cos, v1 * trig.sin, x.v[1]);
         let [inv_m, inv_i, inv_r] = self.inv;
-        let tau = self.saturate(tau);
+        let tau = self.applied_torque(tau);
         let d = self.total_disturbance(t);
         let force = (tau[0] + tau[1]) * inv_r - d[0] - self.friction[0] * x.v[0];
         let torque =
             self.geometry.half_axle * (tau[0] - tau[1]) * inv_r - d[1] - self.friction[1] * x.v[1];
         dx.v = Vector2::new(force * inv_m, torque * inv_i);
+    }
+
+    /// The command clipped to the torque limit, if any ([`UnicycleDynamics::saturate`]).
+    #[inline(always)]
+    fn applied_torque(&self, tau: &Vector2<f64>) -> Vector2<f64> {
+        self.saturate(tau)
     }
 
     #[inline(always)]
