@@ -74,6 +74,35 @@ fn fixed<const N: usize>(field: &str, v: Vec<f64>) -> PyResult<[f64; N]> {
 
 /// A 1-d sequence of real numbers (a list, a tuple, or a numpy array of a real dtype); anything
 /// else is a TypeError naming the argument.
+/// The value of a real number: a Python int or float or a numpy integer or float scalar (a
+/// complex number with a zero imaginary part counts); `None` for a bool, a string, a complex
+/// number and anything else.
+fn real_number(v: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
+    use pyo3::types::{PyBool, PyBytes, PyComplex, PyFloat, PyInt, PyString};
+    if v.is_instance_of::<PyFloat>() || v.is_instance_of::<PyInt>() && !v.is_instance_of::<PyBool>()
+    {
+        return Ok(v.extract::<f64>().ok());
+    }
+    let name = v.get_type().name()?;
+    if v.is_instance_of::<PyBool>()
+        || name == "bool"
+        || name == "bool_"
+        || v.is_instance_of::<PyString>()
+        || v.is_instance_of::<PyBytes>()
+        || v.is_instance_of::<PyComplex>()
+    {
+        return Ok(None);
+    }
+    if v.hasattr("imag")?
+        && v.getattr("imag")?
+            .extract::<f64>()
+            .map_or(true, |x| x != 0.0)
+    {
+        return Ok(None);
+    }
+    Ok(v.extract::<f64>().ok())
+}
+
 fn real_vec(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     use pyo3::exceptions::PyTypeError;
     let bad = |what: String| {
@@ -107,40 +136,39 @@ fn real_vec(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
         .enumerate()
     {
         let item = item?;
-        if item.is_instance_of::<pyo3::types::PyComplex>()
-            || item.is_instance_of::<pyo3::types::PyString>()
-            || item.hasattr("imag")?
-                && !item.is_instance_of::<pyo3::types::PyFloat>()
-                && !item.is_instance_of::<pyo3::types::PyInt>()
-                && item
-                    .getattr("imag")?
-                    .extract::<f64>()
-                    .map_or(true, |x| x != 0.0)
-        {
-            return Err(bad(format!("{} at index {i}", item.get_type().name()?)));
+        match real_number(&item)? {
+            Some(x) => out.push(x),
+            None => return Err(bad(format!("{} at index {i}", item.get_type().name()?))),
         }
-        out.push(item.extract::<f64>().map_err(|_| {
-            bad(format!(
-                "{} at index {i}",
-                item.get_type()
-                    .name()
-                    .map(|n| n.to_string())
-                    .unwrap_or_default()
-            ))
-        })?);
     }
     Ok(out)
 }
 
 /// A positive integer argument; anything else is a ValueError (or TypeError) naming it.
+/// The integer a Python int or a numpy integer scalar holds (anything with `__index__` but a
+/// bool, Python's or numpy's), as a Python int; `None` for anything else.
+fn integer_of<'py>(v: &Bound<'py, PyAny>) -> Option<Bound<'py, PyAny>> {
+    if v.is_instance_of::<pyo3::types::PyBool>() || v.is_instance_of::<pyo3::types::PyFloat>() {
+        return None;
+    }
+    if v.is_instance_of::<pyo3::types::PyInt>() {
+        return Some(v.clone());
+    }
+    let name = v.get_type().name().ok()?;
+    if name == "bool" || name == "bool_" {
+        return None;
+    }
+    v.call_method0("__index__").ok()
+}
+
 fn positive_int(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u64> {
-    if v.is_instance_of::<pyo3::types::PyBool>() || !v.is_instance_of::<pyo3::types::PyInt>() {
+    let Some(i) = integer_of(v) else {
         return Err(pyo3::exceptions::PyTypeError::new_err(format!(
             "{name} must be an integer, got {}",
             v.get_type().name()?
         )));
-    }
-    match v.extract::<i64>() {
+    };
+    match i.extract::<i64>() {
         Ok(n) if n >= 1 => Ok(n as u64),
         _ => Err(PyValueError::new_err(format!(
             "{name} must be >= 1, got {v}"
@@ -305,10 +333,11 @@ fn py_to_toml(v: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
     if let Ok(b) = v.cast::<pyo3::types::PyBool>() {
         return Ok(toml::Value::Boolean(b.is_true()));
     }
-    if let Ok(i) = v.extract::<i64>() {
-        if v.is_instance_of::<pyo3::types::PyInt>() {
-            return Ok(toml::Value::Integer(i));
-        }
+    if let Some(i) = integer_of(v) {
+        return i
+            .extract::<i64>()
+            .map(toml::Value::Integer)
+            .map_err(|_| PyValueError::new_err(format!("{key}: the integer {i} is out of range")));
     }
     if let Ok(s) = v.extract::<String>() {
         return Ok(toml::Value::String(s));
@@ -398,6 +427,16 @@ fn set_dotted(root: &mut toml::Value, key: &str, value: toml::Value) -> PyResult
             PyValueError::new_err(format!("{key}: {} is not a section", parts[..i].join(".")))
         })?;
         if i + 1 == parts.len() {
+            let value = match (table.get(*part), value) {
+                // a whole number where the scenario holds an integer (a numpy float from a
+                // sweep, say) is that integer
+                (Some(toml::Value::Integer(_)), toml::Value::Float(f))
+                    if f.fract() == 0.0 && f.abs() < 9.0e15 =>
+                {
+                    toml::Value::Integer(f as i64)
+                }
+                (_, value) => value,
+            };
             table.insert((*part).to_string(), value);
             return Ok(());
         }
@@ -593,8 +632,19 @@ fn with_keywords(base: &Scenario, overrides: Option<&Bound<'_, PyDict>>) -> PyRe
                 }
             }
             toml::Value::Array(v.into_iter().map(toml::Value::Float).collect())
-        } else {
+        } else if kw == "input_map" || kw == "integrator" {
             py_to_toml(&x, &kw)?
+        } else {
+            let v = real_number(&x)?.ok_or_else(|| {
+                pyo3::exceptions::PyTypeError::new_err(format!(
+                    "{kw} must be a real number, got {}",
+                    x.get_type()
+                        .name()
+                        .map(|n| n.to_string())
+                        .unwrap_or_default()
+                ))
+            })?;
+            toml::Value::Float(v)
         };
         if kw == "boundary_layer" {
             items.push((
@@ -616,6 +666,18 @@ fn name_keyword(msg: String) -> PyErr {
         }
     }
     PyValueError::new_err(msg)
+}
+
+impl Simulator {
+    /// The continuous loop's entry points refuse a sampled-data scenario.
+    fn continuous_only(&self) -> PyResult<()> {
+        if self.scenario.simulation.mode == crate::scenario::ModeSpec::Sampled {
+            return Err(PyValueError::new_err(
+                "simulation.mode = \"sampled\": Simulator runs the continuous loop; use nhtrack.run_scenario(scenario)",
+            ));
+        }
+        Ok(())
+    }
 }
 
 fn build(scenario: Scenario) -> PyResult<Simulator> {
@@ -655,12 +717,8 @@ impl Simulator {
         dt: Option<f64>,
         log_every: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Trajectory> {
+        self.continuous_only()?;
         let sim = &self.scenario.simulation;
-        if sim.mode == crate::scenario::ModeSpec::Sampled {
-            return Err(PyValueError::new_err(
-                "simulation.mode = \"sampled\": Simulator runs the continuous loop; use nhtrack.run_scenario(scenario)",
-            ));
-        }
         let t_end = t_end.unwrap_or(sim.t_end);
         let dt = dt.unwrap_or(sim.dt);
         let log_every = match log_every {
@@ -700,9 +758,10 @@ impl Simulator {
         }
     }
 
-    /// Advance one step of size `dt` \[s\].
+    /// Advance one step of size `dt` \[s\] of the continuous loop.
     #[pyo3(signature = (dt = 1e-3))]
     fn step(&mut self, dt: f64) -> PyResult<()> {
+        self.continuous_only()?;
         self.inner.step(dt).map(|_| ()).map_err(to_py)
     }
 

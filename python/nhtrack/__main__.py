@@ -103,9 +103,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ab.add_argument("--quiet", action="store_true", help="no progress bar")
     ab.set_defaults(func=_ablation)
     args = parser.parse_args(argv)
+    from . import DivergenceError
+
     try:
         return int(args.func(args))
-    except ValueError as exc:
+    except (ValueError, DivergenceError, OSError) as exc:
+        # bad settings, a run that diverged, a missing file or an output directory that
+        # cannot be made: a message, not a traceback
         parser.exit(2, f"error: {exc}\n")
     return 1
 

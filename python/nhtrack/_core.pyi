@@ -43,7 +43,9 @@ class Trajectory:
         """(N, 2) wheel torques [N m]"""
     @property
     def tau_applied(self) -> npt.NDArray[np.float64]:
-        """(N, 2) torque applied over the step starting at each record (RK4 stage mean)"""
+        """(N, 2) torque the wheels applied over the step starting at each record (RK4 stage
+        mean, after the robot's torque limit); at the last record, where no step follows, the
+        torque applied at that state (``tau`` clipped to the limit)"""
     @property
     def weights(self) -> npt.NDArray[np.float64]:
         """(N, l, 2) RBF weights W"""

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import itertools
+import operator
+from collections.abc import Sequence as _Sequence
 from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, Union
 
 import numpy as np
@@ -83,8 +85,15 @@ def run_batch(
     for i, s in enumerate(items):
         if not isinstance(s, Scenario):
             raise TypeError(f"scenarios[{i}]: expected nhtrack.Scenario, got {type(s).__name__}")
-    if threads is not None and (not isinstance(threads, int) or threads < 1):
-        raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
+    if threads is not None:
+        try:
+            if isinstance(threads, bool):
+                raise TypeError
+            threads = operator.index(threads)  # a Python or numpy integer
+        except TypeError:
+            raise ValueError(f"threads must be a positive integer or None, got {threads!r}") from None
+        if threads < 1:
+            raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
     callback, bar = _progress_bar(len(items), progress)
     try:
         raw = _core.run_batch(items, threads, keep, stride, [float(t) for t in thresholds], callback)
@@ -113,12 +122,23 @@ Value = Union[float, int, str, bool]
 def _grid_points(grid: Mapping[str, Sequence[Value]]) -> list[dict[str, Value]]:
     keys = list(grid)
     for k in keys:
-        if len(grid[k]) == 0:
+        values = grid[k]
+        if isinstance(values, (str, bytes)) or not isinstance(values, (_Sequence, np.ndarray)):
+            raise ValueError(f"grid[{k!r}] must be a list of values, got {values!r}")
+        if len(values) == 0:
             raise ValueError(f"grid[{k!r}] is empty")
     return [dict(zip(keys, combo)) for combo in itertools.product(*(grid[k] for k in keys))]
 
 
-def _sample_points(sample: Mapping[str, Any], n: int, seed: int) -> list[dict[str, Value]]:
+def _holds_integer(base: Scenario, key: str) -> bool:
+    try:
+        v = base.get(key)
+    except ValueError:
+        return False
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _sample_points(sample: Mapping[str, Any], n: int, seed: int, base: Scenario) -> list[dict[str, Value]]:
     if n is None or n < 1:
         raise ValueError(f"n must be >= 1 for sampling, got {n!r}")
     rng = np.random.default_rng(seed)
@@ -128,9 +148,17 @@ def _sample_points(sample: Mapping[str, Any], n: int, seed: int) -> list[dict[st
             lo, hi = float(spec[0]), float(spec[1])
             if not hi >= lo:
                 raise ValueError(f"sample[{k!r}]: range must be (low, high), got {spec!r}")
-            cols[k] = rng.uniform(lo, hi, n)
+            if _holds_integer(base, k):
+                # an integer setting (a seed, log_every): integers in [low, high]
+                if not (lo.is_integer() and hi.is_integer()):
+                    raise ValueError(f"sample[{k!r}]: {k} is an integer; give integer bounds, got {spec!r}")
+                cols[k] = [int(x) for x in rng.integers(int(lo), int(hi), n, endpoint=True)]
+            else:
+                cols[k] = rng.uniform(lo, hi, n)
         elif isinstance(spec, dict) and "choices" in spec:
             choices = list(spec["choices"])
+            if not choices:
+                raise ValueError(f"sample[{k!r}]: choices is empty")
             cols[k] = [choices[i] for i in rng.integers(0, len(choices), n)]
         else:
             raise ValueError(f"sample[{k!r}]: expected (low, high) or {{'choices': [...]}}, got {spec!r}")
@@ -147,7 +175,7 @@ def sweep_scenarios(
     """The parameter points and scenarios of a sweep (see :func:`sweep`)."""
     if (grid is None) == (sample is None):
         raise ValueError("give exactly one of grid= or sample=")
-    points = _grid_points(grid) if grid is not None else _sample_points(sample, n, seed)  # type: ignore[arg-type]
+    points = _grid_points(grid) if grid is not None else _sample_points(sample, n, seed, base)  # type: ignore[arg-type]
     scenarios = []
     for i, p in enumerate(points):
         try:
@@ -172,7 +200,8 @@ def sweep(
 ) -> Table:
     """Run ``base`` over a grid (``grid={"robot.mass": [0.5, 1, 2], ...}``: every combination) or
     a random sample (``sample={"robot.mass": (0.5, 4.0)}, n=100, seed=0``: uniform in each
-    range, or ``{"choices": [...]}``). Returns a :class:`Table` with one column per swept key
+    range, integers in it for an integer setting such as ``simulation.seed``, or
+    ``{"choices": [...]}``). Returns a :class:`Table` with one column per swept key
     and one per metric. ``engine="dask"`` sends chunks of scenarios to a dask.distributed
     cluster (``scheduler`` address, or a LocalCluster); results are identical.
     """

@@ -1,0 +1,113 @@
+"""What users hand the library: numpy scalars, wrong types, over-long arrays, torque limits,
+runs whose log_every does not divide the step count, and the command line's error path."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import nhtrack
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_tau_applied_respects_the_torque_limit():
+    s = nhtrack.Scenario.from_toml(str(ROOT / "scenarios" / "uncertain_robot.toml"))
+    limit = s.get("robot.torque_limit")
+    tr = nhtrack.run_scenario(s.with_values({"simulation.t_end": 3.0}))
+    # the command exceeds the limit (so this is not vacuous); what the wheels apply does not
+    assert np.abs(tr.tau).max() > limit
+    assert np.abs(tr.tau_applied).max() <= limit
+    np.testing.assert_array_equal(tr.tau_applied[-1], np.clip(tr.tau[-1], -limit, limit))
+
+
+@pytest.mark.parametrize("dt,log_every", [(3e-3, 7), (1e-3, 10), (1e-3, 3000)])
+def test_the_log_ends_at_t_end(dt, log_every):
+    sim = nhtrack.Simulator.paper()
+    tr = sim.run(t_end=1.0, dt=dt, log_every=log_every)
+    steps = round(1.0 / dt) if abs(1.0 / dt - round(1.0 / dt)) < 1e-9 else int(np.ceil(1.0 / dt))
+    assert len(tr.t) == -(-steps // log_every) + 1
+    assert tr.t[-1] == sim.time == 1.0
+    np.testing.assert_array_equal(tr.q[-1], sim.state.q)
+    np.testing.assert_allclose(tr.t[:-1], np.arange(len(tr.t) - 1) * log_every * dt, rtol=0, atol=1e-12)
+
+
+def test_step_refuses_a_sampled_scenario():
+    sim = nhtrack.Simulator(nhtrack.Scenario.from_toml(str(ROOT / "scenarios" / "sampled_200hz.toml")))
+    with pytest.raises(ValueError, match="sampled"):
+        sim.step(1e-3)
+    assert sim.time == 0.0
+
+
+def test_numpy_integers_are_integers():
+    s = nhtrack.Scenario.paper().with_values({"simulation.log_every": np.int64(2), "simulation.seed": np.uint8(3)})
+    assert s.get("simulation.log_every") == 2 and s.get("simulation.seed") == 3
+    # a whole float where the scenario holds an integer (what a numpy float column gives)
+    assert nhtrack.Scenario.paper().with_values({"simulation.log_every": np.float64(5.0)}).get("simulation.log_every") == 5
+    with pytest.raises(ValueError, match="log_every"):
+        nhtrack.Scenario.paper().with_values({"simulation.log_every": 2.5})
+    tr = nhtrack.Simulator.paper().run(t_end=0.01, log_every=np.int64(5))
+    assert len(tr.t) == 3
+    assert len(nhtrack.run_batch([nhtrack.Scenario.paper().with_values({"simulation.t_end": 0.01})],
+                                 threads=np.int64(1))) == 1
+    with pytest.raises(TypeError, match="log_every"):
+        nhtrack.Simulator.paper().run(t_end=0.01, log_every=np.float64(5.0))
+    with pytest.raises(TypeError, match="log_every"):
+        nhtrack.Simulator.paper().run(t_end=0.01, log_every=np.bool_(True))
+
+
+def test_sweeps_over_integer_settings():
+    base = nhtrack.Scenario.paper().with_values({"simulation.t_end": 0.02, "simulation.log_every": 10})
+    table = nhtrack.sweep(base, grid={"simulation.seed": np.arange(2)})
+    assert len(table) == 2
+    points, scenarios = nhtrack.batch.sweep_scenarios(base, sample={"simulation.seed": (0, 10)}, n=20, seed=1)
+    seeds = [p["simulation.seed"] for p in points]
+    assert all(isinstance(v, int) and 0 <= v <= 10 for v in seeds) and len(set(seeds)) > 1
+    assert [sc.get("simulation.seed") for sc in scenarios] == seeds
+    with pytest.raises(ValueError, match="integer bounds"):
+        nhtrack.batch.sweep_scenarios(base, sample={"simulation.seed": (0.5, 10)}, n=2)
+    with pytest.raises(ValueError, match="list of values"):
+        nhtrack.batch.sweep_scenarios(base, grid={"controller.kind": "robust"})
+    with pytest.raises(ValueError, match="list of values"):
+        nhtrack.batch.sweep_scenarios(base, grid={"robot.mass": 1.0})
+    with pytest.raises(ValueError, match="choices is empty"):
+        nhtrack.batch.sweep_scenarios(base, sample={"robot.mass": {"choices": []}}, n=2)
+
+
+@pytest.mark.parametrize("kw,value,got", [("mass", "x", "str"), ("q1", True, "bool"), ("radius", 1j, "complex"),
+                                          ("r2", [0.1], "list")])
+def test_scalar_keywords_must_be_real_numbers(kw, value, got):
+    with pytest.raises(TypeError, match=f"{kw} must be a real number, got {got}"):
+        nhtrack.Simulator(**{kw: value})
+
+
+def test_scalar_keywords_take_numpy_numbers():
+    a = nhtrack.Simulator(mass=np.float32(2.0), k1=np.int64(10)).run(t_end=0.1)
+    b = nhtrack.Simulator(mass=2.0, k1=10.0).run(t_end=0.1)
+    np.testing.assert_array_equal(a.q, b.q)
+
+
+def test_arrays_of_bools_are_not_real_numbers():
+    with pytest.raises(TypeError, match="q2 must be a 1-d sequence of real numbers.*bool at index 0"):
+        nhtrack.Simulator(q2=[True, True])
+
+
+@pytest.mark.parametrize("key,value", [("initial.q", [1.0, 0.0, 0.0, 7.0]), ("robot.friction", [1.0, 0.0, 0.0]),
+                                       ("robot.disturbance.amplitude", [1.0, 2.0, 3.0]), ("initial.v", [0.0])])
+def test_fixed_length_arrays_take_exactly_their_length(key, value):
+    with pytest.raises(ValueError, match="exactly"):
+        nhtrack.Scenario.paper().with_values({key: value})
+
+
+@pytest.mark.parametrize("args,what", [
+    (["sweep", "/nonexistent/sweep.toml"], "No such file"),
+    (["reproduce", "--dt", "5", "--t-end", "1"], "dt"),
+    (["reproduce", "--dt", "5"], "diverged"),
+])
+def test_the_command_line_reports_errors_without_a_traceback(tmp_path, args, what):
+    proc = subprocess.run([sys.executable, "-m", "nhtrack", *args, "--out", str(tmp_path / "o")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr and "error:" in proc.stderr and what in proc.stderr, proc.stderr
