@@ -179,24 +179,35 @@ fn positive_int(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u64> {
 /// A recorded run; every field is a numpy array with one row per record.
 #[pyclass(module = "nhtrack._core", frozen)]
 pub struct Trajectory {
+    /// time of each record [s], (N,)
     #[pyo3(get)]
     t: Py<PyAny>,
+    /// configuration q = [x, y, theta] [m, m, rad], (N, 3)
     #[pyo3(get)]
     q: Py<PyAny>,
+    /// reference q_d at each record, (N, 3)
     #[pyo3(get)]
     q_ref: Py<PyAny>,
+    /// velocities v = [v1, v2] [m/s, rad/s], (N, 2)
     #[pyo3(get)]
     v: Py<PyAny>,
+    /// chained-form inputs u = T2^-1 v, (N, 2)
     #[pyo3(get)]
     u: Py<PyAny>,
+    /// planner output u* (the velocities the kinematic law asks for), (N, 2)
     #[pyo3(get)]
     u_star: Py<PyAny>,
+    /// wheel torques of the law (22) at the recorded state [N m], (N, 2)
     #[pyo3(get)]
     tau: Py<PyAny>,
+    /// torque the wheels applied over the step starting at each record (RK4 stage mean, after the
+    /// robot's torque limit; at the last record, the torque applied at that state) [N m], (N, 2)
     #[pyo3(get)]
     tau_applied: Py<PyAny>,
+    /// RBF weights W at each record, (N, l, 2)
     #[pyo3(get)]
     weights: Py<PyAny>,
+    /// largest RBF activation at each record, (N,)
     #[pyo3(get)]
     psi_max: Py<PyAny>,
     len: usize,
@@ -303,10 +314,13 @@ impl Trajectory {
 /// The state of a simulator: q, v and the weights W (l x 2).
 #[pyclass(module = "nhtrack._core", frozen)]
 pub struct State {
+    /// q = [x, y, theta] [m, m, rad], (3,)
     #[pyo3(get)]
     q: Py<PyAny>,
+    /// v = [v1, v2] [m/s, rad/s], (2,)
     #[pyo3(get)]
     v: Py<PyAny>,
+    /// weights W, (l, 2)
     #[pyo3(get)]
     weights: Py<PyAny>,
 }
@@ -396,9 +410,7 @@ fn scenario_value(s: &Scenario) -> PyResult<toml::Value> {
 }
 
 fn scenario_from_value(v: toml::Value) -> PyResult<Scenario> {
-    // through text, so the errors are the same as for a file
-    let text = toml::to_string(&v).map_err(|e| PyValueError::new_err(format!("scenario: {e}")))?;
-    Scenario::from_toml_str(&text).map_err(to_py)
+    Scenario::from_toml_value(v).map_err(to_py)
 }
 
 /// A copy of `s` with the dotted keys set. Setting a section's `kind` starts that section
@@ -554,6 +566,16 @@ impl PyScenario {
 
 /// The closed loop of a scenario (default: the paper's Section 4); keyword arguments override
 /// single numbers of it.
+///
+/// Keywords (the scenario key each sets): mass (robot.mass), inertia (robot.inertia),
+/// wheel_radius (robot.wheel_radius), half_axle (robot.half_axle), radius (reference.radius),
+/// rate (reference.rate), q1, q2, r1, r2 (planner.*), k1, k2, gamma, leakage (controller.*),
+/// boundary_layer (controller.boundary, and switching = "boundary"), centers, width
+/// (controller.network.*), input_map (controller.network.input), q0 (initial.q), v0
+/// (initial.v), integrator (simulation.integrator), disturbance_amplitude,
+/// disturbance_frequency, disturbance_phase (robot.disturbance.*). Scalars must be real
+/// numbers; q2, q0, v0 and the disturbance's take 2, 3, 2 and 2 of them; None leaves a key as
+/// the scenario has it.
 #[pyclass(module = "nhtrack._core")]
 pub struct Simulator {
     scenario: Scenario,
@@ -706,7 +728,7 @@ impl Simulator {
         build(Scenario::paper())
     }
 
-    /// Simulate from the current time to `t_end` \[s\] with step `dt`, recording every
+    /// Simulate from the current time to `t_end` [s] with step `dt`, recording every
     /// `log_every` steps and the start (defaults: the scenario's `[simulation]`). The GIL is
     /// released; Ctrl-C stops the run.
     #[pyo3(signature = (t_end = None, dt = None, log_every = None))]
@@ -758,7 +780,7 @@ impl Simulator {
         }
     }
 
-    /// Advance one step of size `dt` \[s\] of the continuous loop.
+    /// Advance one step of size `dt` [s] of the continuous loop.
     #[pyo3(signature = (dt = 1e-3))]
     fn step(&mut self, dt: f64) -> PyResult<()> {
         self.continuous_only()?;
@@ -770,7 +792,7 @@ impl Simulator {
         self.inner.reset();
     }
 
-    /// Current time \[s\].
+    /// Current time [s].
     #[getter]
     fn time(&self) -> f64 {
         self.inner.time()
@@ -818,7 +840,16 @@ impl Simulator {
             None => self.inner.weights().to_vec(),
             Some(obj) => {
                 let mut rows = Vec::new();
-                for (i, row) in obj.try_iter()?.enumerate() {
+                let items = obj.try_iter().map_err(|_| {
+                    pyo3::exceptions::PyTypeError::new_err(format!(
+                        "weights must be an array of shape ({nodes}, 2), got {}",
+                        obj.get_type()
+                            .name()
+                            .map(|n| n.to_string())
+                            .unwrap_or_default()
+                    ))
+                })?;
+                for (i, row) in items.enumerate() {
                     rows.push(real_vec(&format!("weights[{i}]"), &row?)?);
                 }
                 if rows.len() != nodes || rows.iter().any(|r| r.len() != 2) {

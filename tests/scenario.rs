@@ -89,6 +89,17 @@ fn errors_name_the_key() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("square"), "{e}");
+    // a section without its kind is the default kind's
+    let s = Scenario::from_toml_str("[planner]\nq1 = 5.0\n[reference]\nradius = 3.0\n").unwrap();
+    assert!(matches!(s.planner, PlannerSpec::Riccati { q1, .. } if q1 == 5.0));
+    assert!(matches!(
+        s.reference,
+        nhtrack::scenario::ReferenceSpec::Circle { radius, .. } if radius == 3.0
+    ));
+    let e = Scenario::from_toml_str("[planner]\nq11 = 5.0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("q11"), "{e}");
     // fixed-length arrays take exactly their length (serde alone would drop the extra entries)
     for (text, key) in [
         ("[initial]\nq = [1.0, 0.0, 0.0, 7.0]\n", "q"),
@@ -123,6 +134,9 @@ fn errors_name_the_key() {
         bad("[controller]\nswitching = \"boundary\"\nboundary = 0.0\n")
             .starts_with("controller.boundary")
     );
+    // a boundary width without the boundary layer would do nothing: refused
+    assert!(bad("[controller]\nboundary = 0.1\n")
+        .starts_with("controller.boundary: 0.1 has no effect with switching = \"sign\""));
     assert!(bad("[controller.network]\nwidth = 0.0\n").starts_with("controller.network.width"));
     assert!(bad("[controller.network]\nsignals = [\"x9\"]\n")
         .starts_with("controller.network.signals[0]"));

@@ -111,3 +111,73 @@ def test_the_command_line_reports_errors_without_a_traceback(tmp_path, args, wha
                           capture_output=True, text=True)
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and "error:" in proc.stderr and what in proc.stderr, proc.stderr
+
+
+def _stub_keywords():
+    import ast
+
+    tree = ast.parse((ROOT / "python" / "nhtrack" / "_core.pyi").read_text())
+    cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "Simulator")
+    init = next(n for n in cls.body if isinstance(n, ast.FunctionDef) and n.name == "__init__")
+    return [a.arg for a in init.args.kwonlyargs]
+
+
+def test_every_simulator_keyword_is_documented_and_accepted():
+    keywords = _stub_keywords()
+    assert len(keywords) == 24
+    for kw in keywords:
+        assert kw in nhtrack.Simulator.__doc__, kw
+        nhtrack.Simulator(**{kw: None})  # None leaves the scenario's value
+    with pytest.raises(TypeError, match="unexpected keyword"):
+        nhtrack.Simulator(masss=1.0)
+
+
+def test_record_fields_have_runtime_docstrings():
+    for cls, fields in [(nhtrack.Trajectory, ["t", "q", "q_ref", "v", "u", "u_star", "tau", "tau_applied", "weights",
+                                              "psi_max"]),
+                        (nhtrack.State, ["q", "v", "weights"])]:
+        for f in fields:
+            doc = getattr(cls, f).__doc__
+            assert doc and len(doc) > 10, f"{cls.__name__}.{f}"
+
+
+def test_set_state_names_weights_of_the_wrong_kind():
+    sim = nhtrack.Simulator.paper()
+    with pytest.raises(TypeError, match=r"weights must be an array of shape \(9, 2\), got int"):
+        sim.set_state([0.0, 0.0, 0.0], [0.0, 0.0], weights=5)
+    with pytest.raises(ValueError, match=r"weights must have shape \(9, 2\)"):
+        sim.set_state([0.0, 0.0, 0.0], [0.0, 0.0], weights=np.zeros((9, 3)))
+
+
+def test_a_section_without_kind_is_the_default_kind():
+    s = nhtrack.Scenario.from_toml_str("[planner]\nq1 = 5.0\n[reference]\nradius = 3.0\n")
+    assert s.get("planner.kind") == "riccati" and s.get("planner.q1") == 5.0
+    assert s.get("reference.kind") == "circle" and s.get("reference.radius") == 3.0
+
+
+def test_a_boundary_width_without_the_boundary_layer_is_refused():
+    with pytest.raises(ValueError, match="controller.boundary: 0.1 has no effect"):
+        nhtrack.run_scenario(nhtrack.Scenario.paper().with_values({"controller.boundary": 0.1}))
+    # with the boundary layer switched on it acts
+    a = nhtrack.Scenario.paper().with_values({"simulation.t_end": 1.0, "controller.switching": "boundary"})
+    ta = nhtrack.run_scenario(a)
+    tb = nhtrack.run_scenario(a.with_values({"controller.boundary": 0.2}))
+    assert np.abs(ta.tau - tb.tau).max() > 1e-3
+
+
+def test_an_unsolvable_riccati_equation_names_the_planner():
+    with pytest.raises(ValueError, match=r"^planner: Riccati equation \(18\) could not be solved"):
+        nhtrack.Simulator(r2=1e300)
+
+
+@pytest.mark.parametrize("values,message", [
+    ({"robot.mass": "x"}, 'robot.mass: invalid type: string "x", expected f64'),
+    ({"robot.mas": 1.0}, "robot: unknown field `mas`.*did you mean `mass`"),
+    ({"initial.q": [1.0, 2.0]}, "initial.q: invalid length 2, expected an array of exactly 3 numbers"),
+])
+def test_scenario_values_of_the_wrong_kind_name_their_key(values, message):
+    with pytest.raises(ValueError, match=f"^{message}"):
+        nhtrack.Scenario.paper().with_values(values)
+    section, key = next(iter(values)).split(".")
+    with pytest.raises(ValueError, match=f"^{message}"):
+        nhtrack.Scenario.from_dict({section: {key: next(iter(values.values()))}})
