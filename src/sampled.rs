@@ -235,8 +235,13 @@ impl<P: Plant> OdeSystem for HeldTorque<P> {
             got: y.len(),
         })?;
         let mut dx = x;
-        self.plant
-            .derivative(t, &x, HeadingTrig::of(x.q[2]), &self.tau, &mut dx);
+        self.plant.derivative(
+            t,
+            &x,
+            HeadingTrig::of(x.q[2]),
+            &self.plant.applied_torque(&self.tau),
+            &mut dx,
+        );
         dx.write_to(dy);
         Ok(())
     }

@@ -103,12 +103,13 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Clos
             .tracker
             .evaluate(t, &m, mtrig, &y[PlantState::DIM..], w_dot)?;
         let mut dx = x;
-        self.plant.derivative(t, &x, trig, &e.output.tau, &mut dx);
+        let applied = self.plant.applied_torque(&e.output.tau);
+        self.plant.derivative(t, &x, trig, &applied, &mut dx);
         dx.write_to(dx_slot);
         if KEEP {
             self.captured = Some(e);
         }
-        Ok(self.plant.applied_torque(&e.output.tau))
+        Ok(applied)
     }
 }
 

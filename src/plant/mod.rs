@@ -68,7 +68,8 @@ pub struct Measurement {
 
 /// The true, uncertain system: (1)-(5), for the unicycle (29).
 pub trait Plant {
-    /// Write the derivative of `x` at time `t` under wheel torques `tau` into `dx`.
+    /// Write the derivative of `x` at time `t` under wheel torques `tau` into `dx`. `tau` is
+    /// what the wheels apply: the simulators pass [`Plant::applied_torque`] of the command.
     /// `trig` holds sin/cos of `x.q[2]`, already computed by the caller.
     fn derivative(
         &self,
@@ -85,8 +86,8 @@ pub trait Plant {
     }
 
     /// The torque the wheels really apply for a command `tau` (default: all of it). A plant
-    /// with actuator limits saturates here, and [`Plant::derivative`] must use the same torque;
-    /// the log's `tau_applied` records it.
+    /// with actuator limits saturates here; the simulators hand the result to
+    /// [`Plant::derivative`] and record it in the log's `tau_applied`.
     fn applied_torque(&self, tau: &Vector2<f64>) -> Vector2<f64> {
         *tau
     }

@@ -133,7 +133,6 @@ impl Plant for UnicycleDynamics {
         let v1 = x.v[0];
         dx.q = Vector3::new(v1 * trig.cos, v1 * trig.sin, x.v[1]);
         let [inv_m, inv_i, inv_r] = self.inv;
-        let tau = self.applied_torque(tau);
         let d = self.total_disturbance(t);
         let force = (tau[0] + tau[1]) * inv_r - d[0] - self.friction[0] * x.v[0];
         let torque =
