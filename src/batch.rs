@@ -81,7 +81,9 @@ pub fn run_one(
     let outcome = match sim.mode {
         ModeSpec::Continuous => {
             let mut simulator = s.build()?;
-            log = simulator.new_log(sim.t_end, sim.dt, sim.log_every)?;
+            log = simulator
+                .new_log(sim.t_end, sim.dt, sim.log_every)
+                .map_err(|e| within("simulation", e))?;
             crate::dynamic::run_into_dispatched(
                 &mut simulator,
                 sim.t_end,
@@ -94,7 +96,9 @@ pub fn run_one(
         }
         ModeSpec::Sampled => {
             let mut simulator = s.build_sampled()?;
-            log = simulator.new_log(sim.t_end, sim.log_every)?;
+            log = simulator
+                .new_log(sim.t_end, sim.log_every)
+                .map_err(|e| within("simulation", e))?;
             simulator.run_into(sim.t_end, sim.log_every, &mut log)
         }
     };

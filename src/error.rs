@@ -10,7 +10,7 @@ use thiserror::Error;
 #[non_exhaustive]
 pub enum Error {
     /// A number that must be finite was NaN or infinite.
-    #[error("{field} must be finite, got {value}")]
+    #[error("{field} must be finite, got {value:?}")]
     NonFinite {
         /// Name of the field.
         field: String,
@@ -18,7 +18,7 @@ pub enum Error {
         value: f64,
     },
     /// A number that must be strictly positive was not.
-    #[error("{field} must be > 0, got {value}")]
+    #[error("{field} must be > 0, got {value:?}")]
     NonPositive {
         /// Name of the field.
         field: String,
@@ -26,7 +26,7 @@ pub enum Error {
         value: f64,
     },
     /// A number that must be non-negative was negative.
-    #[error("{field} must be >= 0, got {value}")]
+    #[error("{field} must be >= 0, got {value:?}")]
     Negative {
         /// Name of the field.
         field: String,

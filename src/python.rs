@@ -170,8 +170,11 @@ fn positive_int(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u64> {
     };
     match i.extract::<i64>() {
         Ok(n) if n >= 1 => Ok(n as u64),
-        _ => Err(PyValueError::new_err(format!(
+        Ok(_) => Err(PyValueError::new_err(format!(
             "{name} must be >= 1, got {v}"
+        ))),
+        Err(_) => Err(PyValueError::new_err(format!(
+            "{name} must be an integer from 1 to 2^63 - 1, got {v}"
         ))),
     }
 }
@@ -528,10 +531,11 @@ impl PyScenario {
     fn get<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
         let mut node = scenario_value(&self.inner)?;
         for part in key.split('.') {
-            node = node
-                .get(part)
-                .cloned()
-                .ok_or_else(|| PyValueError::new_err(format!("{key}: no such key")))?;
+            node = node.get(part).cloned().ok_or_else(|| {
+                PyValueError::new_err(format!(
+                    "{key}: no such key, or an optional one this scenario does not set"
+                ))
+            })?;
         }
         toml_to_py(py, &node)
     }

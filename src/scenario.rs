@@ -920,7 +920,9 @@ impl Scenario {
         match s.mode {
             ModeSpec::Continuous => {
                 let mut sim = self.build()?;
-                let mut log = sim.new_log(s.t_end, s.dt, s.log_every)?;
+                let mut log = sim
+                    .new_log(s.t_end, s.dt, s.log_every)
+                    .map_err(|e| within("simulation", e))?;
                 crate::dynamic::run_into_dispatched(
                     &mut sim,
                     s.t_end,
@@ -934,7 +936,9 @@ impl Scenario {
             }
             ModeSpec::Sampled => {
                 let mut sim = self.build_sampled()?;
-                let mut log = sim.new_log(s.t_end, s.log_every)?;
+                let mut log = sim
+                    .new_log(s.t_end, s.log_every)
+                    .map_err(|e| within("simulation", e))?;
                 sim.run_into(s.t_end, s.log_every, &mut log)?;
                 Ok(log)
             }

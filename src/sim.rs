@@ -187,14 +187,14 @@ pub fn steps_between(t_start: f64, t_end: f64, dt: f64) -> Result<u64> {
     if t_end < t_start {
         return Err(Error::Invalid {
             field: "t_end".into(),
-            reason: format!("must be >= the current time {t_start}, got {t_end}"),
+            reason: format!("must be >= the current time {t_start:?}, got {t_end:?}"),
         });
     }
     if t_end > t_start && dt > t_end - t_start {
         return Err(Error::Invalid {
             field: "dt".into(),
             reason: format!(
-                "{dt} is longer than the run ({} s from t = {t_start} to t_end = {t_end})",
+                "{dt:?} is longer than the run ({:?} s from t = {t_start:?} to t_end = {t_end:?})",
                 t_end - t_start
             ),
         });
@@ -203,7 +203,7 @@ pub fn steps_between(t_start: f64, t_end: f64, dt: f64) -> Result<u64> {
     if r > 1e13 {
         return Err(Error::Invalid {
             field: "dt".into(),
-            reason: format!("{r:e} steps from t = {t_start} to t_end = {t_end} is too many"),
+            reason: format!("{r:e} steps from t = {t_start:?} to t_end = {t_end:?} is too many"),
         });
     }
     let n = if (r - r.round()).abs() <= 1e-9 * r.max(1.0) {
@@ -376,7 +376,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         if t_end > horizon {
             return Err(Error::Invalid {
                 field: "t_end".into(),
-                reason: format!("{t_end} is beyond the reference's horizon t = {horizon}"),
+                reason: format!("{t_end:?} is beyond the reference's horizon t = {horizon:?}"),
             });
         }
         Ok(())

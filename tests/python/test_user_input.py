@@ -181,3 +181,16 @@ def test_scenario_values_of_the_wrong_kind_name_their_key(values, message):
     section, key = next(iter(values)).split(".")
     with pytest.raises(ValueError, match=f"^{message}"):
         nhtrack.Scenario.from_dict({section: {key: next(iter(values.values()))}})
+
+
+def test_messages_stay_short_and_name_the_setting():
+    with pytest.raises(ValueError) as e:
+        nhtrack.Simulator.paper().run(t_end=1e300)
+    assert "1e300" in str(e.value) and len(str(e.value)) < 200
+    with pytest.raises(ValueError, match="log_every must be an integer from 1 to 2"):
+        nhtrack.Simulator.paper().run(t_end=0.01, log_every=2**63)
+    with pytest.raises(ValueError, match="optional one this scenario does not set"):
+        nhtrack.Scenario.paper().get("robot.torque_limit")
+    huge = nhtrack.Scenario.paper().with_values({"simulation.t_end": 1e6, "simulation.log_every": 1})
+    with pytest.raises(ValueError, match=r"scenarios\[0\]\.simulation\.log_every"):
+        nhtrack.run_batch([huge])
