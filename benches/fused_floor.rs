@@ -204,11 +204,11 @@ fn fused_floor(c: &mut Criterion) {
     group.finish();
 }
 
-/// One link per evaluation of a 10 s run (4 RK4 stages x 10 000 steps) of the part of the chain
-/// that no exact implementation can avoid: each evaluation needs sin/cos of its stage's heading,
-/// an exp whose argument depends on them (the activations), and a multiply-add that forms the
-/// next stage's input from the result. Every closed-loop implementation's 10 s run takes at
-/// least this long on this machine with these functions.
+/// One link per evaluation of a 10 s run (4 RK4 stages x 10 000 steps) of what the
+/// transcendentals put on the chain: each evaluation needs sin/cos of its stage's heading, an exp
+/// whose argument depends on them (the activations), and a multiply-add that forms the next
+/// stage's input from the result. A 10 s run computed with these functions takes at least this
+/// long on this machine.
 #[inline(always)]
 fn transcendental_chain(
     mut th: f64,
