@@ -222,8 +222,8 @@ fn transcendental_chain(
     th
 }
 
-/// A chain of 4 x 40 000 dependent multiplies: at 4 cycles each (the multiply latency of every
-/// recent x86-64 core) its time gives the clock, to read the chain above in cycles per link.
+/// A chain of 4 x 40 000 dependent multiplies: the time of one dependent multiply (4 cycles
+/// on Intel cores since Skylake, 3 on AMD Zen), to read the chain above in multiplies per link.
 fn multiply_chain(mut x: f64) -> f64 {
     for _ in 0..16 * STEPS {
         x *= 1.000_000_1;
@@ -242,6 +242,7 @@ fn chain_floor(c: &mut Criterion) {
     group.bench_function("sin_cos_exp_chain_40000_std", |b| {
         b.iter(|| transcendental_chain(black_box(0.5), f64::sin_cos, f64::exp))
     });
+    group.throughput(Throughput::Elements(16 * STEPS as u64));
     group.bench_function("multiply_chain_160000", |b| {
         b.iter(|| multiply_chain(black_box(1.0)))
     });

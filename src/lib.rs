@@ -30,6 +30,7 @@ pub mod chained;
 pub mod computed_torque;
 pub mod config;
 pub mod controller;
+mod default_kind;
 pub mod dynamic;
 pub mod error;
 mod exact_array;

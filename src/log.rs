@@ -36,7 +36,26 @@ pub struct Log {
     pub psi_max: Vec<f64>,
 }
 
+/// The largest log a run may ask for (4 GiB): beyond it the run is refused, naming `log_every`.
+pub const MAX_LOG_BYTES: f64 = 4.0 * (1u64 << 30) as f64;
+
 impl Log {
+    /// [`Log::with_capacity`] for a run of `records` records, refused (naming `log_every`) when
+    /// it would take more than [`MAX_LOG_BYTES`].
+    pub(crate) fn for_run(records: u64, n_weights: usize) -> Result<Self> {
+        let bytes = records as f64 * (16 + n_weights) as f64 * 8.0;
+        if bytes > MAX_LOG_BYTES {
+            return Err(Error::Invalid {
+                field: "log_every".into(),
+                reason: format!(
+                    "the log would need {:.1} GiB for {records} records; raise log_every",
+                    bytes / (1u64 << 30) as f64
+                ),
+            });
+        }
+        Ok(Self::with_capacity(records as usize, n_weights))
+    }
+
     /// An empty log with room for `records` records of `n_weights` weights each. Large
     /// columns come from [`crate::pool`] and go back to it when the log is dropped.
     pub fn with_capacity(records: usize, n_weights: usize) -> Self {

@@ -72,37 +72,44 @@ fn fixed<const N: usize>(field: &str, v: Vec<f64>) -> PyResult<[f64; N]> {
     })
 }
 
-/// A 1-d sequence of real numbers (a list, a tuple, or a numpy array of a real dtype); anything
-/// else is a TypeError naming the argument.
-/// The value of a real number: a Python int or float or a numpy integer or float scalar (a
-/// complex number with a zero imaginary part counts); `None` for a bool, a string, a complex
-/// number and anything else.
-fn real_number(v: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
-    use pyo3::types::{PyBool, PyBytes, PyComplex, PyFloat, PyInt, PyString};
-    if v.is_instance_of::<PyFloat>() || v.is_instance_of::<PyInt>() && !v.is_instance_of::<PyBool>()
-    {
-        return Ok(v.extract::<f64>().ok());
+/// The numpy dtype kind of a numpy scalar or array ('b' bool, 'i'/'u' integer, 'f' float,
+/// 'c' complex, ...); `None` for anything that is not numpy's.
+fn numpy_kind(v: &Bound<'_, PyAny>) -> PyResult<Option<String>> {
+    if v.is_instance_of::<pyo3::types::PyFloat>() || v.is_instance_of::<pyo3::types::PyInt>() {
+        return Ok(None); // numpy's float64 is a Python float too; it is a real number either way
     }
-    let name = v.get_type().name()?;
-    if v.is_instance_of::<PyBool>()
-        || name == "bool"
-        || name == "bool_"
-        || v.is_instance_of::<PyString>()
-        || v.is_instance_of::<PyBytes>()
-        || v.is_instance_of::<PyComplex>()
-    {
-        return Ok(None);
+    match v.getattr("dtype") {
+        Ok(dtype) => Ok(Some(dtype.getattr("kind")?.extract()?)),
+        Err(_) => Ok(None),
     }
-    if v.hasattr("imag")?
-        && v.getattr("imag")?
-            .extract::<f64>()
-            .map_or(true, |x| x != 0.0)
-    {
-        return Ok(None);
-    }
-    Ok(v.extract::<f64>().ok())
 }
 
+/// Whether `v` is a numpy bool scalar.
+fn is_numpy_bool(v: &Bound<'_, PyAny>) -> PyResult<bool> {
+    Ok(numpy_kind(v)?.as_deref() == Some("b") && v.getattr("ndim")?.extract::<usize>()? == 0)
+}
+
+/// The value of a real number: a Python int or float (not a bool) or a numpy integer or float
+/// scalar; `None` for anything else (bools, strings, complex numbers of any imaginary part),
+/// and for an int too large for a double.
+fn real_number(v: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
+    use pyo3::types::{PyBool, PyFloat, PyInt};
+    if v.is_instance_of::<PyBool>() {
+        return Ok(None);
+    }
+    if v.is_instance_of::<PyFloat>() || v.is_instance_of::<PyInt>() {
+        return Ok(v.extract::<f64>().ok());
+    }
+    match numpy_kind(v)?.as_deref() {
+        Some("i" | "u" | "f") if v.getattr("ndim")?.extract::<usize>()? == 0 => {
+            Ok(v.extract::<f64>().ok())
+        }
+        _ => Ok(None),
+    }
+}
+
+/// A 1-d sequence of real numbers (a list, a tuple, or a numpy array of a real dtype); anything
+/// else is a TypeError naming the argument.
 fn real_vec(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     use pyo3::exceptions::PyTypeError;
     let bad = |what: String| {
@@ -144,9 +151,8 @@ fn real_vec(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     Ok(out)
 }
 
-/// A positive integer argument; anything else is a ValueError (or TypeError) naming it.
-/// The integer a Python int or a numpy integer scalar holds (anything with `__index__` but a
-/// bool, Python's or numpy's), as a Python int; `None` for anything else.
+/// The integer a Python int or a numpy integer scalar holds, as a Python int; `None` for
+/// anything else (bools, Python's or numpy's, included).
 fn integer_of<'py>(v: &Bound<'py, PyAny>) -> Option<Bound<'py, PyAny>> {
     if v.is_instance_of::<pyo3::types::PyBool>() || v.is_instance_of::<pyo3::types::PyFloat>() {
         return None;
@@ -154,13 +160,13 @@ fn integer_of<'py>(v: &Bound<'py, PyAny>) -> Option<Bound<'py, PyAny>> {
     if v.is_instance_of::<pyo3::types::PyInt>() {
         return Some(v.clone());
     }
-    let name = v.get_type().name().ok()?;
-    if name == "bool" || name == "bool_" {
-        return None;
+    match numpy_kind(v).ok()?.as_deref() {
+        Some("i" | "u") => v.call_method0("__index__").ok(),
+        _ => None,
     }
-    v.call_method0("__index__").ok()
 }
 
+/// A positive integer argument; anything else is a ValueError (or TypeError) naming it.
 fn positive_int(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u64> {
     let Some(i) = integer_of(v) else {
         return Err(pyo3::exceptions::PyTypeError::new_err(format!(
@@ -350,6 +356,9 @@ fn py_to_toml(v: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
     if let Ok(b) = v.cast::<pyo3::types::PyBool>() {
         return Ok(toml::Value::Boolean(b.is_true()));
     }
+    if is_numpy_bool(v)? {
+        return Ok(toml::Value::Boolean(v.is_truthy()?));
+    }
     if let Some(i) = integer_of(v) {
         return i
             .extract::<i64>()
@@ -449,6 +458,14 @@ fn set_dotted(root: &mut toml::Value, key: &str, value: toml::Value) -> PyResult
                     if f.fract() == 0.0 && f.abs() < 9.0e15 =>
                 {
                     toml::Value::Integer(f as i64)
+                }
+                // a section given without its kind keeps the kind it has (it is not the
+                // default kind's, as in a document)
+                (Some(toml::Value::Table(old)), toml::Value::Table(mut new))
+                    if old.contains_key("kind") && !new.contains_key("kind") =>
+                {
+                    new.insert("kind".into(), old["kind"].clone());
+                    toml::Value::Table(new)
                 }
                 (_, value) => value,
             };
@@ -634,9 +651,6 @@ fn with_keywords(base: &Scenario, overrides: Option<&Bound<'_, PyDict>>) -> PyRe
     let mut items = Vec::new();
     for (k, x) in overrides.iter() {
         let kw: String = k.extract()?;
-        if x.is_none() {
-            continue;
-        }
         let key = KEYWORDS
             .iter()
             .find(|(name, _)| *name == kw)
@@ -646,6 +660,9 @@ fn with_keywords(base: &Scenario, overrides: Option<&Bound<'_, PyDict>>) -> PyRe
                     "Simulator() got an unexpected keyword argument '{kw}'"
                 ))
             })?;
+        if x.is_none() {
+            continue; // None leaves the scenario's value
+        }
         let value = if let Some((_, len)) = ARRAY_KEYWORDS.iter().find(|(name, _)| *name == kw) {
             let v = real_vec(&kw, &x)?;
             if let Some(expected) = *len {
@@ -732,9 +749,9 @@ impl Simulator {
         build(Scenario::paper())
     }
 
-    /// Simulate from the current time to `t_end` [s] with step `dt`, recording every
-    /// `log_every` steps and the start (defaults: the scenario's `[simulation]`). The GIL is
-    /// released; Ctrl-C stops the run.
+    /// Simulate from the current time to `t_end` [s] with step `dt`, recording the start, the
+    /// state before every `log_every`-th step and the final state at `t_end` (defaults: the
+    /// scenario's `[simulation]`). The GIL is released; Ctrl-C stops the run.
     #[pyo3(signature = (t_end = None, dt = None, log_every = None))]
     fn run(
         &mut self,

@@ -28,7 +28,8 @@ use crate::planner::KinematicPlanner;
 use crate::plant::{Measurement, Plant, PlantState};
 use crate::reference::Reference;
 use crate::sim::{
-    divergence, out_of_bounds, records_for, steps_between, Simulator, DEFAULT_DIVERGENCE_BOUND,
+    divergence, out_of_bounds, records_for, steps_between, within_horizon, Simulator,
+    DEFAULT_DIVERGENCE_BOUND,
 };
 use crate::tracker::{Evaluation, Tracker};
 use crate::validate;
@@ -217,7 +218,8 @@ fn check_finite(field: &str, index: Option<usize>, value: f64) -> Result<()> {
     })
 }
 
-/// The plant under a torque held constant over the control period: y = [x, y, theta, v1, v2].
+/// The plant under a torque held constant over the control period: y = [x, y, theta, v1, v2];
+/// `tau` is what the wheels apply (the command after the plant's torque limit).
 #[derive(Debug, Clone, PartialEq)]
 struct HeldTorque<P> {
     plant: P,
@@ -235,13 +237,8 @@ impl<P: Plant> OdeSystem for HeldTorque<P> {
             got: y.len(),
         })?;
         let mut dx = x;
-        self.plant.derivative(
-            t,
-            &x,
-            HeadingTrig::of(x.q[2]),
-            &self.plant.applied_torque(&self.tau),
-            &mut dx,
-        );
+        self.plant
+            .derivative(t, &x, HeadingTrig::of(x.q[2]), &self.tau, &mut dx);
         dx.write_to(dy);
         Ok(())
     }
@@ -363,7 +360,8 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
         self.controller.weights()
     }
 
-    /// The torque held over the last tick (zeros before the first).
+    /// The torque the wheels held over the last tick: the command after the plant's torque
+    /// limit (zeros before the first).
     pub fn held_torque(&self) -> Vector2<f64> {
         self.system.tau
     }
@@ -408,14 +406,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
     }
 
     fn check_horizon(&self, t_end: f64) -> Result<()> {
-        let horizon = self.controller.tracker().reference.horizon();
-        if t_end > horizon {
-            return Err(Error::Invalid {
-                field: "t_end".into(),
-                reason: format!("{t_end} is beyond the reference's horizon t = {horizon}"),
-            });
-        }
-        Ok(())
+        within_horizon(t_end, self.controller.tracker().reference.horizon())
     }
 
     /// Write [q, v, W] into the joint scratch.
@@ -444,7 +435,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
             }
             Err(err) => return Err(err),
         };
-        self.system.tau = e.output.tau;
+        self.system.tau = self.system.plant.applied_torque(&e.output.tau);
         let hs = h / self.substeps as f64;
         for j in 0..self.substeps {
             self.integrator
@@ -498,19 +489,10 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
     /// A log with exactly the capacity that `run_into(t_end, log_every_ticks, ..)` needs from
     /// the current time.
     pub fn new_log(&self, t_end: f64, log_every_ticks: u64) -> Result<Log> {
-        let records = self.records(t_end, log_every_ticks)?;
-        let n_weights = self.controller.weight_len();
-        let bytes = records as f64 * (16 + n_weights) as f64 * 8.0;
-        if bytes > 16.0 * (1u64 << 30) as f64 {
-            return Err(Error::Invalid {
-                field: "log_every".into(),
-                reason: format!(
-                    "the log would need {:.1} GiB for {records} records; raise log_every",
-                    bytes / (1u64 << 30) as f64
-                ),
-            });
-        }
-        Ok(Log::with_capacity(records as usize, n_weights))
+        Log::for_run(
+            self.records(t_end, log_every_ticks)?,
+            self.controller.weight_len(),
+        )
     }
 
     /// Run from the current time to `t_end` in ticks of one control period (the last tick is
@@ -535,8 +517,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
             let e = self.advance(t, h, k)?;
             if k % log_every_ticks == 0 {
                 let q_ref = self.controller.tracker().reference.sample(t).q;
-                let applied = self.system.plant.applied_torque(&e.output.tau);
-                log.push(t, &self.joint, &q_ref, &e, &applied)?;
+                log.push(t, &self.joint, &q_ref, &e, &self.system.tau)?;
             }
             self.t = t + h;
         }

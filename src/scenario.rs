@@ -52,10 +52,12 @@ pub struct Scenario {
     /// What the controller believes about the plant.
     pub nominal: Nominal,
     /// The desired trajectory.
+    #[serde(deserialize_with = "crate::default_kind::or_default_kind")]
     pub reference: ReferenceSpec,
     /// Initial state.
     pub initial: Initial,
     /// The kinematic planner.
+    #[serde(deserialize_with = "crate::default_kind::or_default_kind")]
     pub planner: PlannerSpec,
     /// The torque-level controller.
     pub controller: ControllerSpec,
@@ -291,6 +293,10 @@ fn two() -> f64 {
     2.0
 }
 
+impl crate::default_kind::DefaultKind for ReferenceSpec {
+    const DEFAULT_KIND: &'static str = "circle";
+}
+
 impl Default for ReferenceSpec {
     fn default() -> Self {
         ReferenceSpec::Circle {
@@ -370,6 +376,10 @@ fn sixteen() -> f64 {
     16.0
 }
 
+impl crate::default_kind::DefaultKind for PlannerSpec {
+    const DEFAULT_KIND: &'static str = "riccati";
+}
+
 impl Default for PlannerSpec {
     fn default() -> Self {
         PlannerSpec::Riccati {
@@ -416,29 +426,6 @@ pub enum SwitchingSpec {
     Boundary,
 }
 
-/// The sections selected by `kind`, with their default kinds.
-const DEFAULT_KINDS: [(&str, &str); 2] = [("reference", "circle"), ("planner", "riccati")];
-
-/// Whether a `[reference]` or `[planner]` table has no `kind`.
-fn has_no_kind(table: &toml::Table) -> bool {
-    DEFAULT_KINDS.iter().any(|(section, _)| {
-        matches!(table.get(*section), Some(toml::Value::Table(t)) if !t.contains_key("kind"))
-    })
-}
-
-/// Give a `[reference]` or `[planner]` table that has no `kind` its default kind.
-fn with_default_kinds(table: &mut toml::Table) {
-    for (section, kind) in DEFAULT_KINDS {
-        if let Some(toml::Value::Table(t)) = table.get_mut(section) {
-            t.entry("kind")
-                .or_insert_with(|| toml::Value::String(kind.into()));
-        }
-    }
-}
-
-/// The default boundary-layer width of `[controller]`.
-pub const DEFAULT_BOUNDARY: f64 = 0.05;
-
 /// `[controller]`
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -451,8 +438,7 @@ pub struct ControllerSpec {
     pub k2: f64,
     /// sign | boundary
     pub switching: SwitchingSpec,
-    /// boundary-layer width (with `switching = "boundary"`; any other value than the default
-    /// with `switching = "sign"` is an error, since it would have no effect)
+    /// boundary-layer width (acts only with `switching = "boundary"`)
     pub boundary: f64,
     /// Gamma = gamma I
     pub gamma: f64,
@@ -471,7 +457,7 @@ impl Default for ControllerSpec {
             k1: 10.0,
             k2: 10.0,
             switching: SwitchingSpec::Sign,
-            boundary: DEFAULT_BOUNDARY,
+            boundary: 0.05,
             gamma: 10.0,
             leakage: 0.0,
             model: ModelChoice::True,
@@ -626,19 +612,9 @@ impl Scenario {
     /// Parse a TOML document (unknown keys are errors). A `[reference]` or `[planner]`
     /// section without `kind` is the default kind's (the paper's circle and Riccati planner).
     pub fn from_toml_str(text: &str) -> Result<Self> {
-        let invalid = |e: toml::de::Error| Error::Invalid {
+        toml::from_str(text).map_err(|e: toml::de::Error| Error::Invalid {
             field: "scenario".into(),
             reason: crate::suggest::with_suggestion(e.to_string().trim_end()),
-        };
-        toml::from_str(text).or_else(|e| {
-            // parse the text itself first, so that every other error keeps its line and column
-            match toml::from_str::<toml::Table>(text) {
-                Ok(mut table) if has_no_kind(&table) => {
-                    with_default_kinds(&mut table);
-                    Self::from_toml_value(toml::Value::Table(table))
-                }
-                _ => Err(invalid(e)),
-            }
         })
     }
 
@@ -646,10 +622,6 @@ impl Scenario {
     /// e.g. "robot.mass: invalid type: string \"x\", expected f64". As for a document, a
     /// `[reference]` or `[planner]` table without `kind` is the default kind's.
     pub fn from_toml_value(value: toml::Value) -> Result<Self> {
-        let mut value = value;
-        if let toml::Value::Table(table) = &mut value {
-            with_default_kinds(table);
-        }
         Self::deserialize(value).map_err(|e| {
             let text = e.to_string();
             let text = text.trim_end();
@@ -785,15 +757,6 @@ impl Scenario {
     pub fn gains(&self) -> Result<NeuralGains> {
         let c = &self.controller;
         let switching = match c.switching {
-            SwitchingSpec::Sign if c.boundary != DEFAULT_BOUNDARY => {
-                return Err(Error::Invalid {
-                    field: "controller.boundary".into(),
-                    reason: format!(
-                        "{} has no effect with switching = \"sign\"; set controller.switching = \"boundary\" to use it",
-                        c.boundary
-                    ),
-                });
-            }
             SwitchingSpec::Sign => Switching::Sign,
             SwitchingSpec::Boundary => {
                 Switching::boundary_layer(c.boundary).map_err(|_| Error::NonPositive {

@@ -175,6 +175,17 @@ pub(crate) fn divergence(
     }
 }
 
+/// `t_end` must not be beyond the reference's horizon.
+pub(crate) fn within_horizon(t_end: f64, horizon: f64) -> Result<()> {
+    if t_end > horizon {
+        return Err(Error::Invalid {
+            field: "t_end".into(),
+            reason: format!("{t_end:?} is beyond the reference's horizon t = {horizon:?}"),
+        });
+    }
+    Ok(())
+}
+
 /// Default bound on |state entries| beyond which a run is declared divergent.
 pub const DEFAULT_DIVERGENCE_BOUND: f64 = 1e8;
 
@@ -343,8 +354,16 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         self.t = self.t0;
     }
 
-    /// Evaluate the control law at the current state without stepping.
+    /// Evaluate the control law at the current state without stepping. A non-finite torque
+    /// (from a state far outside where the law is meaningful) is an error naming `tau[i]`.
     pub fn evaluate(&mut self) -> Result<Evaluation> {
+        let e = self.evaluation()?;
+        validate::all_finite("tau", e.output.tau.as_slice())?;
+        Ok(e)
+    }
+
+    /// The evaluation at the current state, as it is (a run's final record logs it so).
+    fn evaluation(&mut self) -> Result<Evaluation> {
         self.system.captured = None;
         self.integrator
             .evaluate(&mut self.system, self.t, &self.y)?;
@@ -372,14 +391,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
     }
 
     fn check_horizon(&self, t_end: f64) -> Result<()> {
-        let horizon = self.system.tracker.reference.horizon();
-        if t_end > horizon {
-            return Err(Error::Invalid {
-                field: "t_end".into(),
-                reason: format!("{t_end:?} is beyond the reference's horizon t = {horizon:?}"),
-            });
-        }
-        Ok(())
+        within_horizon(t_end, self.system.tracker.reference.horizon())
     }
 
     /// One step of size `dt`; returns the evaluation at the state before the step.
@@ -399,19 +411,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
     /// the current time; its columns may be recycled memory (see [`crate::pool`]).
     pub fn new_log(&self, t_end: f64, dt: f64, log_every: u64) -> Result<Log> {
         let n = steps_between(self.t, t_end, dt)?;
-        let records = records_for(n, log_every)?;
-        let row = 16 + self.weight_len();
-        let bytes = records as f64 * row as f64 * 8.0;
-        if bytes > 4.0 * (1u64 << 30) as f64 {
-            return Err(Error::Invalid {
-                field: "log_every".into(),
-                reason: format!(
-                    "the log would need {:.1} GiB for {records} records; raise log_every",
-                    bytes / (1u64 << 30) as f64
-                ),
-            });
-        }
-        Ok(Log::with_capacity(records as usize, self.weight_len()))
+        Log::for_run(records_for(n, log_every)?, self.weight_len())
     }
 
     /// Simulate from the current time to `t_end` with step `dt`, recording the state before
@@ -481,7 +481,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         steps(system, run)?;
         // the final state, whether or not log_every divides the step count
         self.t = if n == 0 { t_start } else { t_end };
-        let e = self.evaluate()?;
+        let e = self.evaluation()?;
         let q_ref = self.system.tracker.reference.sample(self.t).q;
         let applied = self.system.plant.applied_torque(&e.output.tau);
         log.push(self.t, &self.y, &q_ref, &e, &applied)

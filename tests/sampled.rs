@@ -329,3 +329,46 @@ fn bad_arguments_name_the_field() {
         "a rejected call moved the clock"
     );
 }
+
+#[test]
+fn the_held_torque_is_the_clipped_command_and_moves_the_robot_exactly() {
+    // no friction, no disturbance: under a held torque v changes by h M1^-1 B1 tau per tick,
+    // whatever the state, so each logged applied torque can be checked against the motion
+    let mut s = nhtrack::scenario::Scenario::paper();
+    s.robot.disturbance.amplitude = [0.0, 0.0];
+    s.robot.disturbance.noise_amplitude = [0.0, 0.0];
+    s.robot.friction = [0.0, 0.0];
+    let limit = 5.0;
+    s.robot.torque_limit = Some(limit);
+    s.simulation.mode = nhtrack::scenario::ModeSpec::Sampled;
+    s.simulation.control_period = 1e-3;
+    s.simulation.t_end = 0.5;
+    s.simulation.log_every = 1;
+    let log = s.run().unwrap();
+    let r = &s.robot;
+    let mut clipped = 0;
+    for k in 0..log.len() - 1 {
+        let h = log.t[k + 1] - log.t[k];
+        let (t1, t2) = (log.tau_applied[2 * k], log.tau_applied[2 * k + 1]);
+        assert!(t1.abs() <= limit && t2.abs() <= limit);
+        for j in 0..2 {
+            let commanded = log.tau[2 * k + j];
+            assert_eq!(log.tau_applied[2 * k + j], commanded.clamp(-limit, limit));
+            clipped += usize::from(commanded.abs() > limit);
+        }
+        let dv1 = h * (t1 + t2) / (r.wheel_radius * r.mass);
+        let dv2 = h * r.half_axle * (t1 - t2) / (r.wheel_radius * r.inertia);
+        assert!(
+            (log.v[2 * k + 2] - log.v[2 * k] - dv1).abs() < 1e-12,
+            "tick {k}"
+        );
+        assert!(
+            (log.v[2 * k + 3] - log.v[2 * k + 1] - dv2).abs() < 1e-12,
+            "tick {k}"
+        );
+    }
+    assert!(
+        clipped > 10,
+        "the limit must bind for the check to mean something"
+    );
+}

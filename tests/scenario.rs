@@ -134,9 +134,6 @@ fn errors_name_the_key() {
         bad("[controller]\nswitching = \"boundary\"\nboundary = 0.0\n")
             .starts_with("controller.boundary")
     );
-    // a boundary width without the boundary layer would do nothing: refused
-    assert!(bad("[controller]\nboundary = 0.1\n")
-        .starts_with("controller.boundary: 0.1 has no effect with switching = \"sign\""));
     assert!(bad("[controller.network]\nwidth = 0.0\n").starts_with("controller.network.width"));
     assert!(bad("[controller.network]\nsignals = [\"x9\"]\n")
         .starts_with("controller.network.signals[0]"));

@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import itertools
-import operator
-from collections.abc import Sequence as _Sequence
+import numbers
 from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, Union
 
 import numpy as np
@@ -85,15 +84,6 @@ def run_batch(
     for i, s in enumerate(items):
         if not isinstance(s, Scenario):
             raise TypeError(f"scenarios[{i}]: expected nhtrack.Scenario, got {type(s).__name__}")
-    if threads is not None:
-        try:
-            if isinstance(threads, bool):
-                raise TypeError
-            threads = operator.index(threads)  # a Python or numpy integer
-        except TypeError:
-            raise ValueError(f"threads must be a positive integer or None, got {threads!r}") from None
-        if threads < 1:
-            raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
     callback, bar = _progress_bar(len(items), progress)
     try:
         raw = _core.run_batch(items, threads, keep, stride, [float(t) for t in thresholds], callback)
@@ -119,11 +109,23 @@ def run_batch(
 Value = Union[float, int, str, bool]
 
 
+def _is_list_of_values(values: Any) -> bool:
+    """A list, tuple, numpy array, pandas Series, ...: not a string, a mapping or a scalar."""
+    if isinstance(values, (str, bytes, Mapping)):
+        return False
+    try:
+        len(values)
+        iter(values)
+    except TypeError:
+        return False
+    return True
+
+
 def _grid_points(grid: Mapping[str, Sequence[Value]]) -> list[dict[str, Value]]:
     keys = list(grid)
     for k in keys:
         values = grid[k]
-        if isinstance(values, (str, bytes)) or not isinstance(values, (_Sequence, np.ndarray)):
+        if not _is_list_of_values(values):
             raise ValueError(f"grid[{k!r}] must be a list of values, got {values!r}")
         if len(values) == 0:
             raise ValueError(f"grid[{k!r}] is empty")
@@ -144,7 +146,8 @@ def _sample_points(sample: Mapping[str, Any], n: int, seed: int, base: Scenario)
     rng = np.random.default_rng(seed)
     cols: dict[str, Any] = {}
     for k, spec in sample.items():
-        if isinstance(spec, (tuple, list)) and len(spec) == 2 and all(isinstance(x, (int, float)) for x in spec):
+        if (isinstance(spec, (tuple, list)) and len(spec) == 2
+                and all(isinstance(x, numbers.Real) and not isinstance(x, (bool, np.bool_)) for x in spec)):
             lo, hi = float(spec[0]), float(spec[1])
             if not hi >= lo:
                 raise ValueError(f"sample[{k!r}]: range must be (low, high), got {spec!r}")

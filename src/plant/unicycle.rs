@@ -17,6 +17,9 @@ use crate::validate;
 /// The paper's plant has no friction (D = 0), no torque limit and exact sensors; each of those
 /// is an option here: viscous friction D = diag(d1, d2), a symmetric limit on each wheel's
 /// torque, a sinusoidal and a band-limited random disturbance d1(t), and sensor noise.
+///
+/// The saturation sat is [`Plant::applied_torque`]; [`Plant::derivative`] takes the torque it
+/// returns (the simulators pass it), so a caller of `derivative` applies the limit first.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UnicycleDynamics {
     inertia: Inertia,
@@ -57,7 +60,8 @@ impl UnicycleDynamics {
         Ok(self)
     }
 
-    /// Each wheel's torque is clipped to [-limit, limit] [N m] (limit > 0).
+    /// Each wheel's torque is clipped to [-limit, limit] [N m] (limit > 0), by
+    /// [`Plant::applied_torque`].
     pub fn with_torque_limit(mut self, limit: f64) -> Result<Self> {
         self.torque_limit = Some(validate::positive("torque_limit", limit)?);
         Ok(self)

@@ -125,11 +125,15 @@ def _stub_keywords():
 def test_every_simulator_keyword_is_documented_and_accepted():
     keywords = _stub_keywords()
     assert len(keywords) == 24
+    import re
+
     for kw in keywords:
-        assert kw in nhtrack.Simulator.__doc__, kw
+        assert re.search(rf"\b{kw}\b", nhtrack.Simulator.__doc__), kw
         nhtrack.Simulator(**{kw: None})  # None leaves the scenario's value
     with pytest.raises(TypeError, match="unexpected keyword"):
         nhtrack.Simulator(masss=1.0)
+    with pytest.raises(TypeError, match="unexpected keyword"):
+        nhtrack.Simulator(masss=None)
 
 
 def test_record_fields_have_runtime_docstrings():
@@ -153,16 +157,6 @@ def test_a_section_without_kind_is_the_default_kind():
     s = nhtrack.Scenario.from_toml_str("[planner]\nq1 = 5.0\n[reference]\nradius = 3.0\n")
     assert s.get("planner.kind") == "riccati" and s.get("planner.q1") == 5.0
     assert s.get("reference.kind") == "circle" and s.get("reference.radius") == 3.0
-
-
-def test_a_boundary_width_without_the_boundary_layer_is_refused():
-    with pytest.raises(ValueError, match="controller.boundary: 0.1 has no effect"):
-        nhtrack.run_scenario(nhtrack.Scenario.paper().with_values({"controller.boundary": 0.1}))
-    # with the boundary layer switched on it acts
-    a = nhtrack.Scenario.paper().with_values({"simulation.t_end": 1.0, "controller.switching": "boundary"})
-    ta = nhtrack.run_scenario(a)
-    tb = nhtrack.run_scenario(a.with_values({"controller.boundary": 0.2}))
-    assert np.abs(ta.tau - tb.tau).max() > 1e-3
 
 
 def test_an_unsolvable_riccati_equation_names_the_planner():
@@ -194,3 +188,42 @@ def test_messages_stay_short_and_name_the_setting():
     huge = nhtrack.Scenario.paper().with_values({"simulation.t_end": 1e6, "simulation.log_every": 1})
     with pytest.raises(ValueError, match=r"scenarios\[0\]\.simulation\.log_every"):
         nhtrack.run_batch([huge])
+
+
+def test_evaluate_refuses_a_non_finite_torque():
+    sim = nhtrack.Simulator.paper()
+    sim.set_state([1e300, 0.0, 0.0], [0.0, 0.0])
+    with pytest.raises(ValueError, match=r"tau\[\d\] must be finite"):
+        sim.evaluate()
+
+
+def test_a_section_given_whole_keeps_its_kind():
+    arc = nhtrack.Scenario.paper().with_values({"reference.kind": "arc"})
+    s = arc.with_values({"reference": {"rate": 0.5}})
+    assert s.get("reference.kind") == "arc" and s.get("reference.rate") == 0.5
+    # a document (or a dict) without the kind takes the default kind, and says so when it fails
+    with pytest.raises(ValueError, match=r'unknown field `kx`.*no kind given: kind = "riccati" assumed'):
+        nhtrack.Scenario.from_toml_str("[planner]\nkx = 5.0\n")
+    # errors elsewhere in such a document keep their line
+    with pytest.raises(ValueError, match="line 4"):
+        nhtrack.Scenario.from_toml_str('[reference]\nradius = 3.0\n[robot]\nmass = "x"\n')
+
+
+def test_numpy_bools_are_not_numbers():
+    with pytest.raises(ValueError, match="robot.mass"):
+        nhtrack.Scenario.paper().with_values({"robot.mass": np.True_})
+    with pytest.raises(TypeError, match="mass must be a real number"):
+        nhtrack.Simulator(mass=np.True_)
+
+
+def test_grid_and_sample_inputs():
+    base = nhtrack.Scenario.paper().with_values({"simulation.t_end": 0.01})
+    points, _ = nhtrack.batch.sweep_scenarios(base, grid={"initial.q": [[1.0, 0.0, 0.0], [2.0, 0.0, 0.0]],
+                                                           "robot.mass": np.array([1.0, 2.0])})
+    assert len(points) == 4
+    with pytest.raises(ValueError, match="list of values"):
+        nhtrack.batch.sweep_scenarios(base, grid={"robot.mass": np.array(1.0)})
+    points, _ = nhtrack.batch.sweep_scenarios(base, sample={"robot.mass": (np.int64(1), np.float64(2.0))}, n=3)
+    assert all(1.0 <= p["robot.mass"] <= 2.0 for p in points)
+    with pytest.raises(ValueError, match="expected"):
+        nhtrack.batch.sweep_scenarios(base, sample={"robot.mass": (True, 3)}, n=3)

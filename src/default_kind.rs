@@ -1,0 +1,37 @@
+//! Serde helper for the scenario's sections selected by `kind` (`[reference]`, `[planner]`):
+//! a section written without `kind` is its default kind's (the paper's circle, the Riccati
+//! planner), so that every key of a scenario has a default. Errors inside such a section keep
+//! the section's place in the document and say which kind was assumed.
+
+use serde::de::{DeserializeOwned, Deserializer, Error};
+use serde::Deserialize;
+
+/// A section type selected by `kind`, with the kind a section without one takes.
+pub(crate) trait DefaultKind {
+    /// The `kind` of a section that names none.
+    const DEFAULT_KIND: &'static str;
+}
+
+/// Deserialize a section, giving it [`DefaultKind::DEFAULT_KIND`] when it has no `kind`.
+pub(crate) fn or_default_kind<'de, D, T>(d: D) -> Result<T, D::Error>
+where
+    D: Deserializer<'de>,
+    T: DeserializeOwned + DefaultKind,
+{
+    let mut table = toml::Table::deserialize(d)?;
+    let assumed = !table.contains_key("kind");
+    if assumed {
+        table.insert("kind".into(), toml::Value::String(T::DEFAULT_KIND.into()));
+    }
+    T::deserialize(toml::Value::Table(table)).map_err(|e| {
+        let message = e.message().trim_end();
+        D::Error::custom(if assumed {
+            format!(
+                "{message} (no kind given: kind = \"{}\" assumed)",
+                T::DEFAULT_KIND
+            )
+        } else {
+            message.to_string()
+        })
+    })
+}
