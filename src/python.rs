@@ -78,10 +78,11 @@ fn numpy_kind(v: &Bound<'_, PyAny>) -> PyResult<Option<String>> {
     if v.is_instance_of::<pyo3::types::PyFloat>() || v.is_instance_of::<pyo3::types::PyInt>() {
         return Ok(None); // numpy's float64 is a Python float too; it is a real number either way
     }
-    match v.getattr("dtype") {
-        Ok(dtype) => Ok(Some(dtype.getattr("kind")?.extract()?)),
-        Err(_) => Ok(None),
-    }
+    // anything whose dtype has no string `kind` (a torch tensor, say) is not numpy's
+    Ok(v.getattr("dtype")
+        .and_then(|dtype| dtype.getattr("kind"))
+        .and_then(|kind| kind.extract::<String>())
+        .ok())
 }
 
 /// Whether `v` is a numpy bool scalar.
@@ -360,10 +361,12 @@ fn py_to_toml(v: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
         return Ok(toml::Value::Boolean(v.is_truthy()?));
     }
     if let Some(i) = integer_of(v) {
-        return i
-            .extract::<i64>()
-            .map(toml::Value::Integer)
-            .map_err(|_| PyValueError::new_err(format!("{key}: the integer {i} is out of range")));
+        // an integer beyond i64 goes on as a float: the scenario's type check then names the
+        // key if it wants an integer
+        return Ok(match i.extract::<i64>() {
+            Ok(n) => toml::Value::Integer(n),
+            Err(_) => toml::Value::Float(i.extract::<f64>()?),
+        });
     }
     if let Ok(s) = v.extract::<String>() {
         return Ok(toml::Value::String(s));
@@ -531,7 +534,8 @@ impl PyScenario {
 
     /// A copy with dotted keys set, e.g. `s.with_values({"robot.mass": 2.0})`. Setting a
     /// section's `kind` (e.g. `"reference.kind": "path"`) starts that section afresh, so the
-    /// other keys given for it are the new kind's.
+    /// other keys given for it are the new kind's. A section given as a whole table without
+    /// `kind` (`{"reference": {"rate": 0.5}}`) keeps the kind it has.
     fn with_values(&self, values: &Bound<'_, PyDict>) -> PyResult<Self> {
         let mut items = Vec::new();
         for (k, x) in values.iter() {

@@ -371,4 +371,17 @@ fn the_held_torque_is_the_clipped_command_and_moves_the_robot_exactly() {
         clipped > 10,
         "the limit must bind for the check to mean something"
     );
+    // the simulator holds the clipped command, tick by tick
+    let mut sim = s.build_sampled().unwrap();
+    let mut differed = 0;
+    for _ in 0..200 {
+        let e = sim.step().unwrap();
+        let expected = e.output.tau.map(|x| x.clamp(-limit, limit));
+        assert_eq!(sim.held_torque(), expected);
+        differed += usize::from(expected != e.output.tau);
+    }
+    assert!(
+        differed > 10,
+        "the command must exceed the limit on some ticks"
+    );
 }

@@ -107,9 +107,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
     try:
         return int(args.func(args))
-    except (ValueError, DivergenceError, OSError) as exc:
-        # bad settings, a run that diverged, a missing file or an output directory that
-        # cannot be made: a message, not a traceback
+    except (ValueError, TypeError, DivergenceError, OSError) as exc:
+        # bad settings (of the wrong value or type), a run that diverged, a missing file or
+        # an output directory that cannot be made: a message, not a traceback
         parser.exit(2, f"error: {exc}\n")
     return 1
 

@@ -227,3 +227,28 @@ def test_grid_and_sample_inputs():
     assert all(1.0 <= p["robot.mass"] <= 2.0 for p in points)
     with pytest.raises(ValueError, match="expected"):
         nhtrack.batch.sweep_scenarios(base, sample={"robot.mass": (True, 3)}, n=3)
+
+
+def test_big_integers_and_foreign_dtypes_in_scenario_values():
+    # an int beyond i64 is a number for a float key, and a named type error for an integer key
+    assert nhtrack.Scenario.paper().with_values({"robot.mass": 2**70}).get("robot.mass") == float(2**70)
+    with pytest.raises(ValueError, match="simulation.seed"):
+        nhtrack.Scenario.paper().with_values({"simulation.seed": 2**70})
+
+    class Foreign:  # an array-like of another library: a dtype that is not numpy's
+        dtype = "float64"
+
+        def __float__(self):
+            return 2.0
+
+    assert nhtrack.Scenario.paper().with_values({"robot.mass": Foreign()}).get("robot.mass") == 2.0
+
+
+def test_the_command_line_reports_a_wrongly_typed_setting_without_a_traceback(tmp_path):
+    spec = tmp_path / "sweep.toml"
+    spec.write_text(f'base = "{(ROOT / "scenarios" / "paper.toml").as_posix()}"\nthreads = 1.5\n'
+                    '[grid]\n"robot.mass" = [1.0]\n')
+    proc = subprocess.run([sys.executable, "-m", "nhtrack", "sweep", str(spec), "--out", str(tmp_path / "o")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr and "threads" in proc.stderr, proc.stderr
