@@ -55,7 +55,10 @@ pub enum Error {
     #[error("Riccati equation (18) could not be solved: {0}")]
     Riccati(String),
     /// The closed loop produced a non-finite state, or one beyond the configured bound.
-    #[error("simulation diverged at t = {t} (step {step}): {reason}")]
+    #[error(
+        "simulation diverged at t = {t} (step {step}): {reason} (if the closed loop should be \
+         stable here, a smaller step may help)"
+    )]
     Divergence {
         /// Time of the last finite state.
         t: f64,

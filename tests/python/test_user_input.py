@@ -252,3 +252,11 @@ def test_the_command_line_reports_a_wrongly_typed_setting_without_a_traceback(tm
                           capture_output=True, text=True)
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and "threads" in proc.stderr, proc.stderr
+
+
+def test_a_divergence_suggests_a_smaller_step_and_the_suggestion_works():
+    # far from the circle, the first transient is too fast for dt = 1e-3 but not for 1e-4
+    with pytest.raises(nhtrack.DivergenceError, match="a smaller step may help"):
+        nhtrack.Simulator(q0=[20.0, 0.0, 0.0]).run(t_end=2.0, dt=1e-3)
+    tr = nhtrack.Simulator(q0=[20.0, 0.0, 0.0]).run(t_end=2.0, dt=1e-4, log_every=100)
+    assert np.isfinite(tr.q).all() and tr.t[-1] == 2.0
