@@ -76,32 +76,7 @@ pub fn run_one(
     thresholds: &[f64],
     cancel: &AtomicBool,
 ) -> Result<RunResult> {
-    let sim = &s.simulation;
-    let mut log;
-    let outcome = match sim.mode {
-        ModeSpec::Continuous => {
-            let mut simulator = s.build()?;
-            log = simulator
-                .new_log(sim.t_end, sim.dt, sim.log_every)
-                .map_err(|e| within("simulation", e))?;
-            crate::dynamic::run_into_dispatched(
-                &mut simulator,
-                sim.t_end,
-                sim.dt,
-                sim.log_every,
-                &mut log,
-                5_000,
-                || cancel.load(Ordering::Relaxed),
-            )
-        }
-        ModeSpec::Sampled => {
-            let mut simulator = s.build_sampled()?;
-            log = simulator
-                .new_log(sim.t_end, sim.log_every)
-                .map_err(|e| within("simulation", e))?;
-            simulator.run_into(sim.t_end, sim.log_every, &mut log)
-        }
-    };
+    let (log, outcome) = s.run_recorded(5_000, || cancel.load(Ordering::Relaxed))?;
     let diverged_at = match outcome {
         Ok(()) => None,
         Err(Error::Divergence { t, .. }) => Some(t),

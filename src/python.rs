@@ -72,22 +72,30 @@ fn fixed<const N: usize>(field: &str, v: Vec<f64>) -> PyResult<[f64; N]> {
     })
 }
 
+/// The name of a value's type, for messages ("str", "float64", ...).
+fn type_name(v: &Bound<'_, PyAny>) -> String {
+    v.get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_default()
+}
+
 /// The numpy dtype kind of a numpy scalar or array ('b' bool, 'i'/'u' integer, 'f' float,
 /// 'c' complex, ...); `None` for anything that is not numpy's.
-fn numpy_kind(v: &Bound<'_, PyAny>) -> PyResult<Option<String>> {
+fn numpy_kind(v: &Bound<'_, PyAny>) -> Option<String> {
     if v.is_instance_of::<pyo3::types::PyFloat>() || v.is_instance_of::<pyo3::types::PyInt>() {
-        return Ok(None); // numpy's float64 is a Python float too; it is a real number either way
+        return None; // numpy's float64 is a Python float too; it is a real number either way
     }
     // anything whose dtype has no string `kind` (a torch tensor, say) is not numpy's
-    Ok(v.getattr("dtype")
+    v.getattr("dtype")
         .and_then(|dtype| dtype.getattr("kind"))
         .and_then(|kind| kind.extract::<String>())
-        .ok())
+        .ok()
 }
 
 /// Whether `v` is a numpy bool scalar.
 fn is_numpy_bool(v: &Bound<'_, PyAny>) -> PyResult<bool> {
-    Ok(numpy_kind(v)?.as_deref() == Some("b") && v.getattr("ndim")?.extract::<usize>()? == 0)
+    Ok(numpy_kind(v).as_deref() == Some("b") && v.getattr("ndim")?.extract::<usize>()? == 0)
 }
 
 /// The value of a real number: a Python int or float (not a bool) or a numpy integer or float
@@ -101,7 +109,7 @@ fn real_number(v: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
     if v.is_instance_of::<PyFloat>() || v.is_instance_of::<PyInt>() {
         return Ok(v.extract::<f64>().ok());
     }
-    match numpy_kind(v)?.as_deref() {
+    match numpy_kind(v).as_deref() {
         Some("i" | "u" | "f") if v.getattr("ndim")?.extract::<usize>()? == 0 => {
             Ok(v.extract::<f64>().ok())
         }
@@ -119,34 +127,26 @@ fn real_vec(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
         ))
     };
     if v.is_instance_of::<pyo3::types::PyString>() || v.is_instance_of::<pyo3::types::PyBytes>() {
-        return Err(bad(v.get_type().name()?.to_string()));
+        return Err(bad(type_name(v)));
     }
-    if let (Ok(dtype), Ok(ndim)) = (v.getattr("dtype"), v.getattr("ndim")) {
-        let kind: String = dtype.getattr("kind")?.extract()?;
+    if let (Some(kind), Ok(ndim)) = (numpy_kind(v), v.getattr("ndim")) {
         let ndim: usize = ndim.extract()?;
         if !matches!(kind.as_str(), "f" | "i" | "u") {
-            return Err(bad(format!("an array of dtype {}", dtype.str()?)));
+            return Err(bad(format!(
+                "an array of dtype {}",
+                v.getattr("dtype")?.str()?
+            )));
         }
         if ndim != 1 {
             return Err(bad(format!("an array with {ndim} dimensions")));
         }
     }
     let mut out = Vec::new();
-    for (i, item) in v
-        .try_iter()
-        .map_err(|_| {
-            bad(v
-                .get_type()
-                .name()
-                .map(|n| n.to_string())
-                .unwrap_or_default())
-        })?
-        .enumerate()
-    {
+    for (i, item) in v.try_iter().map_err(|_| bad(type_name(v)))?.enumerate() {
         let item = item?;
         match real_number(&item)? {
             Some(x) => out.push(x),
-            None => return Err(bad(format!("{} at index {i}", item.get_type().name()?))),
+            None => return Err(bad(format!("{} at index {i}", type_name(&item)))),
         }
     }
     Ok(out)
@@ -161,7 +161,7 @@ fn integer_of<'py>(v: &Bound<'py, PyAny>) -> Option<Bound<'py, PyAny>> {
     if v.is_instance_of::<pyo3::types::PyInt>() {
         return Some(v.clone());
     }
-    match numpy_kind(v).ok()?.as_deref() {
+    match numpy_kind(v).as_deref() {
         Some("i" | "u") => v.call_method0("__index__").ok(),
         _ => None,
     }
@@ -172,7 +172,7 @@ fn positive_int(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u64> {
     let Some(i) = integer_of(v) else {
         return Err(pyo3::exceptions::PyTypeError::new_err(format!(
             "{name} must be an integer, got {}",
-            v.get_type().name()?
+            type_name(v)
         )));
     };
     match i.extract::<i64>() {
@@ -392,7 +392,7 @@ fn py_to_toml(v: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
     }
     Err(PyValueError::new_err(format!(
         "{key}: cannot use a value of type {} in a scenario",
-        v.get_type().name()?
+        type_name(v)
     )))
 }
 
@@ -685,10 +685,7 @@ fn with_keywords(base: &Scenario, overrides: Option<&Bound<'_, PyDict>>) -> PyRe
             let v = real_number(&x)?.ok_or_else(|| {
                 pyo3::exceptions::PyTypeError::new_err(format!(
                     "{kw} must be a real number, got {}",
-                    x.get_type()
-                        .name()
-                        .map(|n| n.to_string())
-                        .unwrap_or_default()
+                    type_name(&x)
                 ))
             })?;
             toml::Value::Float(v)
@@ -868,10 +865,7 @@ impl Simulator {
                 let items = obj.try_iter().map_err(|_| {
                     pyo3::exceptions::PyTypeError::new_err(format!(
                         "weights must be an array of shape ({nodes}, 2), got {}",
-                        obj.get_type()
-                            .name()
-                            .map(|n| n.to_string())
-                            .unwrap_or_default()
+                        type_name(&obj)
                     ))
                 })?;
                 for (i, row) in items.enumerate() {

@@ -879,33 +879,42 @@ impl Scenario {
 
     /// Run the scenario as its `[simulation]` section says (either mode) and return the log.
     pub fn run(&self) -> Result<Log> {
+        let (log, outcome) = self.run_recorded(u64::MAX, || false)?;
+        outcome.map(|()| log)
+    }
+
+    /// As [`Scenario::run`], polling `interrupt` every `check_every` steps of a continuous run.
+    /// A setup error is the outer error; the run's own outcome comes with its log, which keeps
+    /// what was recorded (the records before a divergence, say).
+    pub(crate) fn run_recorded(
+        &self,
+        check_every: u64,
+        interrupt: impl FnMut() -> bool,
+    ) -> Result<(Log, Result<()>)> {
         let s = &self.simulation;
-        match s.mode {
+        let named = |e| within("simulation", e);
+        Ok(match s.mode {
             ModeSpec::Continuous => {
                 let mut sim = self.build()?;
-                let mut log = sim
-                    .new_log(s.t_end, s.dt, s.log_every)
-                    .map_err(|e| within("simulation", e))?;
-                crate::dynamic::run_into_dispatched(
+                let mut log = sim.new_log(s.t_end, s.dt, s.log_every).map_err(named)?;
+                let outcome = crate::dynamic::run_into_dispatched(
                     &mut sim,
                     s.t_end,
                     s.dt,
                     s.log_every,
                     &mut log,
-                    u64::MAX,
-                    || false,
-                )?;
-                Ok(log)
+                    check_every,
+                    interrupt,
+                );
+                (log, outcome)
             }
             ModeSpec::Sampled => {
                 let mut sim = self.build_sampled()?;
-                let mut log = sim
-                    .new_log(s.t_end, s.log_every)
-                    .map_err(|e| within("simulation", e))?;
-                sim.run_into(s.t_end, s.log_every, &mut log)?;
-                Ok(log)
+                let mut log = sim.new_log(s.t_end, s.log_every).map_err(named)?;
+                let outcome = sim.run_into(s.t_end, s.log_every, &mut log);
+                (log, outcome)
             }
-        }
+        })
     }
 
     /// Validate everything and build the continuous-mode simulator.
