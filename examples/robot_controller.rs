@@ -46,7 +46,7 @@ impl ToyRobot {
 }
 
 fn main() -> Result<(), nhtrack::Error> {
-    let control_rate = 200.0; // Hz
+    let control_rate: f64 = 200.0; // Hz
     let robot_rate = 5000.0; // Hz, the robot's own physics
     let t_end = 10.0;
 
@@ -57,7 +57,7 @@ fn main() -> Result<(), nhtrack::Error> {
         RiccatiPlanner::<3>::paper()?,
         NeuralAdaptiveController::paper(geometry)?,
     );
-    let mut controller = SampledController::new(tracker, 1.0 / control_rate)?;
+    let mut controller = SampledController::new(tracker)?;
 
     let mut robot = ToyRobot {
         q: Vector3::new(3.0, 0.0, 0.5),
@@ -91,9 +91,8 @@ fn main() -> Result<(), nhtrack::Error> {
         let t = k as f64 / control_rate;
         // --- the robot's control loop body -------------------------------------------------
         let m = robot.measure();
-        let e = controller.tick(t, &m)?;
-        let tau = e.output.tau; // held until the next tick
-                                // -------------------------------------------------------------------------------------
+        let tau = controller.update(t, &m)?.tau; // held until the next tick
+                                                 // -------------------------------------------------------------------------------------
         if k % control_rate as u64 == 0 {
             let mean = tau_sum / control_rate;
             println!(

@@ -35,6 +35,12 @@ pub trait AdaptiveController {
     /// Torque for the signals `s` and current weights `w`; the weight rate W' goes into `w_dot`.
     /// Both slices have length [`AdaptiveController::weight_len`], or an error is returned.
     fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput>;
+
+    /// The RBF activations psi of the last call to [`AdaptiveController::control`] (default:
+    /// none, for controllers without a network).
+    fn activations(&self) -> &[f64] {
+        &[]
+    }
 }
 
 /// A mutably borrowed controller is a controller (so a simulator can run over borrowed parts).
@@ -52,6 +58,11 @@ impl<T: AdaptiveController + ?Sized> AdaptiveController for &mut T {
     #[inline(always)]
     fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
         (**self).control(s, w, w_dot)
+    }
+
+    #[inline(always)]
+    fn activations(&self) -> &[f64] {
+        (**self).activations()
     }
 }
 

@@ -140,14 +140,6 @@ pub enum AnyController {
 }
 
 impl AnyController {
-    /// The RBF activations of the last evaluation (empty without a network).
-    pub fn last_activations(&self) -> &[f64] {
-        match self {
-            AnyController::Neural(c) => c.last_activations(),
-            _ => &[],
-        }
-    }
-
     /// Number of RBF nodes (0 without a network).
     pub fn nodes(&self) -> usize {
         match self {
@@ -180,6 +172,13 @@ impl AdaptiveController for AnyController {
             AnyController::Neural(c) => c.control(s, w, w_dot),
             AnyController::Robust(c) => c.control(s, w, w_dot),
             AnyController::ComputedTorque(c) => c.control(s, w, w_dot),
+        }
+    }
+
+    fn activations(&self) -> &[f64] {
+        match self {
+            AnyController::Neural(c) => c.activations(),
+            _ => &[],
         }
     }
 }

@@ -78,7 +78,7 @@ pub use planner::{KinematicPlanner, Plan, RiccatiPlanner, RiccatiWeights};
 pub use plant::{Measurement, Plant, PlantState, SinusoidalDisturbance, UnicycleDynamics};
 pub use rbf::RbfNetwork;
 pub use reference::{ChainedRef, Circle, RefSample, Reference};
-pub use sampled::{SampledController, SampledSimulator};
+pub use sampled::{HeadingLift, PlantSimulator, SampledController, SampledSimulator, Update};
 pub use signals::Signals;
 pub use sim::Simulator;
 pub use tracker::{Evaluation, Tracker};

@@ -98,6 +98,10 @@ impl AdaptiveController for NeuralAdaptiveController {
         self.network.weight_len()
     }
 
+    fn activations(&self) -> &[f64] {
+        self.last_activations()
+    }
+
     #[inline(always)]
     fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
         let n = self.network.weight_len();

@@ -915,7 +915,9 @@ impl Simulator {
         )?;
         d.set_item(
             "psi",
-            vec(self.inner.system().tracker.controller.last_activations()),
+            vec(crate::controller::AdaptiveController::activations(
+                &self.inner.system().tracker.controller,
+            )),
         )?;
         Ok(d)
     }

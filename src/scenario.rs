@@ -35,13 +35,16 @@ use crate::plant::{
 use crate::rbf::{RbfNetwork, PAPER_CENTERS};
 use crate::reference::{Arc, Circle, PathSpline, Sines, SpeedProfile};
 use crate::robust::RobustNoNN;
-use crate::sampled::SampledSimulator;
+use crate::sampled::{PlantSimulator, SampledController, SampledSimulator};
 use crate::sim::Simulator;
 use crate::tracker::Tracker;
 
 /// The sampled-data simulator a scenario builds.
 pub type SampledScenarioSimulator =
     SampledSimulator<UnicycleDynamics, AnyReference, AnyPlanner, AnyController>;
+
+/// The sampled-data controller a scenario builds ([`Scenario::build_controller`]).
+pub type ScenarioController = SampledController<AnyReference, AnyPlanner, AnyController>;
 
 /// A complete run description. `Scenario::default()` is Section 4 of the paper.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
@@ -866,15 +869,58 @@ impl Scenario {
         self.method().map(|_| ())
     }
 
-    /// Validate everything and build the sampled-data simulator: the controller at
-    /// `control_period`, torque held, the plant integrated with ceil(control_period / dt)
-    /// substeps per tick.
+    /// Validate everything and build the sampled-data simulator: the controller
+    /// ([`Scenario::build_controller`]) at `control_period`, torque held, the plant integrated
+    /// with ceil(control_period / dt) substeps per tick.
+    ///
+    /// # Errors
+    ///
+    /// Any invalid key, named.
     pub fn build_sampled(&self) -> Result<SampledScenarioSimulator> {
-        let sim = self.build()?;
+        self.check_simulation()?;
         let s = &self.simulation;
-        let substeps = (s.control_period / s.dt).ceil().max(1.0) as usize;
-        SampledSimulator::from_simulator(&sim, s.control_period, substeps)
-            .map_err(|e| within("simulation", e))
+        SampledSimulator::new(
+            self.plant()?,
+            self.build_controller()?,
+            self.initial_state()?,
+            0.0,
+            self.method()?,
+            s.control_period,
+            self.substeps(),
+        )
+        .map_err(|e| within("simulation", e))
+    }
+
+    /// Plant integration steps per control period in sampled mode: ceil(control_period / dt).
+    pub fn substeps(&self) -> usize {
+        let s = &self.simulation;
+        (s.control_period / s.dt).ceil().max(1.0) as usize
+    }
+
+    /// The sampled-data controller of this scenario, as on a robot: reference, planner and
+    /// law with their adaptive weights, commanding torques within `robot.torque_limit` when
+    /// the robot has one. The same controller [`Scenario::build_sampled`] runs.
+    ///
+    /// # Errors
+    ///
+    /// Any invalid key, named.
+    pub fn build_controller(&self) -> Result<ScenarioController> {
+        let tracker = Tracker::new(self.reference()?, self.planner()?, self.controller()?);
+        let ctrl = SampledController::new(tracker).map_err(|e| within("controller", e))?;
+        match self.robot.torque_limit {
+            None => Ok(ctrl),
+            Some(l) => ctrl.with_torque_limit(l).map_err(|e| within("robot", e)),
+        }
+    }
+
+    /// The true robot of this scenario on its own (parameters, friction, disturbance, torque
+    /// limit, sensor model) at its initial state at t = 0, stepped by `simulation.integrator`.
+    ///
+    /// # Errors
+    ///
+    /// Any invalid key, named.
+    pub fn build_plant(&self) -> Result<PlantSimulator<UnicycleDynamics>> {
+        PlantSimulator::new(self.plant()?, self.initial_state()?, 0.0, self.method()?)
     }
 
     /// Run the scenario as its `[simulation]` section says (either mode) and return the log.
@@ -883,7 +929,7 @@ impl Scenario {
         outcome.map(|()| log)
     }
 
-    /// As [`Scenario::run`], polling `interrupt` every `check_every` steps of a continuous run.
+    /// As [`Scenario::run`], polling `interrupt` every `check_every` steps (ticks in sampled mode).
     /// A setup error is the outer error; the run's own outcome comes with its log, which keeps
     /// what was recorded (the records before a divergence, say).
     pub(crate) fn run_recorded(
@@ -911,7 +957,8 @@ impl Scenario {
             ModeSpec::Sampled => {
                 let mut sim = self.build_sampled()?;
                 let mut log = sim.new_log(s.t_end, s.log_every).map_err(named)?;
-                let outcome = sim.run_into(s.t_end, s.log_every, &mut log);
+                let outcome =
+                    sim.run_into_with(s.t_end, s.log_every, &mut log, check_every, interrupt);
                 (log, outcome)
             }
         })

@@ -11,6 +11,7 @@ use nhtrack::{
     NeuralGains, PaperSimulator, PlantState, RbfNetwork, RiccatiPlanner, SampledController,
     SampledSimulator, SimConfig, Tracker,
 };
+use std::f64::consts::{PI, TAU};
 
 type PaperSampled = SampledSimulator<
     nhtrack::UnicycleDynamics,
@@ -107,9 +108,9 @@ fn paper_preset_converges_sampled_at_1khz() {
     );
 }
 
-/// `tick` is `Tracker::evaluate` plus W += T W', bit for bit.
+/// `update` is W += (t - t_prev) W'_prev followed by `Tracker::evaluate`, bit for bit.
 #[test]
-fn tick_is_the_tracker_evaluation_plus_an_euler_step() {
+fn update_is_an_euler_step_then_the_tracker_evaluation() {
     let geometry = Geometry::new(0.1, 1.0).unwrap();
     // error-based input and wide nodes keep the activations away from zero, so that W^T psi
     // and W' matter (the paper's network is inert here)
@@ -126,12 +127,16 @@ fn tick_is_the_tracker_evaluation_plus_an_euler_step() {
         RiccatiPlanner::<3>::paper().unwrap(),
         controller,
     );
-    let period = 2.5e-3;
-    let mut ctrl = SampledController::new(tracker.clone(), period).unwrap();
+    let mut ctrl = SampledController::new(tracker.clone()).unwrap();
     let mut reference = tracker;
     let mut rng = Rng::new(7);
+    let mut w = vec![0.0; ctrl.weight_len()];
+    let mut w_dot = vec![0.0; w.len()];
+    let mut t_prev: Option<f64> = None;
+    let mut t = 0.0;
     for trial in 0..20 {
-        let t = rng.uniform(0.0, 10.0);
+        // a jittering clock: the weights advance over the time that really passed
+        t += rng.uniform(0.5e-3, 1.5e-3);
         let qd = [2.0 * t.sin(), -2.0 * t.cos(), t];
         let m = Measurement {
             q: Vector3::new(
@@ -141,37 +146,76 @@ fn tick_is_the_tracker_evaluation_plus_an_euler_step() {
             ),
             v: Vector2::new(2.0 + rng.uniform(-0.2, 0.2), 1.0 + rng.uniform(-0.2, 0.2)),
         };
-        let w: Vec<f64> = (0..ctrl.weight_len())
-            .map(|_| rng.uniform(-5.0, 5.0))
-            .collect();
-        ctrl.set_weights(&w).unwrap();
-        let mut w_dot = vec![0.0; w.len()];
+        if trial == 10 {
+            // weights set from outside are the ones the next update advances
+            w = (0..w.len()).map(|_| rng.uniform(-5.0, 5.0)).collect();
+            ctrl.set_weights(&w).unwrap();
+        }
+        if let Some(tp) = t_prev {
+            for (a, d) in w.iter_mut().zip(&w_dot) {
+                *a += (t - tp) * d;
+            }
+        }
         let expected = reference
             .evaluate(t, &m, HeadingTrig::of(m.q[2]), &w, &mut w_dot)
             .unwrap();
-        let e = ctrl.tick(t, &m).unwrap();
-        assert_eq!(e, expected, "trial {trial}");
-        assert_eq!(e.output.tau, expected.output.tau);
+        let u = ctrl.update(t, &m).unwrap();
+        assert_eq!(u.evaluation, expected, "trial {trial}");
+        assert_eq!(u.tau, expected.output.tau, "no limit: the law's torque");
         assert_eq!(ctrl.weight_rate(), &w_dot[..]);
-        let w_next: Vec<f64> = w.iter().zip(&w_dot).map(|(a, d)| a + period * d).collect();
-        assert_eq!(ctrl.weights(), &w_next[..], "trial {trial}");
+        assert_eq!(ctrl.weights(), &w[..], "trial {trial}");
         assert!(
             w_dot.iter().any(|&d| d.abs() > 1e-6),
             "trial {trial}: W' vanishes, the check is empty"
         );
-        assert!(max_abs_diff(&w_next, &w) > 0.0);
+        // an update repeated at the same time changes nothing
+        let again = ctrl.update(t, &m).unwrap();
+        assert_eq!(again, u);
+        assert_eq!(ctrl.weights(), &w[..]);
+        t_prev = Some(t);
     }
-    // evaluate does not advance the weights, reset restores the initial ones
-    let before = ctrl.weights().to_vec();
+    assert!(max_abs_diff(ctrl.weights(), &[0.0; 18]) > 0.0);
+    // time going backwards is refused and changes nothing
+    let before = ctrl.clone();
     let m = Measurement {
         q: Vector3::new(0.1, -1.9, 0.05),
         v: Vector2::new(2.0, 1.0),
     };
-    ctrl.evaluate(0.1, &m).unwrap();
-    assert_eq!(ctrl.weights(), &before[..]);
+    assert!(message(ctrl.update(t - 1e-3, &m)).starts_with("t: time went backwards"));
+    assert_eq!(ctrl, before);
     ctrl.reset();
     assert!(ctrl.weights().iter().all(|&w| w == 0.0));
-    assert_eq!(ctrl.period(), period);
+    assert!(ctrl.last().is_none());
+}
+
+/// A heading wrapped to (-pi, pi] drives the controller exactly as the continuous heading does.
+#[test]
+fn a_wrapped_heading_gives_the_same_torques() {
+    // a smooth switching law, so last-bit differences of the lifted heading stay last-bit
+    let mut cfg = SimConfig::paper();
+    cfg.boundary_layer = Some(0.2);
+    let mut sim = sampled(&cfg, 1e-3, 1);
+    let mut ctrl = SampledController::new(sim.controller().tracker().clone()).unwrap();
+    let mut wraps = 0;
+    for _ in 0..12_000 {
+        let t = sim.time();
+        let u = sim.step().unwrap();
+        let mut m = Measurement {
+            q: u.evaluation.signals.q,
+            v: u.evaluation.signals.v,
+        };
+        let raw = m.q[2];
+        m.q[2] = (raw + PI).rem_euclid(TAU) - PI;
+        wraps += usize::from((m.q[2] - raw).abs() > 1.0);
+        let mine = ctrl.update(t, &m).unwrap();
+        let d = (mine.tau - u.tau).norm();
+        assert!(d < 1e-6 * (1.0 + u.tau.norm()), "t = {t}: {d:e}");
+        assert!((mine.evaluation.signals.q[2] - raw).abs() < 1e-9);
+    }
+    assert!(
+        wraps > 5000,
+        "the heading must wrap for the check to mean something"
+    );
 }
 
 /// The simulator's records are the ticks: the logged torque is the tick's torque at the logged
@@ -197,7 +241,7 @@ fn log_layout_step_and_reset() {
     let mut b = sampled(&cfg, 1e-2, 10);
     let mut taus = Vec::new();
     for _ in 0..25 {
-        taus.push(b.step().unwrap().output.tau);
+        taus.push(b.step().unwrap().tau);
         assert_eq!(b.held_torque(), *taus.last().unwrap());
     }
     // (step advances the clock by addition, run_into computes t0 + k T: last-bit differences)
@@ -285,19 +329,19 @@ fn bad_arguments_name_the_field() {
             NeuralAdaptiveController::paper(Geometry::new(0.1, 1.0).unwrap()).unwrap(),
         )
     };
+    let cont = PaperSimulator::paper().unwrap();
     for bad in [0.0, -1e-3] {
-        assert!(message(SampledController::new(tracker(), bad))
+        assert!(message(SampledSimulator::from_simulator(&cont, bad, 1))
             .starts_with("control_period must be > 0"));
     }
     for bad in [f64::NAN, f64::INFINITY] {
-        assert!(message(SampledController::new(tracker(), bad))
+        assert!(message(SampledSimulator::from_simulator(&cont, bad, 1))
             .starts_with("control_period must be finite"));
     }
-    let cont = PaperSimulator::paper().unwrap();
     assert!(message(SampledSimulator::from_simulator(&cont, 0.0, 1)).starts_with("control_period"));
     assert!(message(SampledSimulator::from_simulator(&cont, 1e-3, 0)).starts_with("substeps"));
 
-    let mut ctrl = SampledController::new(tracker(), 1e-3).unwrap();
+    let mut ctrl = SampledController::new(tracker()).unwrap();
     assert!(message(ctrl.set_weights(&[0.0; 3])).starts_with("weights must have length 18"));
     let mut w = vec![0.0; 18];
     w[4] = f64::NAN;
@@ -306,13 +350,13 @@ fn bad_arguments_name_the_field() {
         q: Vector3::new(3.0, f64::NAN, 0.5),
         v: Vector2::zeros(),
     };
-    assert!(message(ctrl.tick(0.0, &m)).starts_with("measurement.q[1] must be finite"));
+    assert!(message(ctrl.update(0.0, &m)).starts_with("measurement.q[1] must be finite"));
     let m = Measurement {
         q: Vector3::new(3.0, 0.0, 0.5),
         v: Vector2::new(0.0, f64::INFINITY),
     };
-    assert!(message(ctrl.tick(0.0, &m)).starts_with("measurement.v[1] must be finite"));
-    assert!(message(ctrl.tick(f64::NAN, &m)).starts_with("t must be finite"));
+    assert!(message(ctrl.update(0.0, &m)).starts_with("measurement.v[1] must be finite"));
+    assert!(message(ctrl.update(f64::NAN, &m)).starts_with("t must be finite"));
     assert!(ctrl.weights().iter().all(|&w| w == 0.0));
 
     let mut sim = SampledSimulator::from_simulator(&cont, 1e-3, 1).unwrap();
@@ -375,10 +419,14 @@ fn the_held_torque_is_the_clipped_command_and_moves_the_robot_exactly() {
     let mut sim = s.build_sampled().unwrap();
     let mut differed = 0;
     for _ in 0..200 {
-        let e = sim.step().unwrap();
-        let expected = e.output.tau.map(|x| x.clamp(-limit, limit));
+        let u = sim.step().unwrap();
+        let expected = u.evaluation.output.tau.map(|x| x.clamp(-limit, limit));
+        assert_eq!(
+            u.tau, expected,
+            "the controller commands within the robot's limit"
+        );
         assert_eq!(sim.held_torque(), expected);
-        differed += usize::from(expected != e.output.tau);
+        differed += usize::from(expected != u.evaluation.output.tau);
     }
     assert!(
         differed > 10,
