@@ -10,7 +10,10 @@ Uncertain Nonholonomic Mechanical Systems") in Rust, driven from Python with num
 
 from ._core import (
     PAPER_CENTERS,
+    Controller,
     DivergenceError,
+    Plant,
+    Reference,
     Scenario,
     Simulator,
     State,
@@ -23,7 +26,10 @@ from .metrics import metrics, settling_time, summary, tracking_error
 
 __all__ = [
     "PAPER_CENTERS",
+    "Controller",
     "DivergenceError",
+    "Plant",
+    "Reference",
     "Scenario",
     "Simulator",
     "Table",

@@ -214,6 +214,8 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
     /// the tick's update.
     #[inline]
     fn advance(&mut self, t: f64, h: f64, step: u64) -> Result<Update> {
+        // the tick's time, not the previous tick's t + h (which may differ in the last bit)
+        self.plant.set_time(t);
         let m = self.plant.measure();
         let u = self.tick(t, &m, step)?;
         self.save_joint();
@@ -328,6 +330,8 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
         let period = self.period;
         let t_start = self.time();
         let n = steps_between(t_start, t_end, period)?;
+        let span = (t_end - t_start) / period;
+        let divides = (span - n as f64).abs() <= 1e-9 * span.max(1.0);
         self.check_horizon(t_end)?;
         log.clear(self.controller.weight_len());
         if log.capacity() < records as usize {
@@ -340,7 +344,14 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
                 self.plant.set_time(t);
                 return Err(Error::Interrupted { t });
             }
-            let h = if k + 1 == n { t_end - t } else { period };
+            // the last tick is shortened only when the period does not divide the span (to
+            // the tolerance of `steps_between`): a full period otherwise, as a user's loop of
+            // the same ticks would hold it
+            let h = if k + 1 == n && !divides {
+                t_end - t
+            } else {
+                period
+            };
             let held = self.advance(t, h, k)?;
             if k % log_every_ticks == 0 {
                 let q_ref = self.controller.tracker().reference.sample(t).q;

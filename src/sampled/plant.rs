@@ -175,6 +175,35 @@ impl<P: Plant> PlantSimulator<P> {
         self.system.tau = Vector2::zeros();
     }
 
+    /// The clock's grid: (start, steps, dt) with the current time start + steps dt while steps
+    /// of the same dt continue (steps = 0 right after a reset, `set_state` or a change of dt).
+    pub fn clock_grid(&self) -> (f64, u64, f64) {
+        (self.grid_start, self.grid_steps, self.grid_dt)
+    }
+
+    /// Restore a clock grid read by [`PlantSimulator::clock_grid`] (with the state, through
+    /// [`PlantSimulator::set_state`] first), so a restored plant continues bit for bit.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Invalid`] naming `clock` when the grid does not give the current time.
+    pub fn set_clock_grid(&mut self, start: f64, steps: u64, dt: f64) -> Result<()> {
+        let t = start + steps as f64 * dt;
+        if !(t == self.t && dt.is_finite() && dt >= 0.0) || (steps > 0 && dt == 0.0) {
+            return Err(Error::Invalid {
+                field: "clock".into(),
+                reason: format!(
+                    "start {start:?} + {steps} x {dt:?} is not the current time {:?}",
+                    self.t
+                ),
+            });
+        }
+        self.grid_start = start;
+        self.grid_steps = steps;
+        self.grid_dt = dt;
+        Ok(())
+    }
+
     /// Set the clock to `t` (off any grid), keeping the state.
     pub(super) fn set_time(&mut self, t: f64) {
         self.set_clock(t);

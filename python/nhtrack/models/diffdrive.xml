@@ -30,9 +30,9 @@
       friction="0.8 ..." below. The floor's own friction (1.0) is then irrelevant for the wheels.
     - condim 3 (sliding friction only, no torsional / rolling friction): the paper's point
       contact. Elliptic friction cone (cone="elliptic") so the friction limit is the circle
-      sqrt(f_long^2 + f_lat^2) <= mu N that the traction estimate uses, and impratio = 10 makes
-      the friction constraint stiffer than the normal one, which reduces MuJoCo's soft-contact
-      creep (slip below the friction limit) of the tyres.
+      sqrt(f_long^2 + f_lat^2) <= mu N that the traction estimate uses; impratio = 10 makes
+      the friction constraint stiffer than the normal one (less creep under a static friction
+      load; it does NOT remove the steady-turn creep below, which solref sets).
     - solref="0.004 1" on the wheels (default 0.02): MuJoCo's friction constraint is a
       velocity-level soft constraint with reference acceleration -b v_slip, b = 2 / (dmax
       timeconst); in a steady turn the contact point's centripetal acceleration a_c ~ v w is
@@ -76,8 +76,9 @@
 
   Time step
     - timestep 1e-3 s (1 kHz, equal to the fastest control rate) with the implicitfast
-      integrator; contacts are stable at this step with the default solref (0.02 s time constant,
-      > 2 timesteps). Use 5e-4 for a stiffer check; the control period must be a multiple of it.
+      integrator; the wheel contacts' time constant 0.004 s is 4 timesteps (MuJoCo needs >= 2).
+      5e-4 gives the same tracking to 1e-3 m (checked); a control period must be a multiple of
+      the timestep (1 ms, 2 ms, 5 ms for 1 kHz, 500 Hz, 200 Hz).
 -->
 <mujoco model="nhtrack_diffdrive">
   <compiler angle="radian" autolimits="true"/>

@@ -1,0 +1,271 @@
+//! Runs with the GIL released: one scenario, a batch on all cores, and the metrics of a run.
+
+use numpy::ndarray::Array1;
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use super::convert::positive_int;
+use super::errors::{to_py, DivergenceError};
+use super::scenario::PyScenario;
+use super::trajectory::Trajectory;
+use crate::batch::{self, Keep};
+use crate::metrics::Metrics;
+use crate::scenario::Scenario;
+
+/// Steps between two checks for Ctrl-C during a long run.
+pub(crate) const SIGNAL_CHECK_EVERY: u64 = 20_000;
+
+/// Run `work` on a worker thread with the GIL released, while this thread polls for Ctrl-C
+/// (setting `cancel`, which the work checks) and reports `done` out of `total` to `progress`.
+/// Returns the work's result, or the pending Python error (KeyboardInterrupt, a failing
+/// progress callback).
+pub(crate) fn with_signals<T: Send>(
+    py: Python<'_>,
+    total: usize,
+    progress: Option<Py<PyAny>>,
+    work: impl FnOnce(&std::sync::atomic::AtomicBool, &std::sync::atomic::AtomicUsize) -> T + Send,
+) -> PyResult<T> {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let cancel = AtomicBool::new(false);
+    let done = AtomicUsize::new(0);
+    let mut pending: Option<PyErr> = None;
+    let outcome = py.detach(|| {
+        std::thread::scope(|scope| {
+            // the worker says when it is done, so a short run is not held up by the poll period
+            let (finished_tx, finished_rx) = std::sync::mpsc::channel::<()>();
+            let (c, d) = (&cancel, &done);
+            let worker = scope.spawn(move || {
+                let out = work(c, d);
+                let _ = finished_tx.send(());
+                out
+            });
+            let mut reported = usize::MAX;
+            let mut finished = false;
+            loop {
+                Python::attach(|py| {
+                    if pending.is_none() {
+                        if let Err(e) = py.check_signals() {
+                            cancel.store(true, Ordering::Relaxed);
+                            pending = Some(e);
+                        }
+                    }
+                    let n = done.load(Ordering::Relaxed);
+                    if let Some(cb) = &progress {
+                        if n != reported && pending.is_none() {
+                            reported = n;
+                            if let Err(e) = cb.bind(py).call1((n, total)) {
+                                cancel.store(true, Ordering::Relaxed);
+                                pending = Some(e);
+                            }
+                        }
+                    }
+                });
+                if finished {
+                    break worker.join();
+                }
+                finished = !matches!(
+                    finished_rx.recv_timeout(std::time::Duration::from_millis(20)),
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout)
+                );
+            }
+        })
+    });
+    if let Some(e) = pending {
+        return Err(e);
+    }
+    outcome.map_err(|_| PyRuntimeError::new_err("a worker thread failed"))
+}
+
+/// Run a scenario as its `[simulation]` section says (continuous or sampled-data mode), with
+/// the GIL released; Ctrl-C stops it; a divergence raises DivergenceError with the records up
+/// to that point.
+#[pyfunction]
+pub(crate) fn run_scenario(
+    py: Python<'_>,
+    scenario: PyRef<'_, PyScenario>,
+) -> PyResult<Trajectory> {
+    let s = scenario.inner.clone();
+    let result = with_signals(py, 1, None, |cancel, _| {
+        batch::run_one(&s, Keep::Full, &[0.1], cancel)
+    })?;
+    let r = result.map_err(to_py)?;
+    let log = r.log.unwrap_or_default();
+    // the joint state [q, v, W] of the last record
+    let k = log.len().saturating_sub(1);
+    let nw = log.n_weights();
+    let mut last = Vec::with_capacity(5 + nw);
+    if !log.is_empty() {
+        last.extend_from_slice(&log.q[3 * k..3 * k + 3]);
+        last.extend_from_slice(&log.v[2 * k..2 * k + 2]);
+        last.extend_from_slice(&log.weights[nw * k..nw * (k + 1)]);
+    }
+    let traj = Trajectory::from_log(py, log)?;
+    match r.diverged_at {
+        None => Ok(traj),
+        Some(t) => {
+            let err = DivergenceError::new_err(format!("simulation diverged at t = {t}"));
+            let value = err.value(py);
+            value.setattr("time", t)?;
+            value.setattr("step", (t / s.simulation.dt).round() as u64)?;
+            value.setattr("last_state", PyArray1::from_vec(py, last))?;
+            value.setattr("trajectory", Py::new(py, traj)?)?;
+            Err(err)
+        }
+    }
+}
+
+/// Metrics of a trajectory's columns (see `nhtrack.metrics`).
+#[pyfunction]
+#[pyo3(signature = (t, q, q_ref, tau, tau_applied, thresholds))]
+pub(crate) fn metrics<'py>(
+    py: Python<'py>,
+    t: PyReadonlyArray1<'py, f64>,
+    q: PyReadonlyArray1<'py, f64>,
+    q_ref: PyReadonlyArray1<'py, f64>,
+    tau: PyReadonlyArray1<'py, f64>,
+    tau_applied: PyReadonlyArray1<'py, f64>,
+    thresholds: Vec<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    fn sl<'a>(a: &'a PyReadonlyArray1<'_, f64>, name: &str) -> PyResult<&'a [f64]> {
+        a.as_slice().map_err(|_| {
+            PyValueError::new_err(format!("{name} must be a contiguous float64 array"))
+        })
+    }
+    let m = Metrics::compute(
+        sl(&t, "t")?,
+        sl(&q, "q")?,
+        sl(&q_ref, "q_ref")?,
+        sl(&tau, "tau")?,
+        sl(&tau_applied, "tau_applied")?,
+        &thresholds,
+    )
+    .map_err(to_py)?;
+    metrics_dict(py, &m)
+}
+
+fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("duration", m.duration)?;
+    for (name, e) in [("position", m.position), ("heading", m.heading)] {
+        let sub = PyDict::new(py);
+        sub.set_item("iae", e.iae)?;
+        sub.set_item("ise", e.ise)?;
+        sub.set_item("itae", e.itae)?;
+        sub.set_item("rms", e.rms)?;
+        sub.set_item("final", e.last)?;
+        sub.set_item("max", e.max)?;
+        d.set_item(name, sub)?;
+    }
+    let st = PyDict::new(py);
+    for (th, ts) in &m.settling {
+        st.set_item(th.to_string(), *ts)?;
+    }
+    d.set_item("settling_time", st)?;
+    let tail = PyDict::new(py);
+    tail.set_item("position_rms", m.tail.rms)?;
+    tail.set_item("position_max", m.tail.max)?;
+    d.set_item("last_third", tail)?;
+    d.set_item("peak_torque", m.peak_torque)?;
+    d.set_item("control_energy", m.control_energy)?;
+    Ok(d)
+}
+
+/// The flat metric columns of a batch, in order: (name, value of one result).
+fn metric_columns(m: &Metrics) -> Vec<(String, f64)> {
+    let mut c = vec![("duration".to_string(), m.duration)];
+    for (name, e) in [("position", m.position), ("heading", m.heading)] {
+        for (k, v) in [
+            ("iae", e.iae),
+            ("ise", e.ise),
+            ("itae", e.itae),
+            ("rms", e.rms),
+            ("final", e.last),
+            ("max", e.max),
+        ] {
+            c.push((format!("{name}_{k}"), v));
+        }
+    }
+    for (th, ts) in &m.settling {
+        c.push((format!("settling_{th}"), ts.unwrap_or(f64::NAN)));
+    }
+    c.push(("peak_torque".into(), m.peak_torque));
+    c.push(("control_energy".into(), m.control_energy));
+    c.push(("max_activation".into(), m.max_activation));
+    c.push(("max_abs_weight".into(), m.max_abs_weight));
+    c.push(("tail_position_rms".into(), m.tail.rms));
+    c.push(("tail_position_max".into(), m.tail.max));
+    c
+}
+
+/// Run many scenarios on all cores (see `nhtrack.run_batch`).
+#[pyfunction]
+#[pyo3(signature = (scenarios, threads = None, keep = "metrics", stride = None, thresholds = vec![0.1, 0.01], progress = None))]
+pub(crate) fn run_batch<'py>(
+    py: Python<'py>,
+    scenarios: Vec<PyRef<'py, PyScenario>>,
+    threads: Option<Bound<'py, PyAny>>,
+    keep: &str,
+    stride: Option<Bound<'py, PyAny>>,
+    thresholds: Vec<f64>,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let threads = match threads {
+        None => None,
+        Some(v) => Some(positive_int("threads", &v)? as usize),
+    };
+    let stride = match stride {
+        None => 10,
+        Some(v) => positive_int("stride", &v)? as usize,
+    };
+    let keep = match keep {
+        "metrics" => Keep::Metrics,
+        "decimated" => Keep::Decimated(stride),
+        "full" => Keep::Full,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "keep: unknown value {other:?}; expected \"metrics\", \"decimated\" or \"full\""
+            )))
+        }
+    };
+    let list: Vec<Scenario> = scenarios.iter().map(|s| s.inner.clone()).collect();
+    let total = list.len();
+    let progress = progress.map(|p| p.unbind());
+    let results = with_signals(py, total, progress, |cancel, done| {
+        batch::run_batch(&list, threads, keep, &thresholds, cancel, done)
+    })?
+    .map_err(to_py)?;
+    let d = PyDict::new(py);
+    let n = results.len();
+    if let Some(first) = results.first() {
+        let names = metric_columns(&first.metrics);
+        let cols: Vec<Vec<(String, f64)>> =
+            results.iter().map(|r| metric_columns(&r.metrics)).collect();
+        for (j, (name, _)) in names.iter().enumerate() {
+            let col: Vec<f64> = cols
+                .iter()
+                .map(|c| c.get(j).map_or(f64::NAN, |x| x.1))
+                .collect();
+            d.set_item(name, Array1::from_vec(col).into_pyarray(py))?;
+        }
+    }
+    let diverged: Vec<bool> = results.iter().map(|r| r.diverged_at.is_some()).collect();
+    let at: Vec<f64> = results
+        .iter()
+        .map(|r| r.diverged_at.unwrap_or(f64::NAN))
+        .collect();
+    d.set_item("diverged", numpy::PyArray1::from_vec(py, diverged))?;
+    d.set_item("diverged_at", Array1::from_vec(at).into_pyarray(py))?;
+    if keep != Keep::Metrics {
+        let trajectories = pyo3::types::PyList::empty(py);
+        for r in results {
+            if let Some(log) = r.log {
+                trajectories.append(Py::new(py, Trajectory::from_log(py, log)?)?)?;
+            }
+        }
+        d.set_item("trajectories", trajectories)?;
+    }
+    d.set_item("n", n)?;
+    Ok(d)
+}

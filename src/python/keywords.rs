@@ -1,0 +1,116 @@
+//! Keyword overrides of a scenario (`Simulator(mass=2.0)`, `Controller(k1=5)`): one table of
+//! keywords and the scenario keys they set, shared by every class built from a scenario.
+
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use super::convert::{py_to_toml, real_number, real_vec, type_name};
+use super::errors::to_py;
+use super::scenario::set_values;
+use crate::error::Error;
+use crate::scenario::Scenario;
+
+/// The keyword arguments of `Simulator`, `Plant` and `Controller` and the scenario keys they set.
+const KEYWORDS: [(&str, &str); 24] = [
+    ("mass", "robot.mass"),
+    ("inertia", "robot.inertia"),
+    ("wheel_radius", "robot.wheel_radius"),
+    ("half_axle", "robot.half_axle"),
+    ("radius", "reference.radius"),
+    ("rate", "reference.rate"),
+    ("q1", "planner.q1"),
+    ("q2", "planner.q2"),
+    ("r1", "planner.r1"),
+    ("r2", "planner.r2"),
+    ("k1", "controller.k1"),
+    ("k2", "controller.k2"),
+    ("gamma", "controller.gamma"),
+    ("leakage", "controller.leakage"),
+    ("boundary_layer", "controller.boundary"),
+    ("centers", "controller.network.centers"),
+    ("width", "controller.network.width"),
+    ("input_map", "controller.network.input"),
+    ("q0", "initial.q"),
+    ("v0", "initial.v"),
+    ("integrator", "simulation.integrator"),
+    ("disturbance_amplitude", "robot.disturbance.amplitude"),
+    ("disturbance_frequency", "robot.disturbance.frequency"),
+    ("disturbance_phase", "robot.disturbance.phase"),
+];
+
+/// Keywords whose value is an array of real numbers (checked by [`real_vec`]), with the
+/// length it must have (None: any).
+const ARRAY_KEYWORDS: [(&str, Option<usize>); 7] = [
+    ("q2", Some(2)),
+    ("centers", None),
+    ("q0", Some(3)),
+    ("v0", Some(2)),
+    ("disturbance_amplitude", Some(2)),
+    ("disturbance_frequency", Some(2)),
+    ("disturbance_phase", Some(2)),
+];
+
+/// The scenario with the Simulator's keyword overrides applied.
+pub(crate) fn with_keywords(
+    who: &str,
+    base: &Scenario,
+    overrides: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Scenario> {
+    let Some(overrides) = overrides else {
+        return Ok(base.clone());
+    };
+    let mut items = Vec::new();
+    for (k, x) in overrides.iter() {
+        let kw: String = k.extract()?;
+        let key = KEYWORDS
+            .iter()
+            .find(|(name, _)| *name == kw)
+            .map(|(_, key)| *key)
+            .ok_or_else(|| {
+                PyTypeError::new_err(format!("{who}() got an unexpected keyword argument '{kw}'"))
+            })?;
+        if x.is_none() {
+            continue; // None leaves the scenario's value
+        }
+        let value = if let Some((_, len)) = ARRAY_KEYWORDS.iter().find(|(name, _)| *name == kw) {
+            let v = real_vec(&kw, &x)?;
+            if let Some(expected) = *len {
+                if v.len() != expected {
+                    return Err(to_py(Error::Length {
+                        field: kw,
+                        expected,
+                        got: v.len(),
+                    }));
+                }
+            }
+            toml::Value::Array(v.into_iter().map(toml::Value::Float).collect())
+        } else if kw == "input_map" || kw == "integrator" {
+            py_to_toml(&x, &kw)?
+        } else {
+            let v = real_number(&x)?.ok_or_else(|| {
+                PyTypeError::new_err(format!("{kw} must be a real number, got {}", type_name(&x)))
+            })?;
+            toml::Value::Float(v)
+        };
+        if kw == "boundary_layer" {
+            items.push((
+                "controller.switching".to_string(),
+                toml::Value::String("boundary".into()),
+            ));
+        }
+        items.push((key.to_string(), value));
+    }
+    set_values(base, items).map_err(|e| name_keyword(e.value(overrides.py()).to_string()))
+}
+
+/// Name the keyword next to the scenario key in a message, e.g.
+/// "boundary_layer (controller.boundary) must be > 0".
+pub(crate) fn name_keyword(msg: String) -> PyErr {
+    for (kw, key) in KEYWORDS {
+        if !key.ends_with(kw) && msg.starts_with(key) {
+            return PyValueError::new_err(msg.replacen(key, &format!("{kw} ({key})"), 1));
+        }
+    }
+    PyValueError::new_err(msg)
+}

@@ -1,0 +1,226 @@
+//! `Plant`: the true robot of a scenario on its own, driven by the user's torques.
+
+use nalgebra::{Vector2, Vector3};
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+use super::convert::{array, real, vector};
+use super::errors::to_py;
+use super::keywords::{name_keyword, with_keywords};
+use super::scenario::PyScenario;
+use crate::error::Error;
+use crate::plant::{PlantState, UnicycleDynamics};
+use crate::sampled::PlantSimulator;
+use crate::scenario::Scenario;
+
+/// The true robot of a scenario (default: the paper's): mass, inertia, geometry, friction,
+/// disturbance, torque limit and sensor model, at the scenario's initial state at t = 0.
+/// Keyword arguments override single numbers, as for `Simulator`.
+///
+/// `step(tau, dt)` holds the torque `tau` (after the torque limit) for `dt` seconds, one step
+/// of the scenario's integrator; `measure()` is what its sensors report. The clock keeps to
+/// a grid: k steps of the same dt from t0 end at exactly t0 + k dt.
+#[pyclass(module = "nhtrack._core")]
+pub struct Plant {
+    scenario: Scenario,
+    inner: PlantSimulator<UnicycleDynamics>,
+}
+
+fn pair<'py>(py: Python<'py>, a: &[f64], b: &[f64]) -> PyResult<Bound<'py, PyTuple>> {
+    PyTuple::new(py, [array(py, a), array(py, b)])
+}
+
+fn build(scenario: Scenario) -> PyResult<Plant> {
+    let inner = scenario
+        .build_plant()
+        .map_err(|e| name_keyword(e.to_string()))?;
+    Ok(Plant { scenario, inner })
+}
+
+impl Plant {
+    fn state_arg(q: &Bound<'_, PyAny>, v: &Bound<'_, PyAny>) -> PyResult<PlantState> {
+        let q = vector::<3>("q", q)?;
+        let v = vector::<2>("v", v)?;
+        Ok(PlantState::new(Vector3::from(q), Vector2::from(v)))
+    }
+}
+
+#[pymethods]
+impl Plant {
+    #[new]
+    #[pyo3(signature = (scenario = None, **overrides))]
+    fn new(
+        scenario: Option<PyRef<'_, PyScenario>>,
+        overrides: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let base = scenario.map(|p| p.inner.clone()).unwrap_or_default();
+        build(with_keywords("Plant", &base, overrides)?)
+    }
+
+    /// Hold the wheel torques `tau` (2,) [N m] for `dt` [s]: the torque limit is applied, then
+    /// one step of the scenario's integrator (or `substeps` equal ones). Returns None. A state
+    /// that blows up raises DivergenceError and leaves the plant where it was.
+    #[pyo3(signature = (tau, dt, substeps = 1))]
+    fn step(
+        &mut self,
+        tau: &Bound<'_, PyAny>,
+        dt: &Bound<'_, PyAny>,
+        substeps: usize,
+    ) -> PyResult<()> {
+        let tau = Vector2::from(vector::<2>("tau", tau)?);
+        let dt = real("dt", dt)?;
+        self.inner.step(&tau, dt, substeps).map_err(to_py)
+    }
+
+    /// The true state as a tuple (q (3,), v (2,)) of numpy arrays (copies).
+    #[getter]
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let s = self.inner.state();
+        pair(py, s.q.as_slice(), s.v.as_slice())
+    }
+
+    /// Current time [s].
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.time()
+    }
+
+    /// The torque the wheels held over the last step, after the limit (zeros before the first).
+    #[getter]
+    fn held_torque<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array(py, self.inner.held_torque().as_slice())
+    }
+
+    /// The per-wheel torque limit [N m], or None.
+    #[getter]
+    fn torque_limit(&self) -> Option<f64> {
+        self.inner.plant().torque_limit()
+    }
+
+    /// The scenario this plant was built from.
+    #[getter]
+    fn scenario(&self) -> PyScenario {
+        PyScenario {
+            inner: self.scenario.clone(),
+        }
+    }
+
+    /// Overwrite the state (q (3,), v (2,)) and optionally the time [s].
+    #[pyo3(signature = (q, v, time = None))]
+    fn set_state(
+        &mut self,
+        q: &Bound<'_, PyAny>,
+        v: &Bound<'_, PyAny>,
+        time: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let x = Self::state_arg(q, v)?;
+        let t = match time {
+            None => self.inner.time(),
+            Some(t) => real("time", t)?,
+        };
+        self.inner.set_state(x, t).map_err(to_py)
+    }
+
+    /// Back to the scenario's initial state at t = 0.
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    /// What the sensors report now: (q (3,), v (2,)), the scenario's sensor model (noise held
+    /// over each sample period, a pure function of the seed and the time) or the exact state.
+    fn measure<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let m = self.inner.measure();
+        pair(py, m.q.as_slice(), m.v.as_slice())
+    }
+
+    /// (q', v') at state (q, v) and time `t` (default: the current time) under the command
+    /// `tau` (the torque limit applied, as in `step`).
+    #[pyo3(signature = (q, v, tau, t = None))]
+    fn derivative<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'_, PyAny>,
+        v: &Bound<'_, PyAny>,
+        tau: &Bound<'_, PyAny>,
+        t: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let x = Self::state_arg(q, v)?;
+        let tau = Vector2::from(vector::<2>("tau", tau)?);
+        let t = match t {
+            None => self.inner.time(),
+            Some(t) => real("t", t)?,
+        };
+        let dx = self.inner.derivative(t, &x, &tau).map_err(to_py)?;
+        pair(py, dx.q.as_slice(), dx.v.as_slice())
+    }
+
+    /// The torque the wheels apply for the command `tau` (2,): clipped to the torque limit.
+    fn applied_torque<'py>(
+        &self,
+        py: Python<'py>,
+        tau: &Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let tau = vector::<2>("tau", tau)?;
+        crate::validate::all_finite("tau", &tau).map_err(to_py)?;
+        let applied = self.inner.applied_torque(&Vector2::from(tau));
+        Ok(array(py, applied.as_slice()))
+    }
+
+    /// Pickle as (scenario, state, time, clock grid): the copy continues bit for bit.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, PlantPickle)> {
+        let restore = py.import("nhtrack._core")?.getattr("_restore_plant")?;
+        let mut x = vec![0.0; PlantState::DIM];
+        self.inner.state().write_to(&mut x);
+        Ok((
+            restore,
+            (
+                PyScenario {
+                    inner: self.scenario.clone(),
+                },
+                x,
+                self.inner.time(),
+                self.inner.clock_grid(),
+            ),
+        ))
+    }
+
+    fn __repr__(&self) -> String {
+        let s = self.inner.state();
+        format!(
+            "Plant(time={}, q=[{}, {}, {}], v=[{}, {}])",
+            self.inner.time(),
+            s.q[0],
+            s.q[1],
+            s.q[2],
+            s.v[0],
+            s.v[1]
+        )
+    }
+}
+
+/// What a pickled Plant carries.
+type PlantPickle = (PyScenario, Vec<f64>, f64, (f64, u64, f64));
+
+/// Rebuild a pickled Plant (see `Plant.__reduce__`).
+#[pyfunction]
+pub(crate) fn _restore_plant(
+    scenario: PyRef<'_, PyScenario>,
+    state: Vec<f64>,
+    time: f64,
+    clock: (f64, u64, f64),
+) -> PyResult<Plant> {
+    let mut p = build(scenario.inner.clone())?;
+    let x = PlantState::from_slice(&state).ok_or_else(|| {
+        to_py(Error::Length {
+            field: "state".into(),
+            expected: PlantState::DIM,
+            got: state.len(),
+        })
+    })?;
+    p.inner.set_state(x, time).map_err(to_py)?;
+    p.inner
+        .set_clock_grid(clock.0, clock.1, clock.2)
+        .map_err(to_py)?;
+    Ok(p)
+}

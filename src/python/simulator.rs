@@ -1,0 +1,290 @@
+//! `Simulator`: the continuous closed loop of a scenario, stepped or run from Python.
+
+use numpy::PyArray1;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use super::batch::SIGNAL_CHECK_EVERY;
+use super::convert::{fixed, positive_int, real_vec, rows, type_name};
+use super::errors::{divergence_with_trajectory, to_py};
+use super::keywords::{name_keyword, with_keywords};
+use super::scenario::PyScenario;
+use super::trajectory::{State, Trajectory};
+use crate::controller::AdaptiveController;
+use crate::dynamic::ScenarioSimulator;
+use crate::error::Error;
+use crate::plant::PlantState;
+use crate::reference::Reference;
+use crate::scenario::Scenario;
+
+/// The closed loop of a scenario (default: the paper's Section 4); keyword arguments override
+/// single numbers of it.
+///
+/// Keywords (the scenario key each sets): mass (robot.mass), inertia (robot.inertia),
+/// wheel_radius (robot.wheel_radius), half_axle (robot.half_axle), radius (reference.radius),
+/// rate (reference.rate), q1, q2, r1, r2 (planner.*), k1, k2, gamma, leakage (controller.*),
+/// boundary_layer (controller.boundary, and switching = "boundary"), centers, width
+/// (controller.network.*), input_map (controller.network.input), q0 (initial.q), v0
+/// (initial.v), integrator (simulation.integrator), disturbance_amplitude,
+/// disturbance_frequency, disturbance_phase (robot.disturbance.*). Scalars must be real
+/// numbers; q2, q0, v0 and the disturbance's take 2, 3, 2 and 2 of them; None leaves a key as
+/// the scenario has it.
+#[pyclass(module = "nhtrack._core")]
+pub struct Simulator {
+    pub(crate) scenario: Scenario,
+    pub(crate) inner: ScenarioSimulator,
+}
+
+impl Simulator {
+    /// The continuous loop's entry points refuse a sampled-data scenario.
+    fn continuous_only(&self) -> PyResult<()> {
+        if self.scenario.simulation.mode == crate::scenario::ModeSpec::Sampled {
+            return Err(PyValueError::new_err(
+                "simulation.mode = \"sampled\": Simulator runs the continuous loop; use nhtrack.run_scenario(scenario)",
+            ));
+        }
+        Ok(())
+    }
+}
+
+pub(crate) fn build(scenario: Scenario) -> PyResult<Simulator> {
+    let inner = scenario.build().map_err(|e| match e {
+        Error::Divergence { .. } => to_py(e),
+        other => name_keyword(other.to_string()),
+    })?;
+    Ok(Simulator { scenario, inner })
+}
+
+#[pymethods]
+impl Simulator {
+    #[new]
+    #[pyo3(signature = (scenario = None, **overrides))]
+    fn new(
+        scenario: Option<PyRef<'_, PyScenario>>,
+        overrides: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let base = scenario.map(|p| p.inner.clone()).unwrap_or_default();
+        build(with_keywords("Simulator", &base, overrides)?)
+    }
+
+    /// The paper's simulation, Section 4.
+    #[staticmethod]
+    fn paper() -> PyResult<Self> {
+        build(Scenario::paper())
+    }
+
+    /// Simulate from the current time to `t_end` [s] with step `dt`, recording the start, the
+    /// state before every `log_every`-th step and the final state at `t_end` (defaults: the
+    /// scenario's `[simulation]`). The GIL is released; Ctrl-C stops the run.
+    #[pyo3(signature = (t_end = None, dt = None, log_every = None))]
+    fn run(
+        &mut self,
+        py: Python<'_>,
+        t_end: Option<f64>,
+        dt: Option<f64>,
+        log_every: Option<Bound<'_, PyAny>>,
+    ) -> PyResult<Trajectory> {
+        self.continuous_only()?;
+        let sim = &self.scenario.simulation;
+        let t_end = t_end.unwrap_or(sim.t_end);
+        let dt = dt.unwrap_or(sim.dt);
+        let log_every = match log_every {
+            None => sim.log_every,
+            Some(v) => positive_int("log_every", &v)?,
+        };
+        let mut log = self.inner.new_log(t_end, dt, log_every).map_err(to_py)?;
+        let mut pending: Option<PyErr> = None;
+        let inner = &mut self.inner;
+        let result = py.detach(|| {
+            crate::dynamic::run_into_dispatched(
+                inner,
+                t_end,
+                dt,
+                log_every,
+                &mut log,
+                SIGNAL_CHECK_EVERY,
+                || match Python::attach(|py| py.check_signals()) {
+                    Ok(()) => false,
+                    Err(e) => {
+                        pending = Some(e);
+                        true
+                    }
+                },
+            )
+        });
+        match result {
+            Ok(()) => Trajectory::from_log(py, log),
+            Err(Error::Interrupted { .. }) => {
+                Err(pending.unwrap_or_else(|| PyRuntimeError::new_err("interrupted")))
+            }
+            Err(e @ Error::Divergence { .. }) => {
+                let partial = Trajectory::from_log(py, log)?;
+                Err(divergence_with_trajectory(py, e, Some(partial)))
+            }
+            Err(e) => Err(to_py(e)),
+        }
+    }
+
+    /// Advance one step of size `dt` [s] of the continuous loop.
+    #[pyo3(signature = (dt = 1e-3))]
+    fn step(&mut self, dt: f64) -> PyResult<()> {
+        self.continuous_only()?;
+        self.inner.step(dt).map(|_| ()).map_err(to_py)
+    }
+
+    /// Back to the initial state, weights and time.
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    /// Current time [s].
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.time()
+    }
+
+    /// Current q (3,), v (2,) and weights (l, 2) as numpy arrays (copies).
+    #[getter]
+    fn state(&self, py: Python<'_>) -> PyResult<State> {
+        let s = self.inner.state();
+        let w = self.inner.weights().to_vec();
+        Ok(State {
+            q: PyArray1::from_slice(py, s.q.as_slice()).into_any().unbind(),
+            v: PyArray1::from_slice(py, s.v.as_slice()).into_any().unbind(),
+            weights: rows(py, w, self.nodes(), 2)?,
+        })
+    }
+
+    /// Number of RBF nodes l (0 for controllers without a network).
+    #[getter]
+    fn nodes(&self) -> usize {
+        self.inner.system().tracker.controller.nodes()
+    }
+
+    /// The scenario this simulator was built from.
+    #[getter]
+    fn scenario(&self) -> PyScenario {
+        PyScenario {
+            inner: self.scenario.clone(),
+        }
+    }
+
+    /// Overwrite the state (q, v, and optionally weights (l, 2) and time).
+    #[pyo3(signature = (q, v, weights = None, time = None))]
+    fn set_state(
+        &mut self,
+        q: Bound<'_, PyAny>,
+        v: Bound<'_, PyAny>,
+        weights: Option<Bound<'_, PyAny>>,
+        time: Option<f64>,
+    ) -> PyResult<()> {
+        let q = fixed::<3>("q", real_vec("q", &q)?)?;
+        let v = fixed::<2>("v", real_vec("v", &v)?)?;
+        let nodes = self.nodes();
+        let w = match weights {
+            None => self.inner.weights().to_vec(),
+            Some(obj) => {
+                let mut rows = Vec::new();
+                let items = obj.try_iter().map_err(|_| {
+                    pyo3::exceptions::PyTypeError::new_err(format!(
+                        "weights must be an array of shape ({nodes}, 2), got {}",
+                        type_name(&obj)
+                    ))
+                })?;
+                for (i, row) in items.enumerate() {
+                    rows.push(real_vec(&format!("weights[{i}]"), &row?)?);
+                }
+                if rows.len() != nodes || rows.iter().any(|r| r.len() != 2) {
+                    return Err(PyValueError::new_err(format!(
+                        "weights must have shape ({nodes}, 2)"
+                    )));
+                }
+                rows.concat()
+            }
+        };
+        let t = time.unwrap_or(self.inner.time());
+        self.inner
+            .set_state(PlantState::new(q.into(), v.into()), &w, t)
+            .map_err(to_py)
+    }
+
+    /// Evaluate the control law at the current state without stepping: a dict with tau,
+    /// weight_rate (l, 2), state_rate (5,), u, u_star, u_star_dot, x, x_dot, x_e, p_xe, cross,
+    /// q_ref, psi, psi_max.
+    fn evaluate<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let e = self.inner.evaluate().map_err(to_py)?;
+        let s = e.signals;
+        let d = PyDict::new(py);
+        let vec = |x: &[f64]| PyArray1::from_slice(py, x);
+        d.set_item("tau", vec(e.output.tau.as_slice()))?;
+        d.set_item("psi_max", e.output.psi_max)?;
+        d.set_item("u", vec(s.u.as_slice()))?;
+        d.set_item("u_star", vec(s.plan.u_star.as_slice()))?;
+        d.set_item("u_star_dot", vec(s.plan.u_star_dot.as_slice()))?;
+        d.set_item("x", vec(s.x.as_slice()))?;
+        d.set_item("x_dot", vec(s.x_dot.as_slice()))?;
+        d.set_item("x_e", vec(s.plan.x_e.as_slice()))?;
+        d.set_item("p_xe", vec(s.plan.p_xe.as_slice()))?;
+        d.set_item("cross", vec(s.plan.cross.as_slice()))?;
+        let t = self.inner.time();
+        let q_ref = self.inner.system().tracker.reference.sample(t).q;
+        d.set_item("q_ref", vec(q_ref.as_slice()))?;
+        let nodes = self.nodes();
+        let deriv = self.inner.last_derivative();
+        d.set_item("state_rate", vec(&deriv[..PlantState::DIM]))?;
+        d.set_item(
+            "weight_rate",
+            rows(py, deriv[PlantState::DIM..].to_vec(), nodes, 2)?,
+        )?;
+        d.set_item(
+            "psi",
+            vec(self.inner.system().tracker.controller.activations()),
+        )?;
+        Ok(d)
+    }
+
+    /// Pickle as (scenario, time, joint state): the copy continues where this one is.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, SimulatorState)> {
+        let restore = py.import("nhtrack._core")?.getattr("_restore_simulator")?;
+        Ok((
+            restore,
+            (
+                PyScenario {
+                    inner: self.scenario.clone(),
+                },
+                self.inner.time(),
+                self.inner.joint_state().to_vec(),
+            ),
+        ))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Simulator(time={}, nodes={}, controller={:?})",
+            self.inner.time(),
+            self.nodes(),
+            self.scenario.controller.kind
+        )
+    }
+}
+
+/// What a pickled Simulator carries: its scenario, time and joint state [q, v, W].
+type SimulatorState = (PyScenario, f64, Vec<f64>);
+
+/// Rebuild a pickled Simulator (see `Simulator.__reduce__`).
+#[pyfunction]
+pub(crate) fn _restore_simulator(
+    scenario: PyRef<'_, PyScenario>,
+    time: f64,
+    state: Vec<f64>,
+) -> PyResult<Simulator> {
+    let mut sim = build(scenario.inner.clone())?;
+    let x = PlantState::from_slice(&state).ok_or_else(|| {
+        PyValueError::new_err("state: a pickled simulator needs at least 5 numbers")
+    })?;
+    sim.inner
+        .set_state(x, &state[PlantState::DIM..], time)
+        .map_err(to_py)?;
+    Ok(sim)
+}

@@ -1,0 +1,160 @@
+//! `Trajectory` (a recorded run, numpy views of its log) and `State` (a simulator's state).
+
+use numpy::ndarray::ArrayViewMut;
+use pyo3::exceptions::PyRuntimeError;
+use pyo3::prelude::*;
+
+use crate::log::Log;
+
+/// A recorded run; every field is a numpy array with one row per record.
+#[pyclass(module = "nhtrack._core", frozen)]
+pub struct Trajectory {
+    /// time of each record [s], (N,)
+    #[pyo3(get)]
+    t: Py<PyAny>,
+    /// configuration q = [x, y, theta] [m, m, rad], (N, 3)
+    #[pyo3(get)]
+    q: Py<PyAny>,
+    /// reference q_d at each record, (N, 3)
+    #[pyo3(get)]
+    q_ref: Py<PyAny>,
+    /// velocities v = [v1, v2] [m/s, rad/s], (N, 2)
+    #[pyo3(get)]
+    v: Py<PyAny>,
+    /// chained-form inputs u = T2^-1 v, (N, 2)
+    #[pyo3(get)]
+    u: Py<PyAny>,
+    /// planner output u* (the velocities the kinematic law asks for), (N, 2)
+    #[pyo3(get)]
+    u_star: Py<PyAny>,
+    /// wheel torques of the law (22) at the recorded state [N m], (N, 2)
+    #[pyo3(get)]
+    tau: Py<PyAny>,
+    /// torque the wheels applied over the step starting at each record (RK4 stage mean, after the
+    /// robot's torque limit; at the last record, the torque applied at that state) [N m], (N, 2)
+    #[pyo3(get)]
+    tau_applied: Py<PyAny>,
+    /// RBF weights W at each record, (N, l, 2)
+    #[pyo3(get)]
+    weights: Py<PyAny>,
+    /// largest RBF activation at each record, (N,)
+    #[pyo3(get)]
+    psi_max: Py<PyAny>,
+    len: usize,
+}
+
+/// Owns a trajectory's log while numpy arrays view its columns; when the last array is gone
+/// the log is dropped and its memory goes back to [`crate::pool`] for the next run. (A view
+/// of any column keeps the whole log alive.)
+#[pyclass(module = "nhtrack._core", frozen)]
+struct LogMemory {
+    /// Held only for its memory: Python reads it through the views.
+    _log: Log,
+}
+
+/// A column of a log about to be handed to numpy: where its numbers are and how many.
+struct Column {
+    ptr: *mut f64,
+    len: usize,
+}
+
+impl Column {
+    /// Taken from the owned `Vec` (a pointer with write permission; moving the `Vec` into the
+    /// owner does not move its buffer).
+    fn of(v: &mut [f64]) -> Self {
+        Self {
+            ptr: v.as_mut_ptr(),
+            len: v.len(),
+        }
+    }
+
+    /// A read-write numpy view of the column as `shape`, kept alive by `owner`.
+    ///
+    /// # Safety
+    /// The column must belong to `owner`'s log.
+    unsafe fn view<D: numpy::ndarray::Dimension>(
+        &self,
+        owner: &Bound<'_, LogMemory>,
+        shape: D,
+    ) -> PyResult<Py<PyAny>> {
+        if shape.size() != self.len {
+            return Err(PyRuntimeError::new_err(format!(
+                "a log column holds {} numbers, not {}",
+                self.len,
+                shape.size()
+            )));
+        }
+        // SAFETY: the pointer is valid for `len` numbers and writable (taken from the owned
+        // `Vec`); the frozen `LogMemory` never resizes or reads its log again, and frees it only
+        // when `owner`, the array's base object, is gone.
+        let array = unsafe { ArrayViewMut::from_shape_ptr(shape, self.ptr) };
+        let a = unsafe { numpy::PyArray::borrow_from_array(&array, owner.clone().into_any()) };
+        Ok(a.into_any().unbind())
+    }
+}
+
+impl Trajectory {
+    /// Hand a log to numpy without copying: the arrays are views of the log's columns.
+    /// The weights are l x 2 (the unicycle has m = 2 inputs), so l = n_weights / 2.
+    pub(crate) fn from_log(py: Python<'_>, mut log: Log) -> PyResult<Self> {
+        let n = log.len();
+        let nodes = log.n_weights() / 2;
+        let c = log.columns_mut().map(|v| Column::of(v));
+        let owner = Bound::new(py, LogMemory { _log: log })?;
+        let o = &owner;
+        let d1 = numpy::ndarray::Ix1(n);
+        let d2 = |w: usize| numpy::ndarray::Ix2(n, w);
+        // SAFETY: every column belongs to the log now owned by `owner`.
+        unsafe {
+            Ok(Self {
+                t: c[0].view(o, d1)?,
+                q: c[1].view(o, d2(3))?,
+                q_ref: c[2].view(o, d2(3))?,
+                v: c[3].view(o, d2(2))?,
+                u: c[4].view(o, d2(2))?,
+                u_star: c[5].view(o, d2(2))?,
+                tau: c[6].view(o, d2(2))?,
+                tau_applied: c[7].view(o, d2(2))?,
+                weights: c[8].view(o, numpy::ndarray::Ix3(n, nodes, 2))?,
+                psi_max: c[9].view(o, d1)?,
+                len: n,
+            })
+        }
+    }
+}
+
+#[pymethods]
+impl Trajectory {
+    fn __len__(&self) -> usize {
+        self.len
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Trajectory({} records)", self.len)
+    }
+}
+
+/// The state of a simulator: q, v and the weights W (l x 2).
+#[pyclass(module = "nhtrack._core", frozen)]
+pub struct State {
+    /// q = [x, y, theta] [m, m, rad], (3,)
+    #[pyo3(get)]
+    pub(crate) q: Py<PyAny>,
+    /// v = [v1, v2] [m/s, rad/s], (2,)
+    #[pyo3(get)]
+    pub(crate) v: Py<PyAny>,
+    /// weights W, (l, 2)
+    #[pyo3(get)]
+    pub(crate) weights: Py<PyAny>,
+}
+
+#[pymethods]
+impl State {
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        Ok(format!(
+            "State(q={}, v={})",
+            self.q.bind(py).repr()?,
+            self.v.bind(py).repr()?
+        ))
+    }
+}
