@@ -162,3 +162,77 @@ def metrics(
     thresholds: Sequence[float],
 ) -> dict[str, Any]:
     """Metrics of flattened trajectory columns (use ``nhtrack.metrics(traj)``)."""
+
+_Vec = Union[npt.ArrayLike, Sequence[float]]
+
+class Plant:
+    """The true robot of a scenario on its own (default: the paper's), stepped under held
+    torques. Keyword arguments override single numbers, as for ``Simulator``."""
+
+    def __init__(self, scenario: Optional[Scenario] = None, **overrides: Any) -> None: ...
+    def step(self, tau: _Vec, dt: float, substeps: int = 1) -> None:
+        """Hold ``tau`` (2,) [N m] (after the torque limit) for ``dt`` [s]: one step of the
+        scenario's integrator (or ``substeps`` equal ones)."""
+    @property
+    def state(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """The true (q (3,), v (2,))."""
+    @property
+    def time(self) -> float: ...
+    @property
+    def held_torque(self) -> npt.NDArray[np.float64]:
+        """(2,) the torque held over the last step, after the limit."""
+    @property
+    def torque_limit(self) -> Optional[float]: ...
+    @property
+    def scenario(self) -> Scenario: ...
+    def set_state(self, q: _Vec, v: _Vec, time: Optional[float] = None) -> None: ...
+    def reset(self) -> None: ...
+    def measure(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """What the sensors report now: (q (3,), v (2,))."""
+    def derivative(
+        self, q: _Vec, v: _Vec, tau: _Vec, t: Optional[float] = None
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """(q', v') under the command ``tau`` (the torque limit applied)."""
+    def applied_torque(self, tau: _Vec) -> npt.NDArray[np.float64]:
+        """(2,) the command clipped to the torque limit."""
+
+class Controller:
+    """The sampled-data controller of a scenario (default: the paper's), as on a robot.
+    Keyword arguments override single numbers, as for ``Simulator``."""
+
+    def __init__(self, scenario: Optional[Scenario] = None, **overrides: Any) -> None: ...
+    def update(self, t: float, q: _Vec, v: _Vec) -> npt.NDArray[np.float64]:
+        """The torque (2,) [N m] to hold until the next update, for the measurement (q, v) at
+        time ``t``; the weights first advance over the time since the previous update."""
+    def reset(self) -> None: ...
+    @property
+    def weights(self) -> npt.NDArray[np.float64]:
+        """(l, 2) the weights the last update used."""
+    def set_weights(self, weights: npt.ArrayLike) -> None: ...
+    @property
+    def time(self) -> Optional[float]:
+        """Time of the last update, None before the first."""
+    @property
+    def nodes(self) -> int: ...
+    @property
+    def torque_limit(self) -> Optional[float]: ...
+    @property
+    def scenario(self) -> Scenario: ...
+    @property
+    def last(self) -> Optional[dict[str, Any]]:
+        """Every signal of the last update (t, q, v, q_ref, x, x_dot, u, u_star, u_star_dot,
+        x_e, u_e, p_xe, cross, psi, psi_max, tau_law, tau, weight_rate), None before the first."""
+
+class Reference:
+    """The reference of a scenario (default: the paper's circle). Keyword arguments override
+    single numbers, as for ``Simulator``."""
+
+    def __init__(self, scenario: Optional[Scenario] = None, **overrides: Any) -> None: ...
+    def sample(
+        self, t: float
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """(q_d (3,), v_d (2,), v_d' (2,)) at time ``t``."""
+    def poses(self, t: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """(N, 3) q_d at each time of ``t``."""
+    @property
+    def horizon(self) -> float: ...
