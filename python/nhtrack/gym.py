@@ -1,0 +1,319 @@
+"""A Gymnasium environment around nhtrack's robot: ``pip install "nhtrack[gym]"``.
+
+``import nhtrack.gym`` registers ``nhtrack/Tracking-v0``::
+
+    import gymnasium as gym
+    import nhtrack.gym
+
+    env = gym.make("nhtrack/Tracking-v0")            # the paper's robot and circle
+    policy = nhtrack.gym.PaperPolicy(env)            # the paper's controller, as a baseline
+    obs, info = env.reset(seed=0)
+    for _ in range(10_000):
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        if terminated or truncated:
+            break
+
+(``gym.make("nhtrack.gym:nhtrack/Tracking-v0")`` imports the module itself.)
+
+One env step is one control period of the scenario (``simulation.control_period``, default
+1 ms): the action is held while the robot moves (``substeps`` = ceil(control_period / dt) steps
+of the scenario's integrator).
+
+- **Action**: the wheel torques [tau1, tau2] [N m] (tau1 drives the right wheel), a ``Box``
+  within the torque limit: the scenario's ``robot.torque_limit``, or ``torque_limit`` (default
+  100 N m, above the paper's 78 N m peak) when the scenario has none. An action outside the box
+  is clipped.
+- **Observation** (float64, shape (7,)): the tracking error in the reference's frame,
+  [e_long, e_lat, e_theta] (the position error q_d - q rotated by -theta_d, along and across
+  the reference's heading [m], and the heading error theta_d - theta wrapped to (-pi, pi]
+  [rad]), the robot's measured v = [v1, v2] (the scenario's sensor model) and the reference's
+  v_d = [v1d, v2d].
+- **Reward**: -(e_long^2 + e_lat^2 + 0.1 e_theta^2 + 1e-4 |tau|^2) per step (weights settable).
+- **Termination** when the position error exceeds ``max_error`` (default 10 m);
+  **truncation** at the scenario's ``simulation.t_end``.
+- ``reset(seed=s)`` reseeds the scenario's noise (disturbance and sensors) with ``s`` and, when
+  ``initial_noise`` > 0, perturbs the initial pose uniformly by up to that much (m, m, rad), from
+  the env's seeded generator: the same seed gives the same episode.
+- ``render_mode="rgb_array"`` draws the robot (chassis, wheels, heading) and the reference path
+  with numpy alone; ``"human"`` shows the same frames with matplotlib.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Optional
+
+import numpy as np
+
+try:
+    import gymnasium
+    from gymnasium import spaces
+except ImportError as e:  # pragma: no cover - exercised only without gymnasium
+    raise ImportError('nhtrack.gym needs gymnasium: pip install "nhtrack[gym]"') from e
+
+from ._core import Controller, Plant, Reference, Scenario
+
+ENV_ID = "nhtrack/Tracking-v0"
+
+__all__ = ["ENV_ID", "PaperPolicy", "TrackingEnv", "register_envs"]
+
+
+def _wrap(a: float) -> float:
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+class TrackingEnv(gymnasium.Env):
+    """Track a scenario's reference with the scenario's robot, one control period per step.
+
+    Parameters: ``scenario`` (a ``Scenario``, a path to a TOML file, or None for the paper),
+    ``torque_limit`` (the action bound when the scenario has no ``robot.torque_limit``),
+    ``max_error`` [m], ``initial_noise`` [m, m, rad], ``reward_weights`` (position, heading,
+    torque), ``render_mode``.
+    """
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 30}
+
+    def __init__(
+        self,
+        scenario: Any = None,
+        *,
+        torque_limit: float = 100.0,
+        max_error: float = 10.0,
+        initial_noise: float = 0.0,
+        reward_weights: tuple[float, float, float] = (1.0, 0.1, 1e-4),
+        render_mode: Optional[str] = None,
+    ) -> None:
+        if scenario is None:
+            scenario = Scenario.paper()
+        elif not isinstance(scenario, Scenario):
+            scenario = Scenario.from_toml(scenario)
+        scenario.validate()
+        for name, value in (("max_error", max_error), ("torque_limit", torque_limit)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        if not (math.isfinite(initial_noise) and initial_noise >= 0):
+            raise ValueError(f"initial_noise must be a finite number >= 0, got {initial_noise!r}")
+        if len(reward_weights) != 3 or not all(math.isfinite(w) and w >= 0 for w in reward_weights):
+            raise ValueError(f"reward_weights must be three numbers >= 0, got {reward_weights!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}"
+            )
+        self.scenario = scenario
+        self.render_mode = render_mode
+        self.max_error = float(max_error)
+        self.initial_noise = float(initial_noise)
+        self.reward_weights = tuple(float(w) for w in reward_weights)
+        self.period = float(scenario.get("simulation.control_period"))
+        self.substeps = max(1, math.ceil(self.period / float(scenario.get("simulation.dt")) - 1e-9))
+        self.t_end = float(scenario.get("simulation.t_end"))
+        self.steps_per_episode = max(1, round(self.t_end / self.period))
+        self.plant = Plant(scenario)
+        self.reference = Reference(scenario)
+        limit = self.plant.torque_limit or float(torque_limit)
+        self.torque_limit = limit
+        self.action_space = spaces.Box(-limit, limit, shape=(2,), dtype=np.float64)
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(7,), dtype=np.float64)
+        self._k = 0
+        self._q0 = np.asarray(scenario.get("initial.q"), dtype=np.float64)
+        self._v0 = np.asarray(scenario.get("initial.v"), dtype=np.float64)
+        self._measurement: tuple[np.ndarray, np.ndarray] = self.plant.measure()
+        self._path: Optional[np.ndarray] = None
+        self._figure: Any = None
+
+    # -- the episode ---------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        """The robot's time [s]."""
+        return self.plant.time
+
+    @property
+    def measurement(self) -> tuple[np.ndarray, np.ndarray]:
+        """The last measurement (q, v) the observation was built from."""
+        return self._measurement
+
+    def _observation(self) -> np.ndarray:
+        q, v = self._measurement
+        qd, vd, _ = self.reference.sample(self.plant.time)
+        dx, dy = qd[0] - q[0], qd[1] - q[1]
+        c, s = math.cos(qd[2]), math.sin(qd[2])
+        return np.array(
+            [c * dx + s * dy, -s * dx + c * dy, _wrap(qd[2] - q[2]), v[0], v[1], vd[0], vd[1]],
+            dtype=np.float64,
+        )
+
+    def reset(
+        self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        if seed is not None:
+            self.plant = Plant(self.scenario.with_values({"simulation.seed": int(seed) % 2**63}))
+        q0 = self._q0.copy()
+        if self.initial_noise > 0:
+            q0 += self.np_random.uniform(-self.initial_noise, self.initial_noise, size=3)
+        self.plant.set_state(q0, self._v0, time=0.0)
+        self._k = 0
+        self._measurement = self.plant.measure()
+        obs = self._observation()
+        if self.render_mode == "human":
+            self.render()
+        return obs, {"time": 0.0, "q": self.plant.state[0]}
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        tau = np.clip(np.asarray(action, dtype=np.float64).reshape(2), -self.torque_limit, self.torque_limit)
+        if not np.all(np.isfinite(tau)):
+            raise ValueError(f"action must be finite, got {action!r}")
+        self.plant.step(tau, self.period, self.substeps)
+        self._k += 1
+        self._measurement = self.plant.measure()
+        obs = self._observation()
+        wp, wh, wt = self.reward_weights
+        position = math.hypot(obs[0], obs[1])
+        reward = -(wp * position**2 + wh * obs[2] ** 2 + wt * float(tau @ tau))
+        terminated = bool(position > self.max_error or not np.all(np.isfinite(obs)))
+        truncated = self._k >= self.steps_per_episode
+        if self.render_mode == "human":
+            self.render()
+        info = {"time": self.plant.time, "q": self.plant.state[0], "position_error": position}
+        return obs, float(reward), terminated, truncated, info
+
+    # -- pictures ------------------------------------------------------------------------
+    def _reference_path(self) -> np.ndarray:
+        if self._path is None:
+            horizon = min(self.t_end, self.reference.horizon)
+            self._path = self.reference.poses(np.linspace(0.0, horizon, 400))
+        return self._path
+
+    def render(self) -> Optional[np.ndarray]:
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() without a render_mode: pass render_mode='rgb_array'")
+            return None
+        frame = draw_frame(self._reference_path(), self.plant.state[0], self.reference.sample(self.plant.time)[0],
+                           half_axle=float(self.scenario.get("robot.half_axle")),
+                           wheel_radius=float(self.scenario.get("robot.wheel_radius")))
+        if self.render_mode == "rgb_array":
+            return frame
+        import matplotlib.pyplot as plt
+
+        if self._figure is None:
+            plt.ion()
+            self._figure = plt.figure("nhtrack")
+            self._image = self._figure.gca().imshow(frame)
+            self._figure.gca().set_axis_off()
+        else:
+            self._image.set_data(frame)
+        self._figure.canvas.draw_idle()
+        plt.pause(1.0 / self.metadata["render_fps"])
+        return None
+
+    def close(self) -> None:
+        if self._figure is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._figure)
+            self._figure = None
+
+
+def _fill_polygon(img: np.ndarray, world_xy: np.ndarray, to_px: Any, color: tuple[int, int, int]) -> None:
+    """Fill a convex polygon given in world coordinates."""
+    px = to_px(world_xy)
+    h, w, _ = img.shape
+    x0, y0 = np.floor(px.min(axis=0)).astype(int)
+    x1, y1 = np.ceil(px.max(axis=0)).astype(int)
+    x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, w - 1), min(y1, h - 1)
+    if x1 < x0 or y1 < y0:
+        return
+    ys, xs = np.mgrid[y0 : y1 + 1, x0 : x1 + 1]
+    inside = np.ones(xs.shape, dtype=bool)
+    n = len(px)
+    area = sum(px[i, 0] * px[(i + 1) % n, 1] - px[(i + 1) % n, 0] * px[i, 1] for i in range(n))
+    sign = 1.0 if area > 0 else -1.0
+    for i in range(n):
+        (ax, ay), (bx, by) = px[i], px[(i + 1) % n]
+        inside &= sign * ((bx - ax) * (ys - ay) - (by - ay) * (xs - ax)) >= 0
+    img[ys[inside], xs[inside]] = color
+
+
+def draw_frame(
+    path: np.ndarray, q: np.ndarray, q_ref: np.ndarray, *, half_axle: float = 1.0,
+    wheel_radius: float = 0.1, size: int = 400,
+) -> np.ndarray:
+    """An RGB frame (size x size x 3, uint8): the reference path (grey), the reference's
+    current pose (red dot), the robot's chassis (blue), wheels (black) and heading (white)."""
+    img = np.full((size, size, 3), 255, dtype=np.uint8)
+    pts = np.vstack([path[:, :2], q[None, :2]])
+    lo, hi = pts.min(axis=0) - 1.5 * half_axle, pts.max(axis=0) + 1.5 * half_axle
+    span = float(max(hi - lo))
+    centre = (lo + hi) / 2
+    scale = (size - 1) / span
+
+    def to_px(xy: np.ndarray) -> np.ndarray:
+        xy = np.atleast_2d(xy)
+        return np.column_stack([(xy[:, 0] - centre[0]) * scale + size / 2,
+                                size / 2 - (xy[:, 1] - centre[1]) * scale])
+
+    # the path: short dark segments as dots, dense enough to read as a line
+    dense = np.linspace(0, len(path) - 1, 4 * len(path))
+    line = np.column_stack([np.interp(dense, np.arange(len(path)), path[:, i]) for i in (0, 1)])
+    p = np.round(to_px(line)).astype(int)
+    ok = (p[:, 0] >= 0) & (p[:, 0] < size) & (p[:, 1] >= 0) & (p[:, 1] < size)
+    img[p[ok, 1], p[ok, 0]] = (150, 150, 150)
+    # the reference's current pose, under the robot
+    d = 0.1 * half_axle
+    qr = np.asarray(q_ref)
+    square = [[qr[0] - d, qr[1] - d], [qr[0] + d, qr[1] - d], [qr[0] + d, qr[1] + d],
+              [qr[0] - d, qr[1] + d]]
+    _fill_polygon(img, np.array(square), to_px, (220, 40, 40))
+    # the robot: a chassis across the axle, two wheels at +-L, a heading bar
+    x, y, th = q
+    c, s = math.cos(th), math.sin(th)
+
+    def body(points: list[tuple[float, float]]) -> np.ndarray:
+        b = np.array(points)
+        return np.column_stack([x + c * b[:, 0] - s * b[:, 1], y + s * b[:, 0] + c * b[:, 1]])
+
+    length = 0.6 * half_axle
+    _fill_polygon(img, body([(-length / 2, -half_axle), (length / 2, -half_axle), (length / 2, half_axle), (-length / 2, half_axle)]), to_px, (70, 110, 200))
+    wl, ww = max(2 * wheel_radius, 0.15 * half_axle), 0.12 * half_axle
+    for side in (-1.0, 1.0):
+        yw = side * half_axle
+        _fill_polygon(img, body([(-wl / 2, yw - ww), (wl / 2, yw - ww), (wl / 2, yw + ww), (-wl / 2, yw + ww)]), to_px, (20, 20, 20))
+    _fill_polygon(img, body([(0.0, -0.06 * half_axle), (length / 2 + 0.3 * half_axle, -0.06 * half_axle), (length / 2 + 0.3 * half_axle, 0.06 * half_axle), (0.0, 0.06 * half_axle)]), to_px, (255, 255, 255))
+    return img
+
+
+class PaperPolicy:
+    """The paper's adaptive controller acting through a ``TrackingEnv``: a baseline to compare a
+    learned policy with.
+
+    It is *privileged*: it reads the env's measurement of the full pose (``env.measurement``,
+    the scenario's sensor model) and its time rather than the observation, since the law (17),
+    (22)-(23) needs q and v, not the tracking error alone. Call it once per env step with the
+    observation (ignored); ``reset()`` it with the env.
+    """
+
+    def __init__(self, env: Any) -> None:
+        self.env = env.unwrapped
+        if not isinstance(self.env, TrackingEnv):
+            raise ValueError("env must be a TrackingEnv (or wrap one)")
+        self.controller = Controller(self.env.scenario)
+
+    def reset(self) -> None:
+        self.controller.reset()
+
+    def __call__(self, observation: Any = None) -> np.ndarray:
+        env = self.env
+        if self.controller.time is not None and env.time < self.controller.time:
+            self.controller.reset()  # the env was reset
+        q, v = env.measurement
+        tau = self.controller.update(env.time, q, v)
+        return np.clip(tau, -env.torque_limit, env.torque_limit)
+
+
+def register_envs() -> None:
+    """Register ``nhtrack/Tracking-v0`` with Gymnasium (done on import; idempotent)."""
+    if ENV_ID not in gymnasium.envs.registry:
+        gymnasium.register(id=ENV_ID, entry_point="nhtrack.gym:TrackingEnv")
+
+
+register_envs()

@@ -1,0 +1,108 @@
+"""The Gymnasium environment: the checker, reproducibility, the paper's policy, pictures."""
+
+import math
+
+import numpy as np
+import pytest
+
+gymnasium = pytest.importorskip("gymnasium")
+from gymnasium.utils.env_checker import check_env  # noqa: E402
+
+import nhtrack  # noqa: E402
+import nhtrack.gym  # noqa: E402
+
+
+def short(**values):
+    base = {"simulation.t_end": 2.0}
+    base.update(values)
+    return nhtrack.Scenario.paper().with_values(base)
+
+
+def test_env_checker_passes():
+    env = gymnasium.make("nhtrack/Tracking-v0", scenario=short(), render_mode="rgb_array")
+    check_env(env.unwrapped, skip_render_check=False)
+    assert env.observation_space.shape == (7,)
+    assert env.action_space.dtype == np.float64
+    assert env.action_space.high.tolist() == [100.0, 100.0]
+
+
+def test_the_module_path_form_and_the_torque_limit_bound_the_action():
+    env = gymnasium.make("nhtrack.gym:nhtrack/Tracking-v0",
+                         scenario=short(**{"robot.torque_limit": 2.5}))
+    assert env.action_space.high.tolist() == [2.5, 2.5]
+    env.reset(seed=1)
+    _, reward, *_ = env.step(np.array([50.0, 50.0]))  # clipped to 2.5
+    assert env.unwrapped.plant.held_torque.tolist() == [2.5, 2.5]
+    assert reward < 0
+
+
+def test_observation_is_the_error_in_the_reference_frame():
+    env = nhtrack.gym.TrackingEnv(short())
+    obs, _ = env.reset()
+    # t = 0: q_d = [0, -2, 0] (heading along +x), q = [3, 0, 0.5]
+    np.testing.assert_allclose(obs[:3], [-3.0, -2.0, -0.5], atol=1e-12)
+    np.testing.assert_allclose(obs[3:], [0.0, 0.0, 2.0, 1.0], atol=1e-12)
+
+
+def test_reset_with_a_seed_is_reproducible():
+    noisy = short(**{"robot.sensor.q_std": [0.01, 0.01, 0.01]})
+    runs = []
+    for _ in range(2):
+        env = nhtrack.gym.TrackingEnv(noisy, initial_noise=0.2)
+        obs, _ = env.reset(seed=42)
+        trace = [obs]
+        for _ in range(50):
+            trace.append(env.step(np.array([1.0, -0.5]))[0])
+        runs.append(np.array(trace))
+    np.testing.assert_array_equal(runs[0], runs[1])
+    other, _ = nhtrack.gym.TrackingEnv(noisy, initial_noise=0.2).reset(seed=43)
+    assert np.abs(other - runs[0][0]).max() > 1e-3
+
+
+def test_the_paper_policy_tracks_in_the_env_as_run_scenario_does():
+    s = short(**{"simulation.t_end": 6.0})
+    env = gymnasium.make("nhtrack/Tracking-v0", scenario=s)
+    policy = nhtrack.gym.PaperPolicy(env)
+    obs, _ = env.reset(seed=0)
+    steps, total = 0, 0.0
+    while True:
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        steps, total = steps + 1, total + reward
+        if terminated or truncated:
+            break
+    assert truncated and not terminated and steps == 6000
+    assert info["position_error"] < 1e-2
+    # the same as the sampled-data simulation of the scenario
+    traj = nhtrack.run_scenario(s.with_values({"simulation.mode": "sampled"}))
+    q_final = env.unwrapped.plant.state[0]
+    np.testing.assert_allclose(q_final, traj.q[-1], atol=1e-12)
+    # a policy doing nothing is much worse
+    env.reset(seed=0)
+    idle = sum(env.step(np.zeros(2))[1] for _ in range(6000))
+    assert idle < 10 * total
+
+
+def test_rgb_frames_show_the_robot_and_the_path():
+    env = nhtrack.gym.TrackingEnv(short(), render_mode="rgb_array")
+    env.reset()
+    frame = env.render()
+    assert frame.shape == (400, 400, 3) and frame.dtype == np.uint8
+    blue = np.all(frame == (70, 110, 200), axis=-1).sum()
+    black = np.all(frame == (20, 20, 20), axis=-1).sum()
+    grey = np.all(frame == (150, 150, 150), axis=-1).sum()
+    assert blue > 100 and black > 20 and grey > 300
+    env.step(np.array([30.0, 30.0]))
+    for _ in range(300):
+        env.step(np.array([30.0, 30.0]))
+    assert np.abs(env.render().astype(int) - frame.astype(int)).sum() > 0  # the robot moved
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"max_error": 0.0}, "max_error"),
+    ({"torque_limit": -1.0}, "torque_limit"),
+    ({"initial_noise": math.nan}, "initial_noise"),
+    ({"render_mode": "video"}, "render_mode"),
+])
+def test_bad_env_arguments_are_named(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        nhtrack.gym.TrackingEnv(short(), **kwargs)
