@@ -10,6 +10,7 @@ use crate::error::{Error, Result};
 use crate::log::Log;
 use crate::metrics::Metrics;
 use crate::scenario::{within, ModeSpec, Scenario};
+use crate::traction::Traction;
 
 /// What to keep of each run besides its metrics.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -88,7 +89,12 @@ pub fn run_one(
             reason: "produced no record".into(),
         });
     }
-    let metrics = Metrics::from_log(&log, thresholds)?;
+    let mut metrics = Metrics::from_log(&log, thresholds)?;
+    metrics.traction = Some(Traction::from_log(
+        &log,
+        s.robot.mass,
+        s.robot.wheel_radius,
+    )?);
     let log = match keep {
         Keep::Metrics => None,
         Keep::Full => Some(log),

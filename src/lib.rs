@@ -58,6 +58,7 @@ pub mod sim;
 mod simd;
 mod suggest;
 pub mod tracker;
+pub mod traction;
 mod validate;
 
 #[cfg(feature = "python")]
@@ -82,6 +83,7 @@ pub use sampled::{HeadingLift, PlantSimulator, SampledController, SampledSimulat
 pub use signals::Signals;
 pub use sim::Simulator;
 pub use tracker::{Evaluation, Tracker};
+pub use traction::{Traction, WheelTraction};
 
 /// The README's Rust example, compiled and run by `cargo test`.
 #[cfg(doctest)]

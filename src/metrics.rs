@@ -45,6 +45,9 @@ pub struct Metrics {
     /// position error measures over the last third of the run (t >= t0 + 2/3 duration):
     /// what is left once the transient is over
     pub tail: ErrorIntegrals,
+    /// the tyre friction each wheel needs ([`crate::Traction`]); set by runs that know their
+    /// robot (scenarios, batches), `None` from columns alone
+    pub traction: Option<crate::traction::Traction>,
 }
 
 /// theta wrapped to (-pi, pi].
@@ -151,6 +154,7 @@ impl Metrics {
                 let k0 = t.partition_point(|&x| x < start).min(n - 1);
                 integrals(&t[k0..], &pos[k0..])
             },
+            traction: None,
         })
     }
 

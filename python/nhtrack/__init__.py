@@ -22,7 +22,7 @@ from ._core import (
     run_scenario,
 )
 from .batch import Table, run_batch, sweep
-from .metrics import metrics, settling_time, summary, tracking_error
+from .metrics import friction_needed, metrics, settling_time, summary, tracking_error
 
 __all__ = [
     "PAPER_CENTERS",
@@ -36,6 +36,7 @@ __all__ = [
     "State",
     "Trajectory",
     "__version__",
+    "friction_needed",
     "metrics",
     "run_batch",
     "run_scenario",

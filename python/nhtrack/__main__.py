@@ -14,11 +14,20 @@ def _reproduce(args: argparse.Namespace) -> int:
     figures = _have_matplotlib()
     result = reproduce(Path(args.out), t_end=args.t_end, dt=args.dt, figures=figures)
     print(format_table(result))
+    _warn_traction(result)
     print()
     print("wrote:")
     for f in result["files"]:
         print(f"  {f}")
     return 0 if figures else 2
+
+
+def _warn_traction(m: dict) -> None:
+    from .metrics import traction_warning
+
+    warning = traction_warning(m)
+    if warning:
+        print(warning, file=sys.stderr)
 
 
 def _have_matplotlib() -> bool:
@@ -40,6 +49,7 @@ def _run(args: argparse.Namespace) -> int:
     result = run_file(Path(args.file), Path(args.out), figures=figures)
     print(f"{args.file}: {result['wall_time_s'] * 1e3:.1f} ms")
     print(format_metrics(result["metrics"]))
+    _warn_traction(result["metrics"])
     print()
     print("wrote:")
     for f in result["files"]:

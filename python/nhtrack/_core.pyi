@@ -236,3 +236,12 @@ class Reference:
         """(N, 3) q_d at each time of ``t``."""
     @property
     def horizon(self) -> float: ...
+
+def friction_needed(
+    t: npt.NDArray[np.float64],
+    v: npt.NDArray[np.float64],
+    tau_applied: npt.NDArray[np.float64],
+    mass: float,
+    wheel_radius: float,
+) -> dict[str, Any]:
+    """The tyre friction each wheel needs (flat columns; see ``nhtrack.friction_needed``)."""

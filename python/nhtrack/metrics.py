@@ -7,7 +7,7 @@ from typing import Any, Optional, Sequence
 import numpy as np
 
 from . import _core
-from ._core import Trajectory
+from ._core import Scenario, Trajectory
 
 
 def _flat(a: Any) -> np.ndarray:
@@ -33,15 +33,18 @@ def settling_time(t: np.ndarray, err: np.ndarray, threshold: float) -> Optional[
     return float(t[last + 1])
 
 
-def metrics(traj: Trajectory, thresholds: Sequence[float] = (0.1, 0.01)) -> dict[str, Any]:
+def metrics(
+    traj: Trajectory, thresholds: Sequence[float] = (0.1, 0.01), scenario: Optional[Scenario] = None
+) -> dict[str, Any]:
     """IAE, ISE, ITAE, RMS, final and max of the position error sqrt(ex^2 + ey^2) [m] and of the
     heading error (wrapped to (-pi, pi]) [rad]; settling times of the tracking norm
     sqrt(position^2 + heading^2) to each threshold; peak commanded torque [N m]; control energy
-    = integral of |tau_applied|^2 dt [N^2 m^2 s]. Computed in Rust (``nhtrack._core.metrics``).
+    = integral of |tau_applied|^2 dt [N^2 m^2 s]; with the run's ``scenario``, also
+    ``friction_needed`` (see :func:`friction_needed`). Computed in Rust.
     """
     if len(traj) == 0:
         raise ValueError("traj: the trajectory is empty")
-    return _core.metrics(
+    m = _core.metrics(
         _flat(traj.t),
         _flat(traj.q),
         _flat(traj.q_ref),
@@ -49,9 +52,42 @@ def metrics(traj: Trajectory, thresholds: Sequence[float] = (0.1, 0.01)) -> dict
         _flat(traj.tau_applied),
         [float(x) for x in thresholds],
     )
+    if scenario is not None:
+        m["friction_needed"] = friction_needed(traj, scenario)
+    return m
 
 
-def summary(traj: Trajectory, thresholds: tuple[float, ...] = (0.1, 0.01)) -> dict[str, Any]:
+def friction_needed(traj: Trajectory, scenario: Scenario) -> dict[str, Any]:
+    """The tyre friction coefficient each wheel needs for the run ``traj`` of ``scenario``'s robot:
+    mu_i(t) = sqrt((tau_i / R)^2 + (m v1 v2 / 2)^2) / (m g / 2) (wheel i's longitudinal force
+    tau_i / R and half the lateral force m v1 v2 over its normal load, the centre of mass on the
+    axle). Returns ``{"peak": max over wheels, "wheels": [{"peak", "time"}, ...]}`` (wheel 1
+    is tau1's, the right one). A run is feasible on a floor of friction mu only if the peak
+    is below mu; the paper's preset needs about 300."""
+    if len(traj) == 0:
+        raise ValueError("traj: the trajectory is empty")
+    return _core.friction_needed(
+        _flat(traj.t), _flat(traj.v), _flat(traj.tau_applied),
+        float(scenario.get("robot.mass")), float(scenario.get("robot.wheel_radius")),
+    )
+
+
+def traction_warning(m: dict[str, Any]) -> Optional[str]:
+    """A warning when the run needs a tyre friction above 1 (no real floor gives that)."""
+    f = m.get("friction_needed")
+    if f is None or f["peak"] <= 1.0:
+        return None
+    wheel = max(range(2), key=lambda i: f["wheels"][i]["peak"])
+    at = f["wheels"][wheel]["time"]
+    return (f"warning: this run needs a tyre friction coefficient of {f['peak']:.3g} "
+            f"(wheel {wheel + 1} at t = {at:.3g} s); real tyres give about 1 or less, so a real "
+            "robot would slip: lower robot.torque_limit or soften the planner "
+            "(see scenarios/feasible.toml)")
+
+
+def summary(
+    traj: Trajectory, thresholds: tuple[float, ...] = (0.1, 0.01), scenario: Optional[Scenario] = None
+) -> dict[str, Any]:
     """Final errors, settling times of ||q - q_d||, peak torques, largest RBF activation (the
     numbers `reproduce` reports; the heading error here is not wrapped, as in Figure 1)."""
     if len(traj) == 0:
@@ -60,7 +96,7 @@ def summary(traj: Trajectory, thresholds: tuple[float, ...] = (0.1, 0.01)) -> di
     norm = np.linalg.norm(e, axis=1)
     tau = np.asarray(traj.tau)
     w = np.asarray(traj.weights)
-    return {
+    out = {
         "t_end": float(traj.t[-1]),
         "records": len(traj),
         "final_error": {
@@ -76,3 +112,6 @@ def summary(traj: Trajectory, thresholds: tuple[float, ...] = (0.1, 0.01)) -> di
         "max_abs_weight": float(np.abs(w).max()) if w.size else 0.0,
         "final_weight_norm": float(np.linalg.norm(w[-1])) if w.size else 0.0,
     }
+    if scenario is not None:
+        out["friction_needed"] = friction_needed(traj, scenario)
+    return out

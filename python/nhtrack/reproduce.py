@@ -21,7 +21,7 @@ def reproduce(out: Path, t_end: float = 10.0, dt: float = 1e-3, figures: bool = 
     start = time.perf_counter()
     traj = sim.run(t_end=t_end, dt=dt, log_every=1)
     elapsed = time.perf_counter() - start
-    result = summary(traj)
+    result = summary(traj, scenario=sim.scenario)
     result["dt"] = dt
     result["integrator"] = "rk4"
     result["wall_time_s"] = elapsed
@@ -56,4 +56,9 @@ def format_table(s: dict[str, Any]) -> str:
         f"  largest RBF activation  {s['max_rbf_activation']:.3e}",
         f"  max |W|                 {s['max_abs_weight']:.3e}",
     ]
+    if "friction_needed" in s:
+        f = s["friction_needed"]
+        wheel = max(range(2), key=lambda i: f["wheels"][i]["peak"])
+        lines.append(f"  tyre friction needed    {f['peak']:.1f} (wheel {wheel + 1} at "
+                     f"t = {f['wheels'][wheel]['time']:.3f} s)")
     return "\n".join(lines)

@@ -31,8 +31,8 @@ def run_file(path: Path, out: Path, figures: bool = True) -> dict[str, Any]:
     result: dict[str, Any] = {
         "scenario_file": str(path),
         "wall_time_s": elapsed,
-        "metrics": metrics(traj),
-        "summary": summary(traj),
+        "metrics": metrics(traj, scenario=scenario),
+        "summary": summary(traj, scenario=scenario),
         "scenario": scenario.to_dict(),
     }
     save_npz(traj, out / "trajectory.npz")
@@ -61,4 +61,8 @@ def format_metrics(m: dict[str, Any]) -> str:
         lines.append(f"settles below {thr:<10} {'never' if ts is None else f'{ts:.3f} s'}")
     lines.append(f"peak torque             {m['peak_torque']:.3f} N m")
     lines.append(f"control energy          {m['control_energy']:.4e} N^2 m^2 s")
+    if "friction_needed" in m:
+        f = m["friction_needed"]
+        lines.append(f"tyre friction needed    {f['peak']:.3g} (wheels: "
+                     + ", ".join(f"{w['peak']:.3g} at {w['time']:.3g} s" for w in f["wheels"]) + ")")
     return "\n".join(lines)

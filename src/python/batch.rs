@@ -13,6 +13,7 @@ use super::trajectory::Trajectory;
 use crate::batch::{self, Keep};
 use crate::metrics::Metrics;
 use crate::scenario::Scenario;
+use crate::traction::Traction;
 
 /// Steps between two checks for Ctrl-C during a long run.
 pub(crate) const SIGNAL_CHECK_EVERY: u64 = 20_000;
@@ -128,17 +129,12 @@ pub(crate) fn metrics<'py>(
     tau_applied: PyReadonlyArray1<'py, f64>,
     thresholds: Vec<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    fn sl<'a>(a: &'a PyReadonlyArray1<'_, f64>, name: &str) -> PyResult<&'a [f64]> {
-        a.as_slice().map_err(|_| {
-            PyValueError::new_err(format!("{name} must be a contiguous float64 array"))
-        })
-    }
     let m = Metrics::compute(
-        sl(&t, "t")?,
-        sl(&q, "q")?,
-        sl(&q_ref, "q_ref")?,
-        sl(&tau, "tau")?,
-        sl(&tau_applied, "tau_applied")?,
+        contiguous(&t, "t")?,
+        contiguous(&q, "q")?,
+        contiguous(&q_ref, "q_ref")?,
+        contiguous(&tau, "tau")?,
+        contiguous(&tau_applied, "tau_applied")?,
         &thresholds,
     )
     .map_err(to_py)?;
@@ -169,7 +165,52 @@ fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict
     d.set_item("last_third", tail)?;
     d.set_item("peak_torque", m.peak_torque)?;
     d.set_item("control_energy", m.control_energy)?;
+    if let Some(tr) = &m.traction {
+        d.set_item("friction_needed", traction_dict(py, tr)?)?;
+    }
     Ok(d)
+}
+
+/// {"peak": max over wheels, "wheels": [{"peak", "time"}, {"peak", "time"}]}.
+fn traction_dict<'py>(py: Python<'py>, tr: &Traction) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("peak", tr.peak())?;
+    let wheels = pyo3::types::PyList::empty(py);
+    for w in &tr.wheels {
+        let wd = PyDict::new(py);
+        wd.set_item("peak", w.peak)?;
+        wd.set_item("time", w.time)?;
+        wheels.append(wd)?;
+    }
+    d.set_item("wheels", wheels)?;
+    Ok(d)
+}
+
+/// The tyre friction each wheel needs over a run (see `nhtrack.friction_needed`).
+#[pyfunction]
+#[pyo3(signature = (t, v, tau_applied, mass, wheel_radius))]
+pub(crate) fn friction_needed<'py>(
+    py: Python<'py>,
+    t: PyReadonlyArray1<'py, f64>,
+    v: PyReadonlyArray1<'py, f64>,
+    tau_applied: PyReadonlyArray1<'py, f64>,
+    mass: f64,
+    wheel_radius: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let tr = Traction::compute(
+        contiguous(&t, "t")?,
+        contiguous(&v, "v")?,
+        contiguous(&tau_applied, "tau_applied")?,
+        mass,
+        wheel_radius,
+    )
+    .map_err(to_py)?;
+    traction_dict(py, &tr)
+}
+
+fn contiguous<'a>(a: &'a PyReadonlyArray1<'_, f64>, name: &str) -> PyResult<&'a [f64]> {
+    a.as_slice()
+        .map_err(|_| PyValueError::new_err(format!("{name} must be a contiguous float64 array")))
 }
 
 /// The flat metric columns of a batch, in order: (name, value of one result).
@@ -196,6 +237,13 @@ fn metric_columns(m: &Metrics) -> Vec<(String, f64)> {
     c.push(("max_abs_weight".into(), m.max_abs_weight));
     c.push(("tail_position_rms".into(), m.tail.rms));
     c.push(("tail_position_max".into(), m.tail.max));
+    for (i, w) in m.traction.unwrap_or_default().wheels.iter().enumerate() {
+        let known = m.traction.is_some();
+        c.push((
+            format!("friction_needed_{}", i + 1),
+            if known { w.peak } else { f64::NAN },
+        ));
+    }
     c
 }
 

@@ -16,7 +16,7 @@ mod trajectory;
 use pyo3::prelude::*;
 
 use crate::rbf::PAPER_CENTERS;
-use batch::{metrics, run_batch, run_scenario};
+use batch::{friction_needed, metrics, run_batch, run_scenario};
 use controller::{_restore_controller, Controller};
 use errors::DivergenceError;
 use plant::{_restore_plant, Plant};
@@ -33,6 +33,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Simulator>()?;
     m.add_class::<PyScenario>()?;
     m.add_function(wrap_pyfunction!(metrics, m)?)?;
+    m.add_function(wrap_pyfunction!(friction_needed, m)?)?;
     m.add_function(wrap_pyfunction!(run_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(_restore_simulator, m)?)?;

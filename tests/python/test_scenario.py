@@ -100,7 +100,8 @@ def test_cli_run_writes_npz_metrics_and_figures(tmp_path):
     data = np.load(tmp_path / "trajectory.npz")
     assert data["q"].shape == (1001, 3) and data["weights"].shape == (1001, 0, 2)
     out = json.loads((tmp_path / "metrics.json").read_text())
-    direct = nhtrack.metrics(nhtrack.run_scenario(nhtrack.Scenario.from_toml(src)))
+    scenario = nhtrack.Scenario.from_toml(src)
+    direct = nhtrack.metrics(nhtrack.run_scenario(scenario), scenario=scenario)
     assert out["metrics"] == json.loads(json.dumps(direct))
     for i in range(1, 5):
         assert (tmp_path / f"fig{i}.png").read_bytes()[:4] == b"\x89PNG"
