@@ -59,6 +59,14 @@ impl AdaptiveController for ComputedTorque {
     #[inline(always)]
     fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
         no_weights(w, w_dot)?;
+        if !s.input.is_world() {
+            return Err(crate::error::Error::Invalid {
+                field: "controller.kind".into(),
+                reason: "computed_torque is written for the world chart (its M2, C2); use \
+                         planner.chart = \"world\""
+                    .into(),
+            });
+        }
         let x2 = s.x[1];
         let x2_dot = s.x_dot[1];
         let (d1, d2) = (self.friction[0], self.friction[1]);

@@ -17,8 +17,13 @@ use crate::sim::{ClosedLoop, Run, Simulator};
 use crate::tracker::Tracker;
 use nalgebra::Vector3;
 
+use crate::chained::HeadingTrig;
+use crate::chart::{path_reference, world_point, ChartPoint, Frame, PathChart};
+use crate::plant::Measurement;
+
 /// The simulator a [`crate::scenario::Scenario`] builds.
-pub type ScenarioSimulator = Simulator<UnicycleDynamics, AnyReference, AnyPlanner, AnyController>;
+pub type ScenarioSimulator =
+    Simulator<UnicycleDynamics, ScenarioReference, AnyPlanner, AnyController>;
 
 /// [`Simulator::run_into_with`] for a scenario simulator, choosing the components' types once
 /// per run rather than once per evaluation: the paper's combination (circle, Riccati planner,
@@ -45,16 +50,24 @@ pub fn run_into_dispatched(
 }
 
 fn over_concrete<I: FnMut() -> bool>(
-    system: &mut ClosedLoop<UnicycleDynamics, AnyReference, AnyPlanner, AnyController>,
+    system: &mut ClosedLoop<UnicycleDynamics, ScenarioReference, AnyPlanner, AnyController>,
     run: Run<'_, I>,
 ) -> Result<()> {
     let carried = system.carried();
     let ClosedLoop { plant, tracker, .. } = &mut *system;
-    let (AnyReference::Circle(r), AnyPlanner::Riccati(k), AnyController::Neural(c)) = (
+    let (
+        ScenarioReference {
+            reference: AnyReference::Circle(r),
+            chart: AnyChart::World(None),
+        },
+        AnyPlanner::Riccati(k),
+        AnyController::Neural(c),
+    ) = (
         &tracker.reference,
         &tracker.planner,
         &mut tracker.controller,
-    ) else {
+    )
+    else {
         return run.over(system);
     };
     let mut view = ClosedLoop::resume(&*plant, Tracker::new(r, k, c), carried);
@@ -103,6 +116,61 @@ impl Reference for AnyReference {
     #[inline(always)]
     fn chained(&self, t: f64) -> ChainedRef {
         each_reference!(self, r => r.chained(t))
+    }
+}
+
+/// The chart a scenario's reference gives the robot ([`crate::chart`]).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum AnyChart {
+    /// The world chart in a fixed frame (`None`: the world frame itself).
+    World(Option<Frame>),
+    /// The path chart of the reference's own path.
+    Path(PathChart),
+}
+
+/// A scenario's reference with its chart.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioReference {
+    /// The reference, in world coordinates.
+    pub reference: AnyReference,
+    /// Its chart.
+    pub chart: AnyChart,
+}
+
+impl Reference for ScenarioReference {
+    #[inline]
+    fn sample(&self, t: f64) -> RefSample {
+        self.reference.sample(t)
+    }
+
+    #[inline]
+    fn horizon(&self) -> f64 {
+        self.reference.horizon()
+    }
+
+    #[inline(always)]
+    fn chained(&self, t: f64) -> ChainedRef {
+        match &self.chart {
+            AnyChart::World(None) => self.reference.chained(t),
+            AnyChart::World(Some(frame)) => frame.chained(self.reference.sample(t)),
+            AnyChart::Path(_) => path_reference(t),
+        }
+    }
+
+    #[inline(always)]
+    fn chart_point(&self, t: f64, m: &Measurement, trig: HeadingTrig) -> Result<ChartPoint> {
+        match &self.chart {
+            AnyChart::World(None) => Ok(world_point(m, trig)),
+            AnyChart::World(Some(frame)) => Ok(frame.point(m)),
+            AnyChart::Path(chart) => chart.point(&self.reference, t, m),
+        }
+    }
+
+    fn reset_chart(&self) {
+        if let AnyChart::Path(chart) = &self.chart {
+            chart.reset();
+        }
     }
 }
 

@@ -27,6 +27,7 @@
 
 pub mod batch;
 pub mod chained;
+pub mod chart;
 pub mod computed_torque;
 pub mod config;
 pub mod controller;

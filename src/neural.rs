@@ -2,7 +2,6 @@
 
 use nalgebra::Vector2;
 
-use crate::chained::b2_pinv_mul;
 use crate::controller::{robust_feedback, AdaptiveController, ControlOutput, NeuralGains};
 use crate::error::{Error, Result};
 use crate::input_map::{InputMap, NetworkInput};
@@ -140,7 +139,7 @@ impl AdaptiveController for NeuralAdaptiveController {
         );
         let f = Vector2::new(nn[0], nn[1]) + robust_feedback(&self.gains, s);
         Ok(ControlOutput {
-            tau: b2_pinv_mul(&self.geometry, s.x[1], &f),
+            tau: s.input.b2_pinv_mul(&self.geometry, &f),
             psi_max,
         })
     }

@@ -1,6 +1,5 @@
 //! The baseline "no network": (22) with W^T psi removed.
 
-use crate::chained::b2_pinv_mul;
 use crate::controller::{
     no_weights, robust_feedback, AdaptiveController, ControlOutput, NeuralGains,
 };
@@ -38,7 +37,9 @@ impl AdaptiveController for RobustNoNN {
     fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
         no_weights(w, w_dot)?;
         Ok(ControlOutput {
-            tau: b2_pinv_mul(&self.geometry, s.x[1], &robust_feedback(&self.gains, s)),
+            tau: s
+                .input
+                .b2_pinv_mul(&self.geometry, &robust_feedback(&self.gains, s)),
             psi_max: 0.0,
         })
     }

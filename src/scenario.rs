@@ -18,9 +18,12 @@
 use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::chart::{Frame, PathChart};
 use crate::computed_torque::ComputedTorque;
 use crate::controller::{NeuralGains, Switching};
-use crate::dynamic::{AnyController, AnyPlanner, AnyReference, ScenarioSimulator};
+use crate::dynamic::{
+    AnyChart, AnyController, AnyPlanner, AnyReference, ScenarioReference, ScenarioSimulator,
+};
 use crate::error::{Error, Result};
 use crate::input_map::{InputMap, NetworkInput};
 use crate::integrate::Method;
@@ -33,7 +36,7 @@ use crate::plant::{
     BandLimitedNoise, PlantState, SensorNoise, SinusoidalDisturbance, UnicycleDynamics,
 };
 use crate::rbf::{RbfNetwork, PAPER_CENTERS};
-use crate::reference::{Arc, Circle, PathSpline, Sines, SpeedProfile};
+use crate::reference::{Arc, Circle, PathSpline, Reference, Requirement, Sines, SpeedProfile};
 use crate::robust::RobustNoNN;
 use crate::sampled::{PlantSimulator, SampledController, SampledSimulator};
 use crate::sim::Simulator;
@@ -41,10 +44,10 @@ use crate::tracker::Tracker;
 
 /// The sampled-data simulator a scenario builds.
 pub type SampledScenarioSimulator =
-    SampledSimulator<UnicycleDynamics, AnyReference, AnyPlanner, AnyController>;
+    SampledSimulator<UnicycleDynamics, ScenarioReference, AnyPlanner, AnyController>;
 
 /// The sampled-data controller a scenario builds ([`Scenario::build_controller`]).
-pub type ScenarioController = SampledController<AnyReference, AnyPlanner, AnyController>;
+pub type ScenarioController = SampledController<ScenarioReference, AnyPlanner, AnyController>;
 
 /// A complete run description. `Scenario::default()` is Section 4 of the paper.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
@@ -348,6 +351,13 @@ pub enum PlannerSpec {
         /// r2
         #[serde(default = "hundredth")]
         r2: f64,
+        /// world | path
+        #[serde(default, skip_serializing_if = "ChartKind::is_world")]
+        chart: ChartKind,
+        /// the world chart's frame [x, y, heading] (default: from the reference)
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        #[serde(deserialize_with = "crate::exact_array::optional")]
+        frame: Option<[f64; 3]>,
     },
     /// Kanayama's law
     Kanayama {
@@ -360,6 +370,13 @@ pub enum PlannerSpec {
         /// ktheta [1/m]
         #[serde(default = "sixteen")]
         ktheta: f64,
+        /// world (Kanayama's law is written for it)
+        #[serde(default, skip_serializing_if = "ChartKind::is_world")]
+        chart: ChartKind,
+        /// the world chart's frame [x, y, heading] (default: from the reference)
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        #[serde(deserialize_with = "crate::exact_array::optional")]
+        frame: Option<[f64; 3]>,
     },
 }
 
@@ -379,6 +396,43 @@ fn sixteen() -> f64 {
     16.0
 }
 
+/// The chart of the chained form ([`crate::chart`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ChartKind {
+    /// x1 = theta, x2 = x sin(theta) - y cos(theta), x3 = x cos(theta) + y sin(theta), in a
+    /// fixed frame (the paper's)
+    #[default]
+    World,
+    /// the robot's projection onto the reference's path, its lateral deviation and heading
+    /// error (Samson's chained form)
+    Path,
+}
+
+impl ChartKind {
+    fn is_world(&self) -> bool {
+        *self == ChartKind::World
+    }
+
+    /// What this chart needs of the reference (Assumption 3).
+    pub fn requirement(&self) -> Requirement {
+        match self {
+            ChartKind::World => Requirement::TurnRate,
+            ChartKind::Path => Requirement::ForwardSpeed,
+        }
+    }
+}
+
+impl PlannerSpec {
+    /// The chart and the world chart's frame, if set.
+    pub fn chart(&self) -> (ChartKind, Option<[f64; 3]>) {
+        match self {
+            PlannerSpec::Riccati { chart, frame, .. }
+            | PlannerSpec::Kanayama { chart, frame, .. } => (*chart, *frame),
+        }
+    }
+}
+
 impl crate::default_kind::DefaultKind for PlannerSpec {
     const DEFAULT_KIND: &'static str = "riccati";
 }
@@ -390,6 +444,8 @@ impl Default for PlannerSpec {
             q2: [10.0, 10.0],
             r1: 0.01,
             r2: 0.01,
+            chart: ChartKind::World,
+            frame: None,
         }
     }
 }
@@ -568,6 +624,27 @@ impl Default for Simulation {
     }
 }
 
+/// The world chart's frame a reference implies: its centre of curvature at the start, turned
+/// by its start heading. For a circle about the origin that is the world frame itself (`None`),
+/// for an arc its centre. The world chart's x2, x3 are then the robot's distances from that
+/// centre (x2 = the radius on a circle, as in the paper), and they move with the reference when
+/// the user moves the whole scene. (The world chart needs w_d != 0, so the centre is finite.)
+fn default_frame(r: &AnyReference) -> Result<Option<Frame>> {
+    if let AnyReference::Circle(_) = r {
+        return Ok(None);
+    }
+    let start = match r {
+        AnyReference::Path(p) => p.times()[0],
+        _ => 0.0,
+    };
+    let s = r.sample(start);
+    let radius = s.v[0] / s.v[1];
+    let (sin, cos) = s.q[2].sin_cos();
+    Frame::new([s.q[0] - radius * sin, s.q[1] + radius * cos], s.q[2])
+        .map(Some)
+        .map_err(|e| within("planner", e))
+}
+
 /// Prefix an error's field with the TOML section it came from.
 pub(crate) fn within(section: &str, e: Error) -> Error {
     let p = |f: String| format!("{section}.{f}");
@@ -696,12 +773,17 @@ impl Scenario {
         Ok((inertia, geometry, n.friction.unwrap_or(r.friction)))
     }
 
-    /// The reference.
+    /// The reference (in world coordinates), checked for what the planner's chart needs of it.
+    ///
+    /// # Errors
+    ///
+    /// Any invalid `reference.*` key, named.
     pub fn reference(&self) -> Result<AnyReference> {
         let w = |e| within("reference", e);
+        let need = self.planner.chart().0.requirement();
         Ok(match &self.reference {
             ReferenceSpec::Circle { radius, rate } => {
-                AnyReference::Circle(Circle::new(*radius, *rate).map_err(w)?)
+                AnyReference::Circle(Circle::with_requirement(*radius, *rate, need).map_err(w)?)
             }
             ReferenceSpec::Arc {
                 x0,
@@ -709,7 +791,9 @@ impl Scenario {
                 theta0,
                 speed,
                 rate,
-            } => AnyReference::Arc(Arc::new(*x0, *y0, *theta0, *speed, *rate).map_err(w)?),
+            } => AnyReference::Arc(
+                Arc::with_requirement(*x0, *y0, *theta0, *speed, *rate, need).map_err(w)?,
+            ),
             ReferenceSpec::Profile {
                 x0,
                 y0,
@@ -720,28 +804,80 @@ impl Scenario {
             } => {
                 let horizon = horizon.unwrap_or(self.simulation.t_end);
                 AnyReference::Profile(Box::new(
-                    SpeedProfile::new(
+                    SpeedProfile::with_requirement(
                         *x0,
                         *y0,
                         *theta0,
                         v.build("reference.v")?,
                         wd.build("reference.w")?,
                         horizon,
+                        need,
                     )
                     .map_err(w)?,
                 ))
             }
-            ReferenceSpec::Path { t, x, y } => {
-                AnyReference::Path(Box::new(PathSpline::new(t, x, y).map_err(w)?))
-            }
+            ReferenceSpec::Path { t, x, y } => AnyReference::Path(Box::new(
+                PathSpline::with_requirement(t, x, y, need).map_err(w)?,
+            )),
         })
+    }
+
+    /// The reference with its chart: `planner.chart`, and for the world chart the frame
+    /// `planner.frame` or, by default, one taken from the reference (its centre of curvature at
+    /// the start, turned by its start heading; a circle's is the world frame itself), so
+    /// results do not depend on where the user puts the world frame.
+    ///
+    /// # Errors
+    ///
+    /// Any invalid `reference.*` or `planner.*` key, named; `planner.chart = "path"` with the
+    /// Kanayama planner or computed torque, or with a frame.
+    pub fn charted_reference(&self) -> Result<ScenarioReference> {
+        let reference = self.reference()?;
+        let (chart, frame) = self.planner.chart();
+        let chart = match chart {
+            ChartKind::World => AnyChart::World(
+                match frame {
+                    Some(f) => {
+                        Some(Frame::new([f[0], f[1]], f[2]).map_err(|e| within("planner", e))?)
+                    }
+                    None => default_frame(&reference)?,
+                }
+                .filter(|f| !f.is_identity()),
+            ),
+            ChartKind::Path => {
+                let refuse = |field: &str, why: &str| Error::Invalid {
+                    field: field.into(),
+                    reason: why.into(),
+                };
+                if frame.is_some() {
+                    return Err(refuse(
+                        "planner.frame",
+                        "the path chart takes no frame (it is the reference's own)",
+                    ));
+                }
+                if matches!(self.planner, PlannerSpec::Kanayama { .. }) {
+                    return Err(refuse(
+                        "planner.chart",
+                        "Kanayama's law is written for the world chart; use kind = \"riccati\"",
+                    ));
+                }
+                if self.controller.kind == ControllerKind::ComputedTorque {
+                    return Err(refuse(
+                        "planner.chart",
+                        "computed_torque's M2, C2 are written for the world chart",
+                    ));
+                }
+                AnyChart::Path(PathChart::new())
+            }
+        };
+        Ok(ScenarioReference { reference, chart })
     }
 
     /// The planner.
     pub fn planner(&self) -> Result<AnyPlanner> {
         let w = |e| within("planner", e);
         Ok(match &self.planner {
-            PlannerSpec::Riccati { q1, q2, r1, r2 } => AnyPlanner::Riccati(
+            PlannerSpec::Riccati { q1, q2, r1, r2, .. } => AnyPlanner::Riccati(
                 RiccatiPlanner::<3>::new(RiccatiWeights {
                     q1: *q1,
                     r1: *r1,
@@ -750,7 +886,7 @@ impl Scenario {
                 })
                 .map_err(w)?,
             ),
-            PlannerSpec::Kanayama { kx, ky, ktheta } => {
+            PlannerSpec::Kanayama { kx, ky, ktheta, .. } => {
                 AnyPlanner::Kanayama(KanayamaPlanner::new(*kx, *ky, *ktheta).map_err(w)?)
             }
         })
@@ -905,7 +1041,11 @@ impl Scenario {
     ///
     /// Any invalid key, named.
     pub fn build_controller(&self) -> Result<ScenarioController> {
-        let tracker = Tracker::new(self.reference()?, self.planner()?, self.controller()?);
+        let tracker = Tracker::new(
+            self.charted_reference()?,
+            self.planner()?,
+            self.controller()?,
+        );
         let ctrl = SampledController::new(tracker).map_err(|e| within("controller", e))?;
         match self.robot.torque_limit {
             None => Ok(ctrl),
@@ -968,7 +1108,11 @@ impl Scenario {
     pub fn build(&self) -> Result<ScenarioSimulator> {
         self.check_simulation()?;
         let plant = self.plant()?;
-        let tracker = Tracker::new(self.reference()?, self.planner()?, self.controller()?);
+        let tracker = Tracker::new(
+            self.charted_reference()?,
+            self.planner()?,
+            self.controller()?,
+        );
         Simulator::new(plant, tracker, self.initial_state()?, 0.0, self.method()?)
     }
 }

@@ -4,7 +4,8 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use crate::chained::{chained_rate, t1_with, velocity_to_chained, HeadingTrig};
+use crate::chained::chained_rate;
+use crate::chart::{ChartPoint, InputMatrix};
 use crate::planner::{KinematicPlanner, Plan};
 use crate::plant::Measurement;
 use crate::reference::ChainedRef;
@@ -22,6 +23,8 @@ pub struct Signals {
     pub x_dot: Vector3<f64>,
     /// u = T2^-1(q) v
     pub u: Vector2<f64>,
+    /// The input map v = T2 u of the chart, for B2^+
+    pub input: InputMatrix,
     /// The reference in chained form at this instant.
     pub reference: ChainedRef,
     /// The planner's output.
@@ -29,16 +32,16 @@ pub struct Signals {
 }
 
 impl Signals {
-    /// Transform the measurement, evaluate the planner. `trig` holds sin/cos of `m.q[2]`.
+    /// The measurement `m` in its chart (`point`, from [`crate::Reference::chart_point`]),
+    /// the reference in the same chart, and the planner's output.
     #[inline(always)]
     pub fn compute<K: KinematicPlanner<3> + ?Sized>(
         m: &Measurement,
-        trig: HeadingTrig,
+        point: ChartPoint,
         reference: ChainedRef,
         planner: &K,
     ) -> Self {
-        let x = t1_with(&m.q, trig);
-        let u = velocity_to_chained(x[1], &m.v);
+        let ChartPoint { x, u, input } = point;
         let x_dot = chained_rate(&x, &u);
         let plan = planner.plan(&x, &x_dot, &reference);
         Self {
@@ -47,6 +50,7 @@ impl Signals {
             x,
             x_dot,
             u,
+            input,
             reference,
             plan,
         }

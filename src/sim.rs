@@ -352,6 +352,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
     pub fn reset(&mut self) {
         self.y.copy_from_slice(&self.y0);
         self.t = self.t0;
+        self.system.tracker.reference.reset_chart();
     }
 
     /// Evaluate the control law at the current state without stepping. A non-finite torque

@@ -51,8 +51,9 @@ impl<R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Tracker<R, K, 
         w: &[f64],
         w_dot: &mut [f64],
     ) -> Result<Evaluation> {
+        let point = self.reference.chart_point(t, m, trig)?;
         let reference = self.reference.chained(t);
-        let signals = Signals::compute(m, trig, reference, &self.planner);
+        let signals = Signals::compute(m, point, reference, &self.planner);
         let output = self.controller.control(&signals, w, w_dot)?;
         Ok(Evaluation { signals, output })
     }

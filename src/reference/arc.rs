@@ -3,7 +3,7 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use super::{RefSample, Reference};
+use super::{RefSample, Reference, Requirement};
 use crate::error::{Error, Result};
 use crate::fastmath;
 use crate::validate;
@@ -45,12 +45,31 @@ impl Arc {
     /// vanish, Assumption 3). `speed` may be any finite number (negative drives backwards,
     /// 0 turns on the spot).
     pub fn new(x0: f64, y0: f64, theta0: f64, speed: f64, rate: f64) -> Result<Self> {
+        Self::with_requirement(x0, y0, theta0, speed, rate, Requirement::TurnRate)
+    }
+
+    /// As [`Arc::new`] for a chart's [`Requirement`]: with `ForwardSpeed` (the path chart) the
+    /// rate may be 0 (a straight line) and the speed must be > 0.
+    ///
+    /// # Errors
+    ///
+    /// Errors naming `x0`, `y0`, `theta0`, `speed` or `rate`.
+    pub fn with_requirement(
+        x0: f64,
+        y0: f64,
+        theta0: f64,
+        speed: f64,
+        rate: f64,
+        requirement: Requirement,
+    ) -> Result<Self> {
         validate::finite("x0", x0)?;
         validate::finite("y0", y0)?;
         validate::finite("theta0", theta0)?;
         validate::finite("speed", speed)?;
         validate::finite("rate", rate)?;
-        if rate == 0.0 {
+        if requirement == Requirement::ForwardSpeed {
+            validate::positive("speed", speed)?;
+        } else if rate == 0.0 {
             return Err(Error::Invalid {
                 field: "rate".into(),
                 reason: "must be non-zero: u1d = rate would vanish (Assumption 3)".into(),

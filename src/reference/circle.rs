@@ -2,7 +2,7 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use super::{ChainedRef, RefSample, Reference};
+use super::{ChainedRef, RefSample, Reference, Requirement};
 use crate::error::{Error, Result};
 use crate::fastmath;
 use crate::validate;
@@ -23,8 +23,21 @@ impl Circle {
     /// Validated constructor: radius > 0, rate finite and non-zero (u1d = rate must not vanish,
     /// Assumption 3).
     pub fn new(radius: f64, rate: f64) -> Result<Self> {
+        Self::with_requirement(radius, rate, Requirement::TurnRate)
+    }
+
+    /// As [`Circle::new`] for a chart's [`Requirement`]: with `ForwardSpeed` (the path chart)
+    /// the rate must be > 0 (the circle is travelled forwards).
+    ///
+    /// # Errors
+    ///
+    /// Errors naming `radius` or `rate`.
+    pub fn with_requirement(radius: f64, rate: f64, requirement: Requirement) -> Result<Self> {
         validate::positive("radius", radius)?;
         validate::finite("rate", rate)?;
+        if requirement == Requirement::ForwardSpeed {
+            validate::positive("rate", rate)?;
+        }
         if rate == 0.0 {
             return Err(Error::Invalid {
                 field: "rate".into(),

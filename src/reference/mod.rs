@@ -14,6 +14,21 @@ pub use circle::Circle;
 use nalgebra::{SVector, Vector2, Vector3};
 
 use crate::chained::{chained_rate, t1_with, velocity_to_chained, HeadingTrig};
+use crate::chart::{world_point, ChartPoint};
+use crate::error::Result;
+use crate::plant::Measurement;
+
+/// What a chart needs of a reference so that its u1d keeps away from zero (Assumption 3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Requirement {
+    /// The world chart: u1d = w_d, so the turn rate must keep its sign and never vanish (no
+    /// straight stretch, no inflection).
+    #[default]
+    TurnRate,
+    /// The path chart: u1d = 1, and the chart needs forward motion, v_d > 0; straight
+    /// stretches and inflections are fine.
+    ForwardSpeed,
+}
 
 /// The reference in the robot's own coordinates at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -77,6 +92,23 @@ pub trait Reference {
         let s = self.sample(t);
         ChainedRef::from_sample(&s, HeadingTrig::of(s.q[2]))
     }
+
+    /// The measurement `m` at time `t` in this reference's chart (`trig`: sin/cos of the
+    /// measured heading): X, u and the input map T2, in the same chart as
+    /// [`Reference::chained`]. The default is the paper's world chart in the world frame
+    /// ([`crate::chart`] has the others).
+    ///
+    /// # Errors
+    ///
+    /// A chart that does not cover the configuration says so (the world chart covers all).
+    #[inline(always)]
+    fn chart_point(&self, _t: f64, m: &Measurement, trig: HeadingTrig) -> Result<ChartPoint> {
+        Ok(world_point(m, trig))
+    }
+
+    /// Forget whatever the chart remembers between evaluations (the path chart's last
+    /// projection); called when a simulator or controller is reset. Default: nothing.
+    fn reset_chart(&self) {}
 }
 
 /// A borrowed reference is a reference (so a simulator can run over borrowed parts).
@@ -94,5 +126,14 @@ impl<T: Reference + ?Sized> Reference for &T {
     #[inline(always)]
     fn chained(&self, t: f64) -> ChainedRef {
         (**self).chained(t)
+    }
+
+    #[inline(always)]
+    fn chart_point(&self, t: f64, m: &Measurement, trig: HeadingTrig) -> Result<ChartPoint> {
+        (**self).chart_point(t, m, trig)
+    }
+
+    fn reset_chart(&self) {
+        (**self).reset_chart()
     }
 }

@@ -6,7 +6,7 @@ use std::fmt;
 
 use nalgebra::{Vector2, Vector3};
 
-use super::{RefSample, Reference};
+use super::{RefSample, Reference, Requirement};
 use crate::error::{Error, Result};
 use crate::validate;
 
@@ -83,6 +83,22 @@ impl PathSpline {
     /// Errors name `t`, `x`, `y`, or `path` with the time at which the path stops or stops
     /// turning.
     pub fn new(t: &[f64], x: &[f64], y: &[f64]) -> Result<Self> {
+        Self::with_requirement(t, x, y, Requirement::TurnRate)
+    }
+
+    /// As [`PathSpline::new`] for a chart's [`Requirement`]: with `ForwardSpeed` (the path
+    /// chart) the path must keep moving (|(x', y')| > 0) but may run straight and turn either
+    /// way.
+    ///
+    /// # Errors
+    ///
+    /// As [`PathSpline::new`].
+    pub fn with_requirement(
+        t: &[f64],
+        x: &[f64],
+        y: &[f64],
+        requirement: Requirement,
+    ) -> Result<Self> {
         if t.len() < 4 {
             return Err(Error::Invalid {
                 field: "t".into(),
@@ -120,11 +136,13 @@ impl PathSpline {
         let start = cubic(&cx[0], 0.0);
         let start_y = cubic(&cy[0], 0.0);
         let sign = (2.0 * (start[1] * start_y[2] - start_y[1] * start[2])).signum();
+        // the world chart needs that turning sign kept; the path chart only needs motion
+        let turning = requirement == Requirement::TurnRate;
         let mut heading = start_y[1].atan2(start[1]);
         for (i, (sx, sy)) in cx.iter().zip(&cy).enumerate() {
             let (t0, h) = (t[i], t[i + 1] - t[i]);
-            check_segment(sx, sy, t0, h, sign)?;
-            let end = unwrap_segment(sx, sy, h, sign, heading);
+            check_segment(sx, sy, t0, h, turning.then_some(sign))?;
+            let end = unwrap_segment(sx, sy, h, if turning { sign } else { 0.0 }, heading);
             if (end - heading).abs() > MAX_TURN {
                 return Err(Error::Invalid {
                     field: "path".into(),
@@ -260,7 +278,8 @@ fn straightens(t: f64) -> Error {
 
 /// Check one segment: speed > 0 on the grid, and sign * (x' y'' - y' x'') bounded away from 0
 /// on [0, h] (in closed form, the expression being a quadratic in s).
-fn check_segment(cx: &[f64; 4], cy: &[f64; 4], t0: f64, h: f64, sign: f64) -> Result<()> {
+/// `sign` None: only the speed is checked (any turning allowed).
+fn check_segment(cx: &[f64; 4], cy: &[f64; 4], t0: f64, h: f64, sign: Option<f64>) -> Result<()> {
     // x' y'' - y' x'' = a + b s + c s^2
     let a = 2.0 * (cx[1] * cy[2] - cy[1] * cx[2]);
     let b = 6.0 * (cx[1] * cy[3] - cy[1] * cx[3]);
@@ -278,6 +297,9 @@ fn check_segment(cx: &[f64; 4], cy: &[f64; 4], t0: f64, h: f64, sign: f64) -> Re
         }
         max_speed2 = max_speed2.max(v2);
     }
+    let Some(sign) = sign else {
+        return Ok(()); // any turning (the path chart): moving is all that is needed
+    };
     let tol = CURVATURE_TOL * (max_speed2 / h + a.abs() + b.abs() * h + c.abs() * h * h);
     // g(s) = sign (a + b s + c s^2) - tol must stay > 0 on [0, h]
     let g = |s: f64| sign * (a + s * (b + s * c)) - tol;

@@ -7,7 +7,7 @@ use std::fmt;
 use nalgebra::{Vector2, Vector3};
 
 use super::arc::sinc;
-use super::{RefSample, Reference};
+use super::{RefSample, Reference, Requirement};
 use crate::error::{Error, Result};
 use crate::fastmath;
 use crate::validate;
@@ -240,6 +240,25 @@ impl SpeedProfile {
     ///   by at most 2 rad per interval (h <= 2 / (max f_v + |w_d|max + max f_w)); T / h must not
     ///   exceed 10 million.
     pub fn new(x0: f64, y0: f64, theta0: f64, v: Sines, w: Sines, horizon: f64) -> Result<Self> {
+        Self::with_requirement(x0, y0, theta0, v, w, horizon, Requirement::TurnRate)
+    }
+
+    /// As [`SpeedProfile::new`] for a chart's [`Requirement`]: with `ForwardSpeed` (the path
+    /// chart) it is the speed v_d that must stay > 0 on [0, T] (checked the same way), and w_d
+    /// may vanish or change sign.
+    ///
+    /// # Errors
+    ///
+    /// As [`SpeedProfile::new`], naming `v` for a speed that does not stay > 0.
+    pub fn with_requirement(
+        x0: f64,
+        y0: f64,
+        theta0: f64,
+        v: Sines,
+        w: Sines,
+        horizon: f64,
+        requirement: Requirement,
+    ) -> Result<Self> {
         validate::finite("x0", x0)?;
         validate::finite("y0", y0)?;
         validate::finite("theta0", theta0)?;
@@ -281,7 +300,12 @@ impl SpeedProfile {
             intervals,
             knots: Vec::new(),
         };
-        profile.check_rate_sign()?;
+        match requirement {
+            Requirement::TurnRate => profile.check_sign(&profile.w, "w", "u1d = w_d", 0.0)?,
+            Requirement::ForwardSpeed => {
+                profile.check_sign(&profile.v, "v", "the speed v_d", 1.0)?
+            }
+        }
         profile.with_knots()
     }
 
@@ -338,18 +362,27 @@ impl SpeedProfile {
         [half * sum[0], half * sum[1]]
     }
 
-    /// Assumption 3: sign(w_d(0)) w_d(t) > 0 on [0, T].
-    fn check_rate_sign(&self) -> Result<()> {
-        let w0 = self.w.value(0.0);
+    /// Assumption 3 for the signal `w` (w_d for the world chart, v_d for the path chart):
+    /// sign(w(0)) w(t) > 0 on [0, T], and, if `required` is non-zero, sign(w(0)) = `required`.
+    fn check_sign(&self, w: &Sines, field: &str, what: &str, required: f64) -> Result<()> {
+        let w0 = w.value(0.0);
         let horizon = self.horizon;
         let fail = |t: f64| Error::Invalid {
-            field: "w".into(),
-            reason: format!(
-                "u1d = w_d vanishes or changes sign near t = {t:.3} s (Assumption 3); w_d must \
-                 keep the sign of w_d(0) = {w0} rad/s, without approaching 0, on [0, {horizon}] s"
-            ),
+            field: field.into(),
+            reason: if required > 0.0 {
+                format!(
+                    "{what} must stay > 0 (forward motion, for the path chart), but falls to 0 \
+                     near t = {t:.3} s on [0, {horizon}] s"
+                )
+            } else {
+                format!(
+                    "{what} vanishes or changes sign near t = {t:.3} s (Assumption 3); it must \
+                     keep the sign of its value {w0} at t = 0, without approaching 0, on \
+                     [0, {horizon}] s (planner.chart = \"path\" allows that)"
+                )
+            },
         };
-        if !(w0 != 0.0 && w0.is_finite()) {
+        if !(w0 != 0.0 && w0.is_finite()) || (required != 0.0 && w0.signum() != required) {
             return Err(fail(0.0));
         }
         let sign = w0.signum();
@@ -358,14 +391,14 @@ impl SpeedProfile {
         let mut first: Option<f64> = None;
         for k in 1..=self.intervals {
             let t = self.knot_time(k);
-            if !positive(sign * self.w.value(t)) {
+            if !positive(sign * w.value(t)) {
                 first = Some(t);
                 break;
             }
         }
 
         // the grid, refined where the curvature bound cannot exclude a zero
-        let fastest = self.w.max_frequency();
+        let fastest = w.max_frequency();
         let mut spacing = 1.0 / CHECKS_PER_UNIT;
         if fastest > 0.0 {
             spacing = spacing.min(std::f64::consts::TAU / fastest / CHECKS_PER_UNIT);
@@ -373,7 +406,7 @@ impl SpeedProfile {
         let count = (horizon / spacing).ceil().max(1.0);
         if count.is_nan() || count > MAX_CHECKS {
             return Err(Error::Invalid {
-                field: "w".into(),
+                field: field.into(),
                 reason: format!(
                     "fastest frequency {fastest:e} rad/s needs {count:e} sign checks over the \
                      horizon, more than {MAX_CHECKS:e}"
@@ -383,10 +416,10 @@ impl SpeedProfile {
         let count = count as usize;
         let spacing = horizon / count as f64;
         let mut check = SignCheck {
-            w: &self.w,
+            w,
             sign,
-            curvature: self.w.second_derivative_bound(),
-            noise: 16.0 * f64::EPSILON * self.w.bound(),
+            curvature: w.second_derivative_bound(),
+            noise: 16.0 * f64::EPSILON * w.bound(),
             budget: 2 * count + 1_000_000,
         };
         let mut a = 0.0;
@@ -400,7 +433,7 @@ impl SpeedProfile {
             if first.is_some_and(|t| t <= a) {
                 break;
             }
-            let sb = sign * self.w.value(b);
+            let sb = sign * w.value(b);
             if let Some(t) = check.first_bad(a, sa, b, sb, MAX_DEPTH) {
                 first = Some(first.map_or(t, |f| f.min(t)));
                 break;

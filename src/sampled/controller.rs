@@ -303,6 +303,7 @@ impl<R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> SampledControl
         self.heading = HeadingLift::default();
         self.last_t = None;
         self.last = None;
+        self.tracker.reference.reset_chart();
     }
 
     /// Reference, planner and controller, read-only.
