@@ -352,12 +352,11 @@ pub enum PlannerSpec {
         #[serde(default = "hundredth")]
         r2: f64,
         /// world | path
-        #[serde(default, skip_serializing_if = "ChartKind::is_world")]
-        chart: ChartKind,
+        #[serde(default = "world", skip_serializing_if = "is_world")]
+        chart: String,
         /// the world chart's frame [x, y, heading] (default: from the reference)
         #[serde(default, skip_serializing_if = "Option::is_none")]
-        #[serde(deserialize_with = "crate::exact_array::optional")]
-        frame: Option<[f64; 3]>,
+        frame: Option<Vec<f64>>,
     },
     /// Kanayama's law
     Kanayama {
@@ -371,12 +370,11 @@ pub enum PlannerSpec {
         #[serde(default = "sixteen")]
         ktheta: f64,
         /// world (Kanayama's law is written for it)
-        #[serde(default, skip_serializing_if = "ChartKind::is_world")]
-        chart: ChartKind,
+        #[serde(default = "world", skip_serializing_if = "is_world")]
+        chart: String,
         /// the world chart's frame [x, y, heading] (default: from the reference)
         #[serde(default, skip_serializing_if = "Option::is_none")]
-        #[serde(deserialize_with = "crate::exact_array::optional")]
-        frame: Option<[f64; 3]>,
+        frame: Option<Vec<f64>>,
     },
 }
 
@@ -396,9 +394,16 @@ fn sixteen() -> f64 {
     16.0
 }
 
+fn world() -> String {
+    "world".into()
+}
+
+fn is_world(chart: &str) -> bool {
+    chart == "world"
+}
+
 /// The chart of the chained form ([`crate::chart`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ChartKind {
     /// x1 = theta, x2 = x sin(theta) - y cos(theta), x3 = x cos(theta) + y sin(theta), in a
     /// fixed frame (the paper's)
@@ -410,8 +415,20 @@ pub enum ChartKind {
 }
 
 impl ChartKind {
-    fn is_world(&self) -> bool {
-        *self == ChartKind::World
+    /// Parse "world" or "path" (case-insensitive); the error names `field`.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Invalid`] naming `field` for anything else.
+    pub fn parse(field: &str, s: &str) -> Result<Self> {
+        match s.to_ascii_lowercase().as_str() {
+            "world" => Ok(ChartKind::World),
+            "path" => Ok(ChartKind::Path),
+            other => Err(Error::Invalid {
+                field: field.into(),
+                reason: format!("unknown chart {other:?}; expected \"world\" or \"path\""),
+            }),
+        }
     }
 
     /// What this chart needs of the reference (Assumption 3).
@@ -424,12 +441,23 @@ impl ChartKind {
 }
 
 impl PlannerSpec {
-    /// The chart and the world chart's frame, if set.
-    pub fn chart(&self) -> (ChartKind, Option<[f64; 3]>) {
-        match self {
-            PlannerSpec::Riccati { chart, frame, .. }
-            | PlannerSpec::Kanayama { chart, frame, .. } => (*chart, *frame),
-        }
+    /// The chart and the world chart's frame [x, y, heading], if set.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Invalid`] naming `planner.chart`, [`Error::Length`] naming `planner.frame`.
+    pub fn chart(&self) -> Result<(ChartKind, Option<[f64; 3]>)> {
+        let (PlannerSpec::Riccati { chart, frame, .. }
+        | PlannerSpec::Kanayama { chart, frame, .. }) = self;
+        let kind = ChartKind::parse("planner.chart", chart)?;
+        let frame = match frame {
+            None => None,
+            Some(f) => {
+                crate::validate::length("planner.frame", f.len(), 3)?;
+                Some([f[0], f[1], f[2]])
+            }
+        };
+        Ok((kind, frame))
     }
 }
 
@@ -444,7 +472,7 @@ impl Default for PlannerSpec {
             q2: [10.0, 10.0],
             r1: 0.01,
             r2: 0.01,
-            chart: ChartKind::World,
+            chart: world(),
             frame: None,
         }
     }
@@ -780,7 +808,7 @@ impl Scenario {
     /// Any invalid `reference.*` key, named.
     pub fn reference(&self) -> Result<AnyReference> {
         let w = |e| within("reference", e);
-        let need = self.planner.chart().0.requirement();
+        let need = self.planner.chart()?.0.requirement();
         Ok(match &self.reference {
             ReferenceSpec::Circle { radius, rate } => {
                 AnyReference::Circle(Circle::with_requirement(*radius, *rate, need).map_err(w)?)
@@ -833,7 +861,7 @@ impl Scenario {
     /// Kanayama planner or computed torque, or with a frame.
     pub fn charted_reference(&self) -> Result<ScenarioReference> {
         let reference = self.reference()?;
-        let (chart, frame) = self.planner.chart();
+        let (chart, frame) = self.planner.chart()?;
         let chart = match chart {
             ChartKind::World => AnyChart::World(
                 match frame {

@@ -162,7 +162,7 @@ fn every_controller_and_planner_converges_on_the_nominal_plant() {
         kx: 10.0,
         ky: 64.0,
         ktheta: 16.0,
-        chart: Default::default(),
+        chart: "world".into(),
         frame: None,
     };
     let e = final_error(&s, 10.0);
