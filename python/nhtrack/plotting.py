@@ -83,3 +83,33 @@ def write_figures(traj: Trajectory, out: Path) -> list[Path]:
     fig.savefig(paths[-1], bbox_inches="tight")
     plt.close(fig)
     return paths
+
+
+def plot_xy(ax: Any, traj: Trajectory, title: str = "") -> None:
+    """The robot's path (solid) and the reference's (dashed) in the x-y plane on ``ax``, with
+    the start of each marked."""
+    q, qd = np.asarray(traj.q), np.asarray(traj.q_ref)
+    ax.plot(qd[:, 0], qd[:, 1], "--", color="0.5", lw=1.2, label="reference")
+    ax.plot(q[:, 0], q[:, 1], "-", color="C0", lw=1.0, label="robot")
+    ax.plot(qd[0, 0], qd[0, 1], "o", color="0.5", ms=4)
+    ax.plot(q[0, 0], q[0, 1], "o", color="C0", ms=4)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, alpha=0.3)
+    if title:
+        ax.set_title(title)
+
+
+def write_xy_figure(traj: Trajectory, out: Path, name: str = "xy.png") -> Path:
+    """The x-y path figure (``plot_xy``) into ``out / name``; returns its path."""
+    plt = _pyplot()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(6.0, 5.0), dpi=120)
+    plot_xy(ax, traj, "x-y path")
+    ax.legend()
+    path = out / name
+    fig.savefig(path, bbox_inches="tight")
+    plt.close(fig)
+    return path

@@ -39,9 +39,10 @@ def run_file(path: Path, out: Path, figures: bool = True) -> dict[str, Any]:
     (out / "metrics.json").write_text(json.dumps(result, indent=2) + "\n")
     files = [out / "trajectory.npz", out / "metrics.json"]
     if figures:
-        from .plotting import write_figures
+        from .plotting import write_figures, write_xy_figure
 
         files += write_figures(traj, out)
+        files.append(write_xy_figure(traj, out))
     result["files"] = [str(f) for f in files]
     return result
 
