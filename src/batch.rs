@@ -30,6 +30,8 @@ pub struct RunResult {
     pub metrics: Metrics,
     /// The time at which it diverged, if it did.
     pub diverged_at: Option<f64>,
+    /// The whole divergence error (message, step, last finite state), if it diverged.
+    pub divergence: Option<Error>,
     /// The (possibly decimated) log, if asked for.
     pub log: Option<Log>,
 }
@@ -78,9 +80,9 @@ pub fn run_one(
     cancel: &AtomicBool,
 ) -> Result<RunResult> {
     let (log, outcome) = s.run_recorded(5_000, || cancel.load(Ordering::Relaxed))?;
-    let diverged_at = match outcome {
-        Ok(()) => None,
-        Err(Error::Divergence { t, .. }) => Some(t),
+    let (diverged_at, divergence) = match outcome {
+        Ok(()) => (None, None),
+        Err(e @ Error::Divergence { t, .. }) => (Some(t), Some(e)),
         Err(e) => return Err(e),
     };
     if log.is_empty() {
@@ -103,6 +105,7 @@ pub fn run_one(
     Ok(RunResult {
         metrics,
         diverged_at,
+        divergence,
         log,
     })
 }

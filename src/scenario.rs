@@ -1136,11 +1136,19 @@ impl Scenario {
     pub fn build(&self) -> Result<ScenarioSimulator> {
         self.check_simulation()?;
         let plant = self.plant()?;
-        let tracker = Tracker::new(
-            self.charted_reference()?,
-            self.planner()?,
-            self.controller()?,
-        );
+        let reference = self.charted_reference()?;
+        let horizon = reference.horizon();
+        if self.simulation.t_end > horizon {
+            return Err(Error::Invalid {
+                field: "simulation.t_end".into(),
+                reason: format!(
+                    "{:?} is beyond the reference's horizon t = {horizon:?} (where its samples \
+                     end)",
+                    self.simulation.t_end
+                ),
+            });
+        }
+        let tracker = Tracker::new(reference, self.planner()?, self.controller()?);
         Simulator::new(plant, tracker, self.initial_state()?, 0.0, self.method()?)
     }
 }

@@ -342,6 +342,16 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         validate::length("weights", weights.len(), self.weight_len())?;
         validate::all_finite("weights", weights)?;
         validate::finite("time", t)?;
+        let horizon = self.system.tracker.reference.horizon();
+        if !(0.0..=horizon).contains(&t) {
+            return Err(Error::Invalid {
+                field: "time".into(),
+                reason: format!(
+                    "{t:?} is outside the reference's time range [0, {horizon:?}] (runs start at \
+                     t = 0)"
+                ),
+            });
+        }
         state.write_to(&mut self.y);
         self.y[PlantState::DIM..].copy_from_slice(weights);
         self.t = t;

@@ -70,7 +70,13 @@ impl Traction {
             for (i, w) in wheels.iter_mut().enumerate() {
                 let longitudinal = tau_applied[2 * k + i] / wheel_radius;
                 let mu = longitudinal.hypot(lateral) / normal;
-                if mu > w.peak {
+                if mu.is_nan() && !w.peak.is_nan() {
+                    // a non-finite torque or speed: the need is unknown, not zero
+                    *w = WheelTraction {
+                        peak: f64::NAN,
+                        time: t[k],
+                    };
+                } else if mu > w.peak {
                     *w = WheelTraction {
                         peak: mu,
                         time: t[k],

@@ -21,11 +21,17 @@ from ._core import (
     __version__,
     run_scenario,
 )
+from pathlib import Path as _Path
+
 from .batch import Table, run_batch, sweep
 from .metrics import friction_needed, metrics, settling_time, summary, tracking_error
 
+SCENARIOS = _Path(__file__).with_name("scenarios")
+"""The folder of the shipped scenario files: ``Scenario.from_toml(nhtrack.SCENARIOS / "feasible.toml")``."""
+
 __all__ = [
     "PAPER_CENTERS",
+    "SCENARIOS",
     "Controller",
     "DivergenceError",
     "Plant",

@@ -1,7 +1,9 @@
 """Type stubs for the compiled module nhtrack._core."""
 
 import os
-from typing import Any, Mapping, Optional, Sequence, Union
+from typing import Any, Mapping, Optional, Sequence, TypedDict, Union
+
+from typing_extensions import Unpack
 
 import numpy as np
 import numpy.typing as npt
@@ -83,39 +85,42 @@ class Scenario:
     def validate(self) -> None: ...
     def __eq__(self, other: object) -> bool: ...
 
-class Simulator:
-    """The closed loop of a scenario (default: the paper's Section 4); keyword arguments
-    override single numbers of it."""
+class _Overrides(TypedDict, total=False):
+    """Keyword overrides of single scenario numbers (None leaves the scenario's value)."""
 
-    def __init__(
-        self,
-        scenario: Optional[Scenario] = None,
-        *,
-        mass: Optional[float] = None,
-        inertia: Optional[float] = None,
-        wheel_radius: Optional[float] = None,
-        half_axle: Optional[float] = None,
-        radius: Optional[float] = None,
-        rate: Optional[float] = None,
-        q1: Optional[float] = None,
-        q2: Optional[Sequence[float]] = None,
-        r1: Optional[float] = None,
-        r2: Optional[float] = None,
-        k1: Optional[float] = None,
-        k2: Optional[float] = None,
-        gamma: Optional[float] = None,
-        leakage: Optional[float] = None,
-        boundary_layer: Optional[float] = None,
-        centers: Optional[Sequence[float]] = None,
-        width: Optional[float] = None,
-        input_map: Optional[str] = None,
-        q0: Optional[Sequence[float]] = None,
-        v0: Optional[Sequence[float]] = None,
-        integrator: Optional[str] = None,
-        disturbance_amplitude: Optional[Sequence[float]] = None,
-        disturbance_frequency: Optional[Sequence[float]] = None,
-        disturbance_phase: Optional[Sequence[float]] = None,
-    ) -> None: ...
+    scenario: Optional[Scenario]
+    mass: Optional[float]
+    inertia: Optional[float]
+    wheel_radius: Optional[float]
+    half_axle: Optional[float]
+    radius: Optional[float]
+    rate: Optional[float]
+    q1: Optional[float]
+    q2: Optional[Sequence[float]]
+    r1: Optional[float]
+    r2: Optional[float]
+    k1: Optional[float]
+    k2: Optional[float]
+    gamma: Optional[float]
+    leakage: Optional[float]
+    boundary_layer: Optional[float]
+    centers: Optional[Sequence[float]]
+    width: Optional[float]
+    input_map: Optional[str]
+    q0: Optional[Sequence[float]]
+    v0: Optional[Sequence[float]]
+    integrator: Optional[str]
+    disturbance_amplitude: Optional[Sequence[float]]
+    disturbance_frequency: Optional[Sequence[float]]
+    disturbance_phase: Optional[Sequence[float]]
+
+_ScenarioArg = Union["Scenario", str, os.PathLike[str], None]
+
+class Simulator:
+    """The closed loop of a scenario (default: the paper's Section 4; a Scenario or the path of
+    a TOML file); keyword arguments override single numbers of it."""
+
+    def __init__(self, scenario: _ScenarioArg = None, **overrides: Unpack[_Overrides]) -> None: ...
     @staticmethod
     def paper() -> "Simulator": ...
     def run(
@@ -169,8 +174,8 @@ class Plant:
     """The true robot of a scenario on its own (default: the paper's), stepped under held
     torques. Keyword arguments override single numbers, as for ``Simulator``."""
 
-    def __init__(self, scenario: Optional[Scenario] = None, **overrides: Any) -> None: ...
-    def step(self, tau: _Vec, dt: float, substeps: int = 1) -> None:
+    def __init__(self, scenario: _ScenarioArg = None, **overrides: Unpack[_Overrides]) -> None: ...
+    def step(self, tau: _Vec, dt: float, substeps: Optional[int] = None) -> None:
         """Hold ``tau`` (2,) [N m] (after the torque limit) for ``dt`` [s]: one step of the
         scenario's integrator (or ``substeps`` equal ones)."""
     @property
@@ -200,7 +205,7 @@ class Controller:
     """The sampled-data controller of a scenario (default: the paper's), as on a robot.
     Keyword arguments override single numbers, as for ``Simulator``."""
 
-    def __init__(self, scenario: Optional[Scenario] = None, **overrides: Any) -> None: ...
+    def __init__(self, scenario: _ScenarioArg = None, **overrides: Unpack[_Overrides]) -> None: ...
     def update(self, t: float, q: _Vec, v: _Vec) -> npt.NDArray[np.float64]:
         """The torque (2,) [N m] to hold until the next update, for the measurement (q, v) at
         time ``t``; the weights first advance over the time since the previous update."""
@@ -227,15 +232,17 @@ class Reference:
     """The reference of a scenario (default: the paper's circle). Keyword arguments override
     single numbers, as for ``Simulator``."""
 
-    def __init__(self, scenario: Optional[Scenario] = None, **overrides: Any) -> None: ...
+    def __init__(self, scenario: _ScenarioArg = None, **overrides: Unpack[_Overrides]) -> None: ...
     def sample(
         self, t: float
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """(q_d (3,), v_d (2,), v_d' (2,)) at time ``t``."""
-    def poses(self, t: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    def poses(self, t: _Vec) -> npt.NDArray[np.float64]:
         """(N, 3) q_d at each time of ``t``."""
     @property
     def horizon(self) -> float: ...
+    @property
+    def scenario(self) -> Scenario: ...
 
 def friction_needed(
     t: npt.NDArray[np.float64],

@@ -31,9 +31,13 @@ of the scenario's integrator).
 - **Reward**: -(e_long^2 + e_lat^2 + 0.1 e_theta^2 + 1e-4 |tau|^2) per step (weights settable).
 - **Termination** when the position error exceeds ``max_error`` (default 10 m);
   **truncation** at the scenario's ``simulation.t_end``.
-- ``reset(seed=s)`` reseeds the scenario's noise (disturbance and sensors) with ``s`` and, when
-  ``initial_noise`` > 0, perturbs the initial pose uniformly by up to that much (m, m, rad), from
-  the env's seeded generator: the same seed gives the same episode.
+- ``reset(seed=s)`` seeds the env's generator with ``s``; every reset then draws the scenario's
+  noise seed (disturbance and sensors) from it and, when ``initial_noise`` > 0, perturbs the
+  initial pose uniformly by up to that much (m, m, rad): the same seed gives the same sequence
+  of episodes, and unseeded resets give new noise each episode.
+- A run that blows up (``DivergenceError``) ends the episode: ``terminated`` with
+  ``info["diverged"] = True``, the robot left at its last finite state.
+- An episode is ``round(t_end / control_period)`` steps long.
 - ``render_mode="rgb_array"`` draws the robot (chassis, wheels, heading) and the reference path
   with numpy alone; ``"human"`` shows the same frames with matplotlib.
 """
@@ -41,6 +45,7 @@ of the scenario's integrator).
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Any, Optional
 
 import numpy as np
@@ -51,11 +56,21 @@ try:
 except ImportError as e:  # pragma: no cover - exercised only without gymnasium
     raise ImportError('nhtrack.gym needs gymnasium: pip install "nhtrack[gym]"') from e
 
-from ._core import Controller, Plant, Reference, Scenario
+from ._core import Controller, DivergenceError, Plant, Reference, Scenario
 
 ENV_ID = "nhtrack/Tracking-v0"
 
 __all__ = ["ENV_ID", "PaperPolicy", "TrackingEnv", "register_envs"]
+
+
+def _real(name: str, value: Any, positive: bool) -> float:
+    """A real-number keyword (numpy numbers too, bools not): > 0 or >= 0, finite."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
+    v = float(value)
+    if not math.isfinite(v) or (v <= 0 if positive else v < 0):
+        raise ValueError(f"{name} must be a finite number {'>' if positive else '>='} 0, got {v!r}")
+    return v
 
 
 def _wrap(a: float) -> float:
@@ -85,16 +100,21 @@ class TrackingEnv(gymnasium.Env):
     ) -> None:
         if scenario is None:
             scenario = Scenario.paper()
-        elif not isinstance(scenario, Scenario):
+        elif isinstance(scenario, (str, bytes)) or hasattr(scenario, "__fspath__"):
             scenario = Scenario.from_toml(scenario)
+        elif not isinstance(scenario, Scenario):
+            raise TypeError(
+                f"scenario must be a Scenario, the path of a TOML file or None, got {type(scenario).__name__}"
+            )
         scenario.validate()
-        for name, value in (("max_error", max_error), ("torque_limit", torque_limit)):
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-        if not (math.isfinite(initial_noise) and initial_noise >= 0):
-            raise ValueError(f"initial_noise must be a finite number >= 0, got {initial_noise!r}")
-        if len(reward_weights) != 3 or not all(math.isfinite(w) and w >= 0 for w in reward_weights):
-            raise ValueError(f"reward_weights must be three numbers >= 0, got {reward_weights!r}")
+        max_error = _real("max_error", max_error, positive=True)
+        torque_limit = _real("torque_limit", torque_limit, positive=True)
+        initial_noise = _real("initial_noise", initial_noise, positive=False)
+        if isinstance(reward_weights, (str, bytes)) or not hasattr(reward_weights, "__len__"):
+            raise TypeError(f"reward_weights must be three numbers >= 0, got {type(reward_weights).__name__}")
+        if len(reward_weights) != 3:
+            raise ValueError(f"reward_weights must be three numbers >= 0, got {len(reward_weights)} of them")
+        reward_weights = tuple(_real(f"reward_weights[{i}]", w, positive=False) for i, w in enumerate(reward_weights))
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}"
@@ -108,6 +128,7 @@ class TrackingEnv(gymnasium.Env):
         self.substeps = max(1, math.ceil(self.period / float(scenario.get("simulation.dt")) - 1e-9))
         self.t_end = float(scenario.get("simulation.t_end"))
         self.steps_per_episode = max(1, round(self.t_end / self.period))
+        self._position_error = 0.0
         self.plant = Plant(scenario)
         self.reference = Reference(scenario)
         limit = self.plant.torque_limit or float(torque_limit)
@@ -146,8 +167,8 @@ class TrackingEnv(gymnasium.Env):
         self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        if seed is not None:
-            self.plant = Plant(self.scenario.with_values({"simulation.seed": int(seed) % 2**63}))
+        noise_seed = int(self.np_random.integers(0, 2**63 - 1))
+        self.plant = Plant(self.scenario.with_values({"simulation.seed": noise_seed}))
         q0 = self._q0.copy()
         if self.initial_noise > 0:
             q0 += self.np_random.uniform(-self.initial_noise, self.initial_noise, size=3)
@@ -157,31 +178,45 @@ class TrackingEnv(gymnasium.Env):
         obs = self._observation()
         if self.render_mode == "human":
             self.render()
-        return obs, {"time": 0.0, "q": self.plant.state[0]}
+        position = math.hypot(obs[0], obs[1])
+        return obs, {"time": 0.0, "q": self.plant.state[0], "position_error": position, "diverged": False}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        tau = np.clip(np.asarray(action, dtype=np.float64).reshape(2), -self.torque_limit, self.torque_limit)
-        if not np.all(np.isfinite(tau)):
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError) as e:
+            raise TypeError(f"action must be two wheel torques, got {action!r}") from e
+        if a.shape != (2,):
+            raise ValueError(f"action must have shape (2,), got {a.shape}")
+        if not np.all(np.isfinite(a)):
             raise ValueError(f"action must be finite, got {action!r}")
-        self.plant.step(tau, self.period, self.substeps)
+        tau = np.clip(a, -self.torque_limit, self.torque_limit)
+        diverged = False
+        try:
+            self.plant.step(tau, self.period, self.substeps)
+        except DivergenceError:
+            diverged = True  # the plant stays at its last finite state
         self._k += 1
         self._measurement = self.plant.measure()
         obs = self._observation()
         wp, wh, wt = self.reward_weights
         position = math.hypot(obs[0], obs[1])
         reward = -(wp * position**2 + wh * obs[2] ** 2 + wt * float(tau @ tau))
-        terminated = bool(position > self.max_error or not np.all(np.isfinite(obs)))
+        terminated = bool(diverged or position > self.max_error or not np.all(np.isfinite(obs)))
         truncated = self._k >= self.steps_per_episode
         if self.render_mode == "human":
             self.render()
-        info = {"time": self.plant.time, "q": self.plant.state[0], "position_error": position}
+        info = {"time": self.plant.time, "q": self.plant.state[0], "position_error": position,
+                "diverged": diverged}
         return obs, float(reward), terminated, truncated, info
 
     # -- pictures ------------------------------------------------------------------------
     def _reference_path(self) -> np.ndarray:
         if self._path is None:
             horizon = min(self.t_end, self.reference.horizon)
-            self._path = self.reference.poses(np.linspace(0.0, horizon, 400))
+            # dense enough to follow the path's turns: 50 samples per second of it
+            count = int(min(20_000, max(400, 50 * horizon)))
+            self._path = self.reference.poses(np.linspace(0.0, horizon, count))
         return self._path
 
     def render(self) -> Optional[np.ndarray]:
@@ -205,6 +240,12 @@ class TrackingEnv(gymnasium.Env):
         self._figure.canvas.draw_idle()
         plt.pause(1.0 / self.metadata["render_fps"])
         return None
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_figure"] = None  # a window does not travel
+        state.pop("_image", None)
+        return state
 
     def close(self) -> None:
         if self._figure is not None:
@@ -239,7 +280,7 @@ def draw_frame(
     wheel_radius: float = 0.1, size: int = 400,
 ) -> np.ndarray:
     """An RGB frame (size x size x 3, uint8): the reference path (grey), the reference's
-    current pose (red dot), the robot's chassis (blue), wheels (black) and heading (white)."""
+    current pose (red square), the robot's chassis (blue), wheels (black) and heading (orange)."""
     img = np.full((size, size, 3), 255, dtype=np.uint8)
     pts = np.vstack([path[:, :2], q[None, :2]])
     lo, hi = pts.min(axis=0) - 1.5 * half_axle, pts.max(axis=0) + 1.5 * half_axle
@@ -278,7 +319,7 @@ def draw_frame(
     for side in (-1.0, 1.0):
         yw = side * half_axle
         _fill_polygon(img, body([(-wl / 2, yw - ww), (wl / 2, yw - ww), (wl / 2, yw + ww), (-wl / 2, yw + ww)]), to_px, (20, 20, 20))
-    _fill_polygon(img, body([(0.0, -0.06 * half_axle), (length / 2 + 0.3 * half_axle, -0.06 * half_axle), (length / 2 + 0.3 * half_axle, 0.06 * half_axle), (0.0, 0.06 * half_axle)]), to_px, (255, 255, 255))
+    _fill_polygon(img, body([(0.0, -0.06 * half_axle), (length / 2 + 0.3 * half_axle, -0.06 * half_axle), (length / 2 + 0.3 * half_axle, 0.06 * half_axle), (0.0, 0.06 * half_axle)]), to_px, (240, 150, 20))
     return img
 
 

@@ -66,6 +66,8 @@ def friction_needed(traj: Trajectory, scenario: Scenario) -> dict[str, Any]:
     is below mu; the paper's preset needs about 300."""
     if len(traj) == 0:
         raise ValueError("traj: the trajectory is empty")
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario must be the run's Scenario, got {type(scenario).__name__}")
     return _core.friction_needed(
         _flat(traj.t), _flat(traj.v), _flat(traj.tau_applied),
         float(scenario.get("robot.mass")), float(scenario.get("robot.wheel_radius")),

@@ -62,6 +62,11 @@ def load_model(
 
 def place(model: Any, data: Any, q: Any, v: Any = (0.0, 0.0)) -> None:
     """Put the robot at pose q = [x, y, theta] with velocities v = [v1, v2], wheels rolling."""
+    q, v = np.asarray(q, dtype=np.float64), np.asarray(v, dtype=np.float64)
+    if q.shape != (3,) or v.shape != (2,):
+        raise ValueError(f"q must have shape (3,) and v shape (2,), got {q.shape} and {v.shape}")
+    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+        raise ValueError("q and v must be finite")
     x, y, th = (float(a) for a in q)
     v1, w = (float(a) for a in v)
     mujoco.mj_resetData(model, data)
@@ -87,7 +92,7 @@ def measure(data: Any) -> tuple[np.ndarray, np.ndarray]:
 
 
 def run(
-    scenario: Optional[Scenario] = None,
+    scenario: Any = None,
     *,
     friction: float = 1.0,
     rate: float = 1000.0,
@@ -104,9 +109,16 @@ def run(
     from upright [deg]) and ``height`` (its height [m]); a run that leaves the floor or blows up
     stops early (its arrays are shorter than the horizon).
     """
-    scenario = Scenario.paper() if scenario is None else scenario
+    if scenario is None:
+        scenario = Scenario.paper()
+    elif isinstance(scenario, (str, bytes)) or hasattr(scenario, "__fspath__"):
+        scenario = Scenario.from_toml(scenario)
+    elif not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario must be a Scenario, a TOML path or None, got {type(scenario).__name__}")
     if not (math.isfinite(rate) and rate > 0):
         raise ValueError(f"rate must be a finite number > 0, got {rate!r}")
+    if t_end is not None and not (math.isfinite(t_end) and t_end > 0):
+        raise ValueError(f"t_end must be a finite number > 0, got {t_end!r}")
     model = load_model(friction, timestep, xml)
     data = mujoco.MjData(model)
     t_end = float(scenario.get("simulation.t_end")) if t_end is None else float(t_end)

@@ -1,13 +1,13 @@
 //! Runs with the GIL released: one scenario, a batch on all cores, and the metrics of a run.
 
 use numpy::ndarray::Array1;
-use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
+use numpy::{IntoPyArray, PyReadonlyArray1};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::convert::positive_int;
-use super::errors::{to_py, DivergenceError};
+use super::errors::{divergence_with_trajectory, to_py};
 use super::scenario::PyScenario;
 use super::trajectory::Trajectory;
 use crate::batch::{self, Keep};
@@ -92,28 +92,11 @@ pub(crate) fn run_scenario(
         batch::run_one(&s, Keep::Full, &[0.1], cancel)
     })?;
     let r = result.map_err(to_py)?;
-    let log = r.log.unwrap_or_default();
-    // the joint state [q, v, W] of the last record
-    let k = log.len().saturating_sub(1);
-    let nw = log.n_weights();
-    let mut last = Vec::with_capacity(5 + nw);
-    if !log.is_empty() {
-        last.extend_from_slice(&log.q[3 * k..3 * k + 3]);
-        last.extend_from_slice(&log.v[2 * k..2 * k + 2]);
-        last.extend_from_slice(&log.weights[nw * k..nw * (k + 1)]);
-    }
-    let traj = Trajectory::from_log(py, log)?;
-    match r.diverged_at {
+    let traj = Trajectory::from_log(py, r.log.unwrap_or_default())?;
+    match r.divergence {
         None => Ok(traj),
-        Some(t) => {
-            let err = DivergenceError::new_err(format!("simulation diverged at t = {t}"));
-            let value = err.value(py);
-            value.setattr("time", t)?;
-            value.setattr("step", (t / s.simulation.dt).round() as u64)?;
-            value.setattr("last_state", PyArray1::from_vec(py, last))?;
-            value.setattr("trajectory", Py::new(py, traj)?)?;
-            Err(err)
-        }
+        // the run's own error, whole: its message, step and last finite state
+        Some(e) => Err(divergence_with_trajectory(py, e, Some(traj))),
     }
 }
 

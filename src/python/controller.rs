@@ -8,7 +8,7 @@ use pyo3::types::PyDict;
 
 use super::convert::{array, real, real_vec, rows, vector};
 use super::errors::to_py;
-use super::keywords::{name_keyword, with_keywords};
+use super::keywords::{name_keyword, scenario_arg};
 use super::scenario::PyScenario;
 use crate::error::Error;
 use crate::plant::Measurement;
@@ -59,11 +59,10 @@ impl Controller {
     #[new]
     #[pyo3(signature = (scenario = None, **overrides))]
     fn new(
-        scenario: Option<PyRef<'_, PyScenario>>,
+        scenario: Option<&Bound<'_, PyAny>>,
         overrides: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let base = scenario.map(|p| p.inner.clone()).unwrap_or_default();
-        build(with_keywords("Controller", &base, overrides)?)
+        build(scenario_arg("Controller", scenario, overrides)?)
     }
 
     /// One control update at time `t` [s] for the measured q = [x, y, theta] (3,) and

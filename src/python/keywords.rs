@@ -7,7 +7,7 @@ use pyo3::types::PyDict;
 
 use super::convert::{py_to_toml, real_number, real_vec, type_name};
 use super::errors::to_py;
-use super::scenario::set_values;
+use super::scenario::{set_values, PyScenario};
 use crate::error::Error;
 use crate::scenario::Scenario;
 
@@ -113,4 +113,33 @@ pub(crate) fn name_keyword(msg: String) -> PyErr {
         }
     }
     PyValueError::new_err(msg)
+}
+
+/// The `scenario` argument of a class built from a scenario: None (the paper), a `Scenario`,
+/// or the path of a TOML file; then the keyword overrides; then the whole scenario is checked
+/// (every key, not only those of the part being built), so `.scenario` is always valid.
+pub(crate) fn scenario_arg(
+    who: &str,
+    scenario: Option<&Bound<'_, PyAny>>,
+    overrides: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Scenario> {
+    let base = match scenario {
+        None => Scenario::paper(),
+        Some(obj) if obj.is_none() => Scenario::paper(),
+        Some(obj) => {
+            if let Ok(s) = obj.cast::<PyScenario>() {
+                s.borrow().inner.clone()
+            } else if let Ok(path) = obj.extract::<std::path::PathBuf>() {
+                Scenario::from_toml_file(&path).map_err(to_py)?
+            } else {
+                return Err(PyTypeError::new_err(format!(
+                    "scenario must be a Scenario, the path of a TOML file or None, got {}",
+                    type_name(obj)
+                )));
+            }
+        }
+    };
+    let s = with_keywords(who, &base, overrides)?;
+    s.build().map_err(|e| name_keyword(e.to_string()))?;
+    Ok(s)
 }

@@ -5,9 +5,9 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use super::convert::{array, real, vector};
+use super::convert::{array, positive_int, real, vector};
 use super::errors::to_py;
-use super::keywords::{name_keyword, with_keywords};
+use super::keywords::{name_keyword, scenario_arg};
 use super::scenario::PyScenario;
 use crate::error::Error;
 use crate::plant::{PlantState, UnicycleDynamics};
@@ -51,25 +51,28 @@ impl Plant {
     #[new]
     #[pyo3(signature = (scenario = None, **overrides))]
     fn new(
-        scenario: Option<PyRef<'_, PyScenario>>,
+        scenario: Option<&Bound<'_, PyAny>>,
         overrides: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let base = scenario.map(|p| p.inner.clone()).unwrap_or_default();
-        build(with_keywords("Plant", &base, overrides)?)
+        build(scenario_arg("Plant", scenario, overrides)?)
     }
 
     /// Hold the wheel torques `tau` (2,) [N m] for `dt` [s]: the torque limit is applied, then
     /// one step of the scenario's integrator (or `substeps` equal ones). Returns None. A state
     /// that blows up raises DivergenceError and leaves the plant where it was.
-    #[pyo3(signature = (tau, dt, substeps = 1))]
+    #[pyo3(signature = (tau, dt, substeps = None))]
     fn step(
         &mut self,
         tau: &Bound<'_, PyAny>,
         dt: &Bound<'_, PyAny>,
-        substeps: usize,
+        substeps: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         let tau = Vector2::from(vector::<2>("tau", tau)?);
         let dt = real("dt", dt)?;
+        let substeps = match substeps {
+            None => 1,
+            Some(n) => usize::try_from(positive_int("substeps", n)?).unwrap_or(usize::MAX),
+        };
         self.inner.step(&tau, dt, substeps).map_err(to_py)
     }
 
@@ -167,7 +170,8 @@ impl Plant {
         Ok(array(py, applied.as_slice()))
     }
 
-    /// Pickle as (scenario, state, time, clock grid): the copy continues bit for bit.
+    /// Pickle as (scenario, state, time, clock grid, held torque): the copy continues bit for
+    /// bit.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, PlantPickle)> {
         let restore = py.import("nhtrack._core")?.getattr("_restore_plant")?;
         let mut x = vec![0.0; PlantState::DIM];
@@ -181,6 +185,7 @@ impl Plant {
                 x,
                 self.inner.time(),
                 self.inner.clock_grid(),
+                [self.inner.held_torque()[0], self.inner.held_torque()[1]],
             ),
         ))
     }
@@ -200,7 +205,7 @@ impl Plant {
 }
 
 /// What a pickled Plant carries.
-type PlantPickle = (PyScenario, Vec<f64>, f64, (f64, u64, f64));
+type PlantPickle = (PyScenario, Vec<f64>, f64, (f64, u64, f64), [f64; 2]);
 
 /// Rebuild a pickled Plant (see `Plant.__reduce__`).
 #[pyfunction]
@@ -209,6 +214,7 @@ pub(crate) fn _restore_plant(
     state: Vec<f64>,
     time: f64,
     clock: (f64, u64, f64),
+    held_torque: [f64; 2],
 ) -> PyResult<Plant> {
     let mut p = build(scenario.inner.clone())?;
     let x = PlantState::from_slice(&state).ok_or_else(|| {
@@ -221,6 +227,9 @@ pub(crate) fn _restore_plant(
     p.inner.set_state(x, time).map_err(to_py)?;
     p.inner
         .set_clock_grid(clock.0, clock.1, clock.2)
+        .map_err(to_py)?;
+    p.inner
+        .set_held_torque(&Vector2::from(held_torque))
         .map_err(to_py)?;
     Ok(p)
 }

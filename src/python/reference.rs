@@ -1,25 +1,48 @@
 //! `Reference`: the desired trajectory q_d(t) of a scenario, sampled from Python.
 
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyReadonlyArray1};
+use numpy::IntoPyArray;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use super::convert::{array, real};
+use super::convert::{array, real, real_vec};
 use super::errors::to_py;
-use super::keywords::{name_keyword, with_keywords};
+use super::keywords::{name_keyword, scenario_arg};
 use super::scenario::PyScenario;
 use crate::dynamic::AnyReference;
 use crate::reference::Reference as _;
+use crate::scenario::Scenario;
 use crate::validate;
 
 /// The reference of a scenario (default: the paper's circle): q_d(t) = [x_d, y_d, theta_d],
-/// its velocities v_d(t) = [v1d, v2d] (q_d' = S(q_d) v_d) and v_d'(t). Keyword arguments
-/// override single numbers, as for `Simulator`.
+/// its velocities v_d(t) = [v1d, v2d] (q_d' = S(q_d) v_d) and v_d'(t), for t in [0, horizon].
+/// Keyword arguments override single numbers, as for `Simulator`.
 #[pyclass(module = "nhtrack._core", frozen)]
 pub struct Reference {
+    scenario: Scenario,
     inner: AnyReference,
+}
+
+fn build(scenario: Scenario) -> PyResult<Reference> {
+    let inner = scenario
+        .reference()
+        .map_err(|e| name_keyword(e.to_string()))?;
+    Ok(Reference { scenario, inner })
+}
+
+impl Reference {
+    /// `t` within [0, horizon], else a ValueError naming `name`.
+    fn check_time(&self, name: &str, t: f64) -> PyResult<()> {
+        validate::finite(name, t).map_err(to_py)?;
+        let horizon = self.inner.horizon();
+        if !(0.0..=horizon).contains(&t) {
+            return Err(PyValueError::new_err(format!(
+                "{name}: {t:?} is outside the reference's time range [0, {horizon:?}]"
+            )));
+        }
+        Ok(())
+    }
 }
 
 #[pymethods]
@@ -27,19 +50,16 @@ impl Reference {
     #[new]
     #[pyo3(signature = (scenario = None, **overrides))]
     fn new(
-        scenario: Option<PyRef<'_, PyScenario>>,
+        scenario: Option<&Bound<'_, PyAny>>,
         overrides: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let base = scenario.map(|p| p.inner.clone()).unwrap_or_default();
-        let s = with_keywords("Reference", &base, overrides)?;
-        let inner = s.reference().map_err(|e| name_keyword(e.to_string()))?;
-        Ok(Self { inner })
+        build(scenario_arg("Reference", scenario, overrides)?)
     }
 
-    /// (q_d (3,), v_d (2,), v_d' (2,)) at time `t` [s].
+    /// (q_d (3,), v_d (2,), v_d' (2,)) at time `t` [s] in [0, horizon].
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'_, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
         let t = real("t", t)?;
-        validate::finite("t", t).map_err(to_py)?;
+        self.check_time("t", t)?;
         let r = self.inner.sample(t);
         PyTuple::new(
             py,
@@ -51,18 +71,16 @@ impl Reference {
         )
     }
 
-    /// q_d at every time of the 1-d float64 array `t`: (N, 3).
+    /// q_d at every time of the 1-d sequence `t` (each in [0, horizon]): (N, 3).
     fn poses<'py>(
         &self,
         py: Python<'py>,
-        t: PyReadonlyArray1<'py, f64>,
+        t: &Bound<'_, PyAny>,
     ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-        let t = t
-            .as_slice()
-            .map_err(|_| PyValueError::new_err("t must be a contiguous float64 array"))?;
-        validate::all_finite("t", t).map_err(to_py)?;
+        let t = real_vec("t", t)?;
         let mut out = Vec::with_capacity(3 * t.len());
-        for &ti in t {
+        for (i, &ti) in t.iter().enumerate() {
+            self.check_time(&format!("t[{i}]"), ti)?;
             out.extend_from_slice(self.inner.sample(ti).q.as_slice());
         }
         let a = Array2::from_shape_vec((t.len(), 3), out)
@@ -74,6 +92,25 @@ impl Reference {
     #[getter]
     fn horizon(&self) -> f64 {
         self.inner.horizon()
+    }
+
+    /// The scenario this reference was built from.
+    #[getter]
+    fn scenario(&self) -> PyScenario {
+        PyScenario {
+            inner: self.scenario.clone(),
+        }
+    }
+
+    /// Pickle as its scenario.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (PyScenario,))> {
+        let cls = py.get_type::<Reference>();
+        Ok((
+            cls.into_any(),
+            (PyScenario {
+                inner: self.scenario.clone(),
+            },),
+        ))
     }
 
     fn __repr__(&self) -> String {

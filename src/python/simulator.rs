@@ -8,7 +8,7 @@ use pyo3::types::PyDict;
 use super::batch::SIGNAL_CHECK_EVERY;
 use super::convert::{fixed, positive_int, real_vec, rows, type_name};
 use super::errors::{divergence_with_trajectory, to_py};
-use super::keywords::{name_keyword, with_keywords};
+use super::keywords::{name_keyword, scenario_arg};
 use super::scenario::PyScenario;
 use super::trajectory::{State, Trajectory};
 use crate::controller::AdaptiveController;
@@ -61,11 +61,10 @@ impl Simulator {
     #[new]
     #[pyo3(signature = (scenario = None, **overrides))]
     fn new(
-        scenario: Option<PyRef<'_, PyScenario>>,
+        scenario: Option<&Bound<'_, PyAny>>,
         overrides: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let base = scenario.map(|p| p.inner.clone()).unwrap_or_default();
-        build(with_keywords("Simulator", &base, overrides)?)
+        build(scenario_arg("Simulator", scenario, overrides)?)
     }
 
     /// The paper's simulation, Section 4.

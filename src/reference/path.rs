@@ -108,6 +108,18 @@ impl PathSpline {
         validate::length("x", x.len(), t.len())?;
         validate::length("y", y.len(), t.len())?;
         validate::all_finite("t", t)?;
+        if t[0] > 0.0 {
+            return Err(Error::Invalid {
+                field: "t".into(),
+                reason: format!(
+                    "the path must start at t <= 0 (runs start at t = 0), got t[0] = {:?}: \
+                     it covers [{:?}, {:?}] s",
+                    t[0],
+                    t[0],
+                    t[t.len() - 1]
+                ),
+            });
+        }
         validate::all_finite("x", x)?;
         validate::all_finite("y", y)?;
         for (i, pair) in t.windows(2).enumerate() {

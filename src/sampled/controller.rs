@@ -147,7 +147,8 @@ impl<R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> SampledControl
     ///
     /// [`Error::NonFinite`] naming `t`, `measurement.q[i]`, `measurement.v[i]`, `tau[i]` or
     /// `weight_rate[i]`; [`Error::Invalid`] naming `t` when it is earlier than the previous
-    /// update's. On any error the controller is left as it was.
+    /// update's, negative, or beyond the reference's horizon. On any error the controller is
+    /// left as it was.
     #[inline]
     pub fn update(&mut self, t: f64, m: &Measurement) -> Result<Update> {
         check_finite("t", None, t)?;
@@ -156,6 +157,16 @@ impl<R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> SampledControl
         }
         for (i, &v) in m.v.iter().enumerate() {
             check_finite("measurement.v", Some(i), v)?;
+        }
+        let horizon = self.tracker.reference.horizon();
+        if !(0.0..=horizon).contains(&t) {
+            return Err(Error::Invalid {
+                field: "t".into(),
+                reason: format!(
+                    "{t:?} is outside the reference's time range [0, {horizon:?}] (the reference \
+                     starts at t = 0)"
+                ),
+            });
         }
         let h = match self.last_t {
             Some(t0) if t < t0 => {

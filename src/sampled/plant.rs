@@ -168,6 +168,18 @@ impl<P: Plant> PlantSimulator<P> {
         Ok(())
     }
 
+    /// Restore the torque held over the last step (for a restored plant; the next step holds
+    /// its own).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::NonFinite`] naming `held_torque`.
+    pub fn set_held_torque(&mut self, tau: &Vector2<f64>) -> Result<()> {
+        validate::all_finite("held_torque", tau.as_slice())?;
+        self.system.tau = *tau;
+        Ok(())
+    }
+
     /// Back to the initial state and time, and a zero held torque.
     pub fn reset(&mut self) {
         self.x = self.x0;

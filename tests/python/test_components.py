@@ -219,7 +219,7 @@ def test_bad_types_and_plant_inputs():
         p.step([float("nan"), 0], 1e-3)
     with pytest.raises(ValueError, match="^tau must have length 2, got 3"):
         p.step([0, 0, 0], 1e-3)
-    with pytest.raises(ValueError, match="^substeps: must be >= 1"):
+    with pytest.raises(ValueError, match="^substeps must be >= 1, got 0"):
         p.step([0, 0], 1e-3, substeps=0)
     with pytest.raises(ValueError, match="^time must be finite"):
         p.set_state([0, 0, 0], [0, 0], time=float("inf"))
@@ -271,3 +271,83 @@ def test_reference_samples_the_circle():
     poses = ref.poses(np.array([0.0, 1.0]))
     np.testing.assert_allclose(poses[1], q)
     assert ref.horizon == math.inf
+
+
+def short_path(t_last=4.0):
+    t = np.linspace(0, t_last, 41)
+    return nhtrack.Scenario.paper().with_values({
+        "reference.kind": "path", "reference.t": t, "reference.x": 3 * np.sin(0.6 * t),
+        "reference.y": -1.5 * np.cos(0.6 * t), "initial.q": [0.5, -2, 0],
+        "controller.switching": "boundary", "simulation.t_end": t_last})
+
+
+def test_a_finite_reference_refuses_times_outside_its_range():
+    s = short_path()
+    with pytest.raises(ValueError, match=r"^simulation.t_end: 10.0 is beyond the reference's horizon t = 4.0"):
+        s.with_values({"simulation.t_end": 10.0}).validate()
+    ref, ctrl = nhtrack.Reference(s), nhtrack.Controller(s)
+    with pytest.raises(ValueError, match=r"^t: 6.0 is outside the reference's time range \[0, 4.0\]"):
+        ref.sample(6.0)
+    with pytest.raises(ValueError, match=r"^t\[1\]: -1.0 is outside"):
+        ref.poses([0.0, -1.0])
+    np.testing.assert_allclose(ref.poses([0, 1])[1], ref.sample(1.0)[0])  # lists of ints too
+    with pytest.raises(ValueError, match=r"^t: 6.0 is outside the reference's time range"):
+        ctrl.update(6.0, [0, -2, 0], [0, 0])
+    with pytest.raises(ValueError, match=r"^t: -0.5 is outside"):
+        ctrl.update(-0.5, [0, -2, 0], [0, 0])
+    assert ctrl.time is None
+    with pytest.raises(ValueError, match=r"^time: -3.0 is outside"):
+        nhtrack.Simulator().set_state([3, 0, 0.5], [0, 0], time=-3.0)
+    late = np.linspace(2.0, 6.0, 41)
+    with pytest.raises(ValueError, match=r"^reference.t: the path must start at t <= 0"):
+        nhtrack.Scenario.paper().with_values({
+            "reference.kind": "path", "reference.t": late, "reference.x": np.sin(late),
+            "reference.y": -np.cos(late)}).validate()
+
+
+def test_components_take_a_path_and_check_the_whole_scenario():
+    path = ROOT / "scenarios" / "feasible.toml"
+    for cls in (nhtrack.Plant, nhtrack.Controller, nhtrack.Reference, nhtrack.Simulator):
+        assert cls(str(path)).scenario == nhtrack.Scenario.from_toml(path)
+        with pytest.raises(TypeError, match="^scenario must be a Scenario, the path of a TOML file"):
+            cls(5)
+        with pytest.raises(ValueError, match="integrator"):
+            cls(integrator="bogus")  # not this part's key, still checked
+        with pytest.raises(ValueError, match="width"):
+            cls(width=0.0)
+
+
+def test_plant_pickles_its_held_torque_and_names_bad_substeps():
+    p = nhtrack.Plant()
+    p.step([0.7, -0.2], 1e-3)
+    copy = pickle.loads(pickle.dumps(p))
+    np.testing.assert_array_equal(copy.held_torque, [0.7, -0.2])
+    for bad, exc in ((-1, ValueError), (10**20, ValueError), (1.5, TypeError), (True, TypeError)):
+        with pytest.raises(exc, match="^substeps must be"):
+            p.step([0, 0], 1e-3, substeps=bad)
+    ref = nhtrack.Reference(radius=3.0)
+    again = pickle.loads(pickle.dumps(ref))
+    np.testing.assert_array_equal(again.sample(1.0)[0], ref.sample(1.0)[0])
+
+
+def test_a_sampled_divergence_keeps_its_whole_error():
+    s = nhtrack.Scenario.from_toml(ROOT / "scenarios" / "kanayama.toml").with_values({
+        "simulation.mode": "sampled", "simulation.control_period": 0.2, "simulation.dt": 0.001,
+        "simulation.t_end": 50.0})
+    with pytest.raises(nhtrack.DivergenceError) as info:
+        nhtrack.run_scenario(s)
+    e = info.value
+    assert "(step " in str(e) and ": " in str(e).split("(step")[1]  # the reason, not only the time
+    assert e.step == round(e.time / 0.2)  # ticks, not plant substeps
+    assert np.all(np.isfinite(e.last_state)) and len(e.last_state) == 5
+    assert len(e.trajectory) > 0
+
+
+def test_friction_needed_of_a_non_finite_run_is_unknown_not_zero():
+    traj = nhtrack.run_scenario(nhtrack.Scenario.paper().with_values({"simulation.t_end": 0.01}))
+    v = np.asarray(traj.v).ravel()
+    tau = np.full(2 * len(traj), np.nan)
+    f = nhtrack._core.friction_needed(np.asarray(traj.t), v, tau, 0.5, 0.1)
+    assert math.isnan(f["peak"])
+    with pytest.raises(TypeError, match="^scenario must be the run's Scenario"):
+        nhtrack.friction_needed(traj, "paper")

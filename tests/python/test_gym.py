@@ -106,3 +106,48 @@ def test_rgb_frames_show_the_robot_and_the_path():
 def test_bad_env_arguments_are_named(kwargs, message):
     with pytest.raises(ValueError, match=message):
         nhtrack.gym.TrackingEnv(short(), **kwargs)
+
+
+def test_unseeded_resets_draw_new_noise_and_a_seed_fixes_the_sequence():
+    import copy
+    import pickle
+
+    noisy = short(**{"robot.sensor.q_std": [0.01, 0.01, 0.01]})
+
+    def episodes(env, seed):
+        out = [env.reset(seed=seed)[0]]
+        out += [env.reset()[0] for _ in range(2)]
+        return np.array(out)
+
+    env = nhtrack.gym.TrackingEnv(noisy)
+    a = episodes(env, 5)
+    assert np.abs(a[1] - a[0]).max() > 1e-4 and np.abs(a[2] - a[1]).max() > 1e-4
+    np.testing.assert_array_equal(episodes(nhtrack.gym.TrackingEnv(noisy), 5), a)
+    # the env and the policy copy and pickle
+    env.reset(seed=1)
+    env.step(np.array([1.0, 1.0]))
+    for clone in (copy.deepcopy(env), pickle.loads(pickle.dumps(env))):
+        np.testing.assert_array_equal(clone.step(np.array([0.5, 0.0]))[0], copy.deepcopy(env).step(np.array([0.5, 0.0]))[0])
+    copy.deepcopy(nhtrack.gym.PaperPolicy(env))
+
+
+def test_bad_actions_and_a_blow_up():
+    env = nhtrack.gym.TrackingEnv(short())
+    env.reset()
+    for bad in (np.zeros((1, 2)), np.zeros(3), 1.0, None):
+        with pytest.raises(ValueError, match="^action must have shape"):
+            env.step(bad)
+    with pytest.raises(TypeError, match="^action"):
+        env.step("ab")
+    for kwargs, exc in (({"torque_limit": True}, TypeError), ({"initial_noise": "a"}, TypeError),
+                        ({"reward_weights": 5}, TypeError), ({"scenario": 5}, TypeError)):
+        with pytest.raises(exc, match=next(iter(kwargs))):
+            nhtrack.gym.TrackingEnv(**({"scenario": short()} | kwargs))
+    assert nhtrack.gym.TrackingEnv(short(), torque_limit=np.float32(5)).torque_limit == 5.0
+    light = nhtrack.gym.TrackingEnv(short(**{"robot.mass": 1e-9, "robot.inertia": 1e-9}))
+    light.reset()
+    for _ in range(100):
+        _, _, terminated, _, info = light.step(light.action_space.high)
+        if terminated:
+            break
+    assert terminated and info["diverged"]

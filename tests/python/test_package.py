@@ -32,12 +32,15 @@ def public(obj):
 
 def test_stub_top_level_matches_module():
     top, _ = stub_names()
+    top = {n for n in top if not n.startswith("_") or n == "__version__"}  # stub-only helpers
     assert top == public(_core) | {"__version__"}
 
 
 def test_stub_members_match_classes():
     _, members = stub_names()
     for cls, names in members.items():
+        if cls.startswith("_"):
+            continue  # a stub-only helper (the keyword TypedDict)
         obj = getattr(_core, cls)
         if issubclass(obj, BaseException):
             # attributes are set on each raised instance; check one

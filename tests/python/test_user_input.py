@@ -117,9 +117,9 @@ def _stub_keywords():
     import ast
 
     tree = ast.parse((ROOT / "python" / "nhtrack" / "_core.pyi").read_text())
-    cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "Simulator")
-    init = next(n for n in cls.body if isinstance(n, ast.FunctionDef) and n.name == "__init__")
-    return [a.arg for a in init.args.kwonlyargs]
+    # the keyword overrides every class built from a scenario takes (a TypedDict)
+    cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "_Overrides")
+    return [n.target.id for n in cls.body if isinstance(n, ast.AnnAssign)]
 
 
 def test_every_simulator_keyword_is_documented_and_accepted():
@@ -129,7 +129,8 @@ def test_every_simulator_keyword_is_documented_and_accepted():
 
     for kw in keywords:
         assert re.search(rf"\b{kw}\b", nhtrack.Simulator.__doc__), kw
-        nhtrack.Simulator(**{kw: None})  # None leaves the scenario's value
+        for cls in (nhtrack.Simulator, nhtrack.Plant, nhtrack.Controller, nhtrack.Reference):
+            cls(**{kw: None})  # None leaves the scenario's value
     with pytest.raises(TypeError, match="unexpected keyword"):
         nhtrack.Simulator(masss=1.0)
     with pytest.raises(TypeError, match="unexpected keyword"):
