@@ -88,7 +88,6 @@ class Scenario:
 class _Overrides(TypedDict, total=False):
     """Keyword overrides of single scenario numbers (None leaves the scenario's value)."""
 
-    scenario: Optional[Scenario]
     mass: Optional[float]
     inertia: Optional[float]
     wheel_radius: Optional[float]
