@@ -201,7 +201,8 @@ pub fn steps_between(t_start: f64, t_end: f64, dt: f64) -> Result<u64> {
             reason: format!("must be >= the current time {t_start:?}, got {t_end:?}"),
         });
     }
-    if t_end > t_start && dt > t_end - t_start {
+    // a span shorter than dt by rounding only (0.0009999999999999992 for 1e-3) is one step
+    if t_end > t_start && dt > (t_end - t_start) * (1.0 + 1e-9) {
         return Err(Error::Invalid {
             field: "dt".into(),
             reason: format!(
@@ -223,6 +224,27 @@ pub fn steps_between(t_start: f64, t_end: f64, dt: f64) -> Result<u64> {
         r.ceil()
     };
     Ok(n as u64)
+}
+
+/// The time of step `k` of a run that starts at `t_start` with step `dt`, on the global grid
+/// j dt when `t_start` lies on it (to 1e-9 of a step): (j0 + k) dt, not t_start + k dt, so a run
+/// cut into pieces (or stepped one step at a time) sees exactly the times of one run.
+#[inline]
+pub fn grid_time(t_start: f64, k: u64, dt: f64) -> f64 {
+    let j0 = (t_start / dt).round();
+    if (t_start - j0 * dt).abs() <= 1e-9 * dt && j0.abs() < 9.0e15 {
+        (j0 + k as f64) * dt
+    } else {
+        t_start + k as f64 * dt
+    }
+}
+
+/// Whether `dt` divides the span from `t_start` to `t_end` into `n` steps (to the tolerance of
+/// [`steps_between`]): the last step is then a whole `dt`, not the remainder t_end - t.
+#[inline]
+pub fn divides(t_start: f64, t_end: f64, dt: f64, n: u64) -> bool {
+    let span = (t_end - t_start) / dt;
+    (span - n as f64).abs() <= 1e-9 * span.max(1.0)
 }
 
 /// Number of records a run of `steps` steps writes with `log_every`: one before every step k
@@ -408,13 +430,14 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
     /// One step of size `dt`; returns the evaluation at the state before the step.
     pub fn step(&mut self, dt: f64) -> Result<Evaluation> {
         validate::positive("dt", dt)?;
-        self.check_horizon(self.t + dt)?;
         let t = self.t;
+        let next = grid_time(t, 1, dt);
+        self.check_horizon(next)?;
         let (system, mut stepper) = self.split();
         stepper.advance(system, t, dt)?;
         let e = *system.captured()?;
         stepper.check_divergence(t, 0)?;
-        self.t += dt;
+        self.t = next;
         Ok(e)
     }
 
@@ -564,9 +587,14 @@ impl<I: FnMut() -> bool> Run<'_, I> {
         system: &mut ClosedLoop<P, R, K, C>,
     ) -> Result<()> {
         let (n, dt) = (self.n, self.dt);
+        let whole = divides(self.t_start, self.t_end, dt, n);
         for k in 0..n {
-            let t = self.t_start + k as f64 * dt;
-            let h = if k + 1 == n { self.t_end - t } else { dt };
+            let t = grid_time(self.t_start, k, dt);
+            let h = if k + 1 == n && !whole {
+                self.t_end - t
+            } else {
+                dt
+            };
             self.stepper.advance(system, t, h)?;
             if k % self.log_every == 0 {
                 let q_ref = system.tracker.reference.sample(t).q;

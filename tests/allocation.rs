@@ -2,24 +2,38 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::Ordering;
 
 use nhtrack::PaperSimulator;
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
 thread_local! {
-    // only allocations made by the thread under test count (the test harness has its own)
+    // only allocations made by the thread under test count (the test harness and the other
+    // tests, on their own threads, have theirs)
     static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<usize> = const { Cell::new(0) };
 }
 
 fn count() {
-    if COUNTING.with(|c| c.get()) {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+    // `try_with`: no panic while thread-locals are being torn down
+    let _ = COUNTING.try_with(|c| {
+        if c.get() {
+            let _ = COUNT.try_with(|n| n.set(n.get() + 1));
+        }
+    });
+}
+
+/// Allocations counted on this thread so far.
+struct Allocations;
+
+impl Allocations {
+    fn load(&self, _: Ordering) -> usize {
+        COUNT.with(|n| n.get())
     }
 }
+
+static ALLOCATIONS: Allocations = Allocations;
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
@@ -66,4 +80,38 @@ fn step_and_run_into_do_not_allocate() {
     let probe = sim.new_log(11.0, 1e-3, 1).unwrap();
     assert!(ALLOCATIONS.load(Ordering::SeqCst) > after_run);
     drop(probe);
+}
+
+/// The path chart (its first projection searches the path) and the sampled-data controller
+/// allocate nothing either once built.
+#[test]
+fn path_chart_and_controller_updates_do_not_allocate() {
+    use nalgebra::{Vector2, Vector3};
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/lane_change.toml"
+    ))
+    .unwrap();
+    let s = nhtrack::scenario::Scenario::from_toml_str(&text).unwrap();
+    COUNTING.with(|c| c.set(true));
+    let mut sim = s.build().unwrap();
+    let mut log = sim.new_log(5.0, 1e-3, 10).unwrap();
+    let mut ctrl = s.build_controller().unwrap();
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    sim.run_into(5.0, 1e-3, 10, &mut log).unwrap();
+    for k in 0..1000 {
+        let m = nhtrack::Measurement {
+            q: Vector3::new(0.002 * k as f64, -0.3, 0.1),
+            v: Vector2::new(2.0, 0.0),
+        };
+        ctrl.update(k as f64 * 1e-3, &m).unwrap();
+    }
+    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(false));
+    assert_eq!(
+        after - before,
+        0,
+        "the path chart or the controller allocated"
+    );
+    assert_eq!(log.len(), 501);
 }

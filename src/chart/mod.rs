@@ -18,7 +18,7 @@ mod frame;
 mod path;
 
 pub use frame::{Frame, Framed};
-pub use path::{path_reference, OnPath, PathChart};
+pub use path::{configuration, path_reference, OnPath, PathChart};
 
 use nalgebra::{Matrix2, Vector2, Vector3};
 

@@ -130,24 +130,25 @@ impl PathChart {
             let q = Self::sample_extended(r, sigma).q;
             (q[0] - p[0]).hypot(q[1] - p[1])
         };
-        let grid: Vec<f64> = (0..=SEARCH_POINTS).map(|k| distance(at(k))).collect();
+        // one pass over the grid with a window of three distances (no allocation)
         let mut best = (f64::INFINITY, t);
+        let (mut left, mut here) = (f64::INFINITY, distance(at(0)));
         for k in 0..=SEARCH_POINTS {
-            let left = if k == 0 { f64::INFINITY } else { grid[k - 1] };
             let right = if k == SEARCH_POINTS {
                 f64::INFINITY
             } else {
-                grid[k + 1]
+                distance(at(k + 1))
             };
-            if !(grid[k] <= left && grid[k] <= right) {
-                continue;
+            if here <= left && here <= right {
+                let sigma = Self::refine(r, at(k), p).unwrap_or(at(k));
+                let d = distance(sigma);
+                let tie = 1e-9 * (1.0 + best.0.min(d));
+                if d < best.0 - tie || (d <= best.0 + tie && (sigma - t).abs() < (best.1 - t).abs())
+                {
+                    best = (d, sigma);
+                }
             }
-            let sigma = Self::refine(r, at(k), p).unwrap_or(at(k));
-            let d = distance(sigma);
-            let tie = 1e-9 * (1.0 + best.0.min(d));
-            if d < best.0 - tie || (d <= best.0 + tie && (sigma - t).abs() < (best.1 - t).abs()) {
-                best = (d, sigma);
-            }
+            (left, here) = (here, right);
         }
         best.1
     }
@@ -245,6 +246,19 @@ pub fn path_reference(t: f64) -> ChainedRef {
 /// x > 0 (false for NaN).
 fn positive(x: f64) -> bool {
     x > 0.0
+}
+
+/// T1^-1 of the path chart: the configuration [x, y, theta] at chart coordinates
+/// X = [sigma, d, x3] about reference `r`'s path (the inverse of [`PathChart::point`]'s X).
+pub fn configuration<R: Reference + ?Sized>(r: &R, x: &Vector3<f64>) -> Vector3<f64> {
+    let s = PathChart::sample_extended(r, x[0]);
+    let (sn, cs) = fastmath::sin_cos(s.q[2]);
+    let a = s.v[0] - s.v[1] * x[1];
+    Vector3::new(
+        s.q[0] - sn * x[1],
+        s.q[1] + cs * x[1],
+        s.q[2] + (x[2] / a).atan(),
+    )
 }
 
 fn outside(t: f64, why: String) -> Error {
@@ -345,6 +359,42 @@ mod tests {
             let back = here.input.t2() * here.u;
             assert!((back - Vector2::from(v)).norm() < 1e-12);
             q = step(q, 10.0 * h);
+        }
+    }
+
+    /// X -> q -> X, and M2 = T2^T M1 T2 symmetric positive definite with M2' - 2 C2
+    /// skew-symmetric (Property 2, C2 = T2^T M1 T2' with T2' by central differences along a
+    /// motion).
+    #[test]
+    fn round_trip_m2_and_property_2() {
+        let circle = Circle::paper();
+        let m1 = nalgebra::Matrix2::new(0.5, 0.0, 0.0, 0.7);
+        let chart = PathChart::new();
+        let v = Vector2::new(1.6, 0.8);
+        let mut q = Vector3::new(2.2, 0.3, 1.3);
+        let point = |q: Vector3<f64>| chart.point(&circle, 0.0, &Measurement { q, v }).unwrap();
+        let h = 1e-5;
+        for _ in 0..50 {
+            let here = point(q);
+            let back = configuration(&circle, &here.x);
+            assert!((back - q).norm() < 1e-12, "{back} vs {q}");
+            let t2 = here.input.t2();
+            let m2 = t2.transpose() * m1 * t2;
+            assert!((m2 - m2.transpose()).norm() < 1e-12);
+            assert!(m2.determinant() > 0.0 && m2[(0, 0)] > 0.0);
+            let f = |q: &Vector3<f64>| Vector3::new(v[0] * q[2].cos(), v[0] * q[2].sin(), v[1]);
+            let (qa, qb) = (q + f(&q) * h, q - f(&q) * h);
+            let t2_dot = (point(qa).input.t2() - point(qb).input.t2()) / (2.0 * h);
+            let m2a = point(qa).input.t2().transpose() * m1 * point(qa).input.t2();
+            let m2b = point(qb).input.t2().transpose() * m1 * point(qb).input.t2();
+            let m2_dot = (m2a - m2b) / (2.0 * h);
+            let c2 = t2.transpose() * m1 * t2_dot;
+            let skew = m2_dot - c2 * 2.0;
+            assert!(
+                (skew + skew.transpose()).norm() < 1e-6 * (1.0 + m2_dot.norm()),
+                "{skew}"
+            );
+            q += f(&q) * 0.01;
         }
     }
 

@@ -20,7 +20,7 @@ use crate::scenario::Scenario;
 ///
 /// `step(tau, dt)` holds the torque `tau` (after the torque limit) for `dt` seconds, one step
 /// of the scenario's integrator; `measure()` is what its sensors report. The clock keeps to
-/// a grid: k steps of the same dt from t0 end at exactly t0 + k dt.
+/// the grid of the step: from a time j dt, a step of dt ends at exactly (j + 1) dt.
 #[pyclass(module = "nhtrack._core")]
 pub struct Plant {
     scenario: Scenario,
@@ -170,8 +170,7 @@ impl Plant {
         Ok(array(py, applied.as_slice()))
     }
 
-    /// Pickle as (scenario, state, time, clock grid, held torque): the copy continues bit for
-    /// bit.
+    /// Pickle as (scenario, state, time, held torque): the copy continues bit for bit.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, PlantPickle)> {
         let restore = py.import("nhtrack._core")?.getattr("_restore_plant")?;
         let mut x = vec![0.0; PlantState::DIM];
@@ -184,7 +183,6 @@ impl Plant {
                 },
                 x,
                 self.inner.time(),
-                self.inner.clock_grid(),
                 [self.inner.held_torque()[0], self.inner.held_torque()[1]],
             ),
         ))
@@ -205,7 +203,7 @@ impl Plant {
 }
 
 /// What a pickled Plant carries.
-type PlantPickle = (PyScenario, Vec<f64>, f64, (f64, u64, f64), [f64; 2]);
+type PlantPickle = (PyScenario, Vec<f64>, f64, [f64; 2]);
 
 /// Rebuild a pickled Plant (see `Plant.__reduce__`).
 #[pyfunction]
@@ -213,7 +211,6 @@ pub(crate) fn _restore_plant(
     scenario: PyRef<'_, PyScenario>,
     state: Vec<f64>,
     time: f64,
-    clock: (f64, u64, f64),
     held_torque: [f64; 2],
 ) -> PyResult<Plant> {
     let mut p = build(scenario.inner.clone())?;
@@ -225,9 +222,6 @@ pub(crate) fn _restore_plant(
         })
     })?;
     p.inner.set_state(x, time).map_err(to_py)?;
-    p.inner
-        .set_clock_grid(clock.0, clock.1, clock.2)
-        .map_err(to_py)?;
     p.inner
         .set_held_torque(&Vector2::from(held_torque))
         .map_err(to_py)?;

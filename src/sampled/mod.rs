@@ -36,7 +36,8 @@ use crate::planner::KinematicPlanner;
 use crate::plant::{Plant, PlantState};
 use crate::reference::Reference;
 use crate::sim::{
-    divergence, out_of_bounds, records_for, steps_between, within_horizon, Simulator,
+    divergence, divides, grid_time, out_of_bounds, records_for, steps_between, within_horizon,
+    Simulator,
 };
 use crate::validate;
 
@@ -270,9 +271,10 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
     /// [`Error::Invalid`] naming `t_end` past the reference's horizon; [`Error::Divergence`].
     pub fn step(&mut self) -> Result<Update> {
         let (t, h) = (self.time(), self.period);
-        self.check_horizon(t + h)?;
+        let next = grid_time(t, 1, h);
+        self.check_horizon(next)?;
         let u = self.advance(t, h, 0)?;
-        self.plant.set_time(t + h);
+        self.plant.set_time(next);
         Ok(u)
     }
 
@@ -330,8 +332,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
         let period = self.period;
         let t_start = self.time();
         let n = steps_between(t_start, t_end, period)?;
-        let span = (t_end - t_start) / period;
-        let divides = (span - n as f64).abs() <= 1e-9 * span.max(1.0);
+        let whole = divides(t_start, t_end, period, n);
         self.check_horizon(t_end)?;
         log.clear(self.controller.weight_len());
         if log.capacity() < records as usize {
@@ -339,7 +340,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
         }
         let check_every = check_every.max(1);
         for k in 0..n {
-            let t = t_start + k as f64 * period;
+            let t = grid_time(t_start, k, period);
             if k > 0 && k % check_every == 0 && interrupt() {
                 self.plant.set_time(t);
                 return Err(Error::Interrupted { t });
@@ -347,7 +348,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
             // the last tick is shortened only when the period does not divide the span (to
             // the tolerance of `steps_between`): a full period otherwise, as a user's loop of
             // the same ticks would hold it
-            let h = if k + 1 == n && !divides {
+            let h = if k + 1 == n && !whole {
                 t_end - t
             } else {
                 period

@@ -8,7 +8,7 @@ use crate::chained::HeadingTrig;
 use crate::error::{Error, Result};
 use crate::integrate::{Integrator, Method, OdeSystem};
 use crate::plant::{Measurement, Plant, PlantState};
-use crate::sim::{divergence, out_of_bounds, DEFAULT_DIVERGENCE_BOUND};
+use crate::sim::{divergence, grid_time, out_of_bounds, DEFAULT_DIVERGENCE_BOUND};
 use crate::validate;
 
 /// The plant under a torque held constant over a step: y = [x, y, theta, v1, v2]; `tau` is what
@@ -41,9 +41,9 @@ impl<P: Plant> OdeSystem for HeldTorque<P> {
 ///
 /// [`PlantSimulator::step`] applies the plant's torque limit to the command, holds it and
 /// integrates one step of the chosen [`Method`] (or `substeps` equal ones). The clock keeps
-/// to a grid: n steps of the same `dt` from time t0 end at exactly t0 + n dt (not at a sum of
-/// n rounded increments), so a loop that computes its own tick times as t0 + k dt, as
-/// [`crate::SampledSimulator`] does, sees the same times bit for bit.
+/// to the grid of its step ([`crate::sim::grid_time`]): from a time j dt a step of `dt` ends at
+/// exactly (j + 1) dt, not at a sum of rounded increments, so a loop that computes its tick
+/// times as k dt, as the simulators do, sees the same times bit for bit.
 ///
 /// After construction `step` never allocates.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,10 +54,6 @@ pub struct PlantSimulator<P> {
     x0: [f64; PlantState::DIM],
     t: f64,
     t0: f64,
-    /// the clock's grid: t = grid_start + grid_steps * grid_dt while steps of grid_dt continue
-    grid_start: f64,
-    grid_steps: u64,
-    grid_dt: f64,
     pub(super) bound: f64,
 }
 
@@ -83,9 +79,6 @@ impl<P: Plant> PlantSimulator<P> {
             x0,
             t: t0,
             t0,
-            grid_start: t0,
-            grid_steps: 0,
-            grid_dt: 0.0,
             bound: DEFAULT_DIVERGENCE_BOUND,
         })
     }
@@ -154,7 +147,7 @@ impl<P: Plant> PlantSimulator<P> {
         Ok(())
     }
 
-    /// Overwrite the state and the time; the clock's grid restarts there.
+    /// Overwrite the state and the time.
     ///
     /// # Errors
     ///
@@ -164,7 +157,7 @@ impl<P: Plant> PlantSimulator<P> {
         validate::all_finite("v", state.v.as_slice())?;
         validate::finite("time", t)?;
         state.write_to(&mut self.x);
-        self.set_clock(t);
+        self.t = t;
         Ok(())
     }
 
@@ -183,49 +176,13 @@ impl<P: Plant> PlantSimulator<P> {
     /// Back to the initial state and time, and a zero held torque.
     pub fn reset(&mut self) {
         self.x = self.x0;
-        self.set_clock(self.t0);
+        self.t = self.t0;
         self.system.tau = Vector2::zeros();
     }
 
-    /// The clock's grid: (start, steps, dt) with the current time start + steps dt while steps
-    /// of the same dt continue (steps = 0 right after a reset, `set_state` or a change of dt).
-    pub fn clock_grid(&self) -> (f64, u64, f64) {
-        (self.grid_start, self.grid_steps, self.grid_dt)
-    }
-
-    /// Restore a clock grid read by [`PlantSimulator::clock_grid`] (with the state, through
-    /// [`PlantSimulator::set_state`] first), so a restored plant continues bit for bit.
-    ///
-    /// # Errors
-    ///
-    /// [`Error::Invalid`] naming `clock` when the grid does not give the current time.
-    pub fn set_clock_grid(&mut self, start: f64, steps: u64, dt: f64) -> Result<()> {
-        let t = start + steps as f64 * dt;
-        if !(t == self.t && dt.is_finite() && dt >= 0.0) || (steps > 0 && dt == 0.0) {
-            return Err(Error::Invalid {
-                field: "clock".into(),
-                reason: format!(
-                    "start {start:?} + {steps} x {dt:?} is not the current time {:?}",
-                    self.t
-                ),
-            });
-        }
-        self.grid_start = start;
-        self.grid_steps = steps;
-        self.grid_dt = dt;
-        Ok(())
-    }
-
-    /// Set the clock to `t` (off any grid), keeping the state.
+    /// Set the clock to `t`, keeping the state.
     pub(super) fn set_time(&mut self, t: f64) {
-        self.set_clock(t);
-    }
-
-    fn set_clock(&mut self, t: f64) {
         self.t = t;
-        self.grid_start = t;
-        self.grid_steps = 0;
-        self.grid_dt = 0.0;
     }
 
     /// Hold the command `tau` (after the torque limit) for `dt` \[s\], integrated in `substeps`
@@ -239,18 +196,9 @@ impl<P: Plant> PlantSimulator<P> {
     pub fn step(&mut self, tau: &Vector2<f64>, dt: f64, substeps: usize) -> Result<()> {
         validate::positive("dt", dt)?;
         validate::all_finite("tau", tau.as_slice())?;
-        let continues = dt == self.grid_dt && self.grid_steps < u64::MAX;
-        let (start, steps) = if continues {
-            (self.grid_start, self.grid_steps + 1)
-        } else {
-            (self.t, 1)
-        };
-        let t_next = start + steps as f64 * dt;
+        let next = grid_time(self.t, 1, dt);
         self.advance_from(self.t, tau, dt, substeps)?;
-        self.t = t_next;
-        self.grid_start = start;
-        self.grid_steps = steps;
-        self.grid_dt = dt;
+        self.t = next;
         Ok(())
     }
 
@@ -281,7 +229,7 @@ impl<P: Plant> PlantSimulator<P> {
             self.x = before;
             return Err(divergence(t, 0, i, value, self.bound, before.to_vec()));
         }
-        self.set_clock(t + h);
+        self.t = t + h;
         Ok(())
     }
 }
