@@ -1024,6 +1024,12 @@ impl Scenario {
                 reason: format!("{} is longer than t_end = {}", s.dt, s.t_end),
             });
         }
+        if s.mode == ModeSpec::Sampled && s.control_period > s.t_end {
+            return Err(Error::Invalid {
+                field: "simulation.control_period".into(),
+                reason: format!("{} is longer than t_end = {}", s.control_period, s.t_end),
+            });
+        }
         if s.log_every == 0 {
             return Err(Error::Invalid {
                 field: "simulation.log_every".into(),

@@ -175,11 +175,11 @@ pub(crate) fn divergence(
     }
 }
 
-/// `t_end` must not be beyond the reference's horizon.
-pub(crate) fn within_horizon(t_end: f64, horizon: f64) -> Result<()> {
+/// `t_end` must not be beyond the reference's horizon; `field` names the argument that set it.
+pub(crate) fn within_horizon(field: &str, t_end: f64, horizon: f64) -> Result<()> {
     if t_end > horizon {
         return Err(Error::Invalid {
-            field: "t_end".into(),
+            field: field.into(),
             reason: format!("{t_end:?} is beyond the reference's horizon t = {horizon:?}"),
         });
     }
@@ -423,8 +423,8 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         )
     }
 
-    fn check_horizon(&self, t_end: f64) -> Result<()> {
-        within_horizon(t_end, self.system.tracker.reference.horizon())
+    fn check_horizon(&self, field: &str, t_end: f64) -> Result<()> {
+        within_horizon(field, t_end, self.system.tracker.reference.horizon())
     }
 
     /// One step of size `dt`; returns the evaluation at the state before the step.
@@ -432,7 +432,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         validate::positive("dt", dt)?;
         let t = self.t;
         let next = grid_time(t, 1, dt);
-        self.check_horizon(next)?;
+        self.check_horizon("dt", next)?;
         let (system, mut stepper) = self.split();
         stepper.advance(system, t, dt)?;
         let e = *system.captured()?;
@@ -494,7 +494,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
     ) -> Result<()> {
         let n = steps_between(self.t, t_end, dt)?;
         let records = records_for(n, log_every)?;
-        self.check_horizon(t_end)?;
+        self.check_horizon("t_end", t_end)?;
         log.clear(self.weight_len());
         if log.capacity() < records as usize {
             log.reserve(records as usize);

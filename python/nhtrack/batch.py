@@ -75,8 +75,9 @@ def run_batch(
     Returns a :class:`Table` with one row of metrics per scenario (``position_rms``,
     ``heading_iae``, ``settling_0.1``, ``peak_torque``, ``control_energy``, ``diverged``, ...).
     ``keep="decimated"`` (every ``stride``-th record) or ``"full"`` adds a ``trajectories`` list
-    (not a column) and, when all runs have the same number of records, ``arrays``: each
-    trajectory field stacked into one (runs, records, ...) numpy array. Results are bit-identical to running the scenarios one by one, whatever the
+    (not a column) and, when all runs have the same number of records and network nodes,
+    ``arrays``: each trajectory field stacked into one (runs, records, ...) numpy array (else
+    ``arrays`` is None). Results are bit-identical to running the scenarios one by one, whatever the
     thread count. A bad scenario raises ValueError naming its index before any work starts;
     Ctrl-C stops the batch.
     """
@@ -95,11 +96,14 @@ def run_batch(
     table = Table(raw)
     if trajectories is not None:
         table.trajectories = trajectories  # type: ignore[attr-defined]
-        # stacked (runs, records, ...) arrays when every run has the same number of records
-        if trajectories and len({len(tr) for tr in trajectories}) == 1:
+        # stacked (runs, records, ...) arrays when every run has the same shape of every field
+        # (the same number of records and of network nodes); otherwise None, and the
+        # trajectories are still there
+        fields = ("t", "q", "q_ref", "v", "u", "u_star", "tau", "tau_applied", "weights", "psi_max")
+        shapes = {tuple(np.shape(getattr(tr, f)) for f in fields) for tr in trajectories}
+        if trajectories and len(shapes) == 1:
             table.arrays = {  # type: ignore[attr-defined]
-                f: np.stack([np.asarray(getattr(tr, f)) for tr in trajectories])
-                for f in ("t", "q", "q_ref", "v", "u", "u_star", "tau", "tau_applied", "weights", "psi_max")
+                f: np.stack([np.asarray(getattr(tr, f)) for tr in trajectories]) for f in fields
             }
         else:
             table.arrays = None  # type: ignore[attr-defined]
@@ -178,6 +182,10 @@ def sweep_scenarios(
     """The parameter points and scenarios of a sweep (see :func:`sweep`)."""
     if (grid is None) == (sample is None):
         raise ValueError("give exactly one of grid= or sample=")
+    if grid is not None and len(grid) == 0:
+        raise ValueError("grid: give at least one key to vary (an empty grid would run the base once)")
+    if sample is not None and len(sample) == 0:
+        raise ValueError("sample: give at least one key to vary")
     points = _grid_points(grid) if grid is not None else _sample_points(sample, n, seed, base)  # type: ignore[arg-type]
     scenarios = []
     for i, p in enumerate(points):

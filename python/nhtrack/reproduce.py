@@ -15,6 +15,14 @@ def reproduce(out: Path, t_end: float = 10.0, dt: float = 1e-3, figures: bool = 
     """Run the paper preset to ``t_end`` and write summary.json (and fig1-4.png) into ``out``."""
     if not t_end > 0:
         raise ValueError(f"t_end must be > 0, got {t_end}")
+    if not dt > 0:
+        raise ValueError(f"dt must be > 0, got {dt}")
+    if t_end / dt > 2e7:
+        raise ValueError(
+            f"--t-end: {t_end:g} s at dt = {dt:g} s is {t_end / dt:.3g} steps; reproduce records "
+            "every step (it draws Figures 1-4), so it stops at 2e7: for longer runs use "
+            "`python -m nhtrack run FILE` with simulation.log_every in the scenario"
+        )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     sim = Simulator.paper()

@@ -269,8 +269,14 @@ pub(crate) fn run_batch<'py>(
     .map_err(to_py)?;
     let d = PyDict::new(py);
     let n = results.len();
-    if let Some(first) = results.first() {
-        let names = metric_columns(&first.metrics);
+    // the column names of a run's metrics (of an empty batch too: the same columns, empty)
+    let empty = Metrics {
+        settling: thresholds.iter().map(|&th| (th, None)).collect(),
+        traction: Some(Traction::default()),
+        ..Metrics::default()
+    };
+    {
+        let names = metric_columns(results.first().map_or(&empty, |r| &r.metrics));
         let cols: Vec<Vec<(String, f64)>> =
             results.iter().map(|r| metric_columns(&r.metrics)).collect();
         for (j, (name, _)) in names.iter().enumerate() {

@@ -10,7 +10,7 @@ use super::trajectory::Trajectory;
 use crate::error::Error;
 
 create_exception!(
-    _core,
+    nhtrack._core,
     DivergenceError,
     PyRuntimeError,
     "The closed loop produced a non-finite state or one beyond the divergence bound."

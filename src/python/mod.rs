@@ -23,7 +23,7 @@ use plant::{_restore_plant, Plant};
 use reference::Reference;
 use scenario::PyScenario;
 use simulator::{_restore_simulator, Simulator};
-use trajectory::{State, Trajectory};
+use trajectory::{_restore_state, _restore_trajectory, State, Trajectory};
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -44,5 +44,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Reference>()?;
     m.add_function(wrap_pyfunction!(_restore_plant, m)?)?;
     m.add_function(wrap_pyfunction!(_restore_controller, m)?)?;
+    m.add_function(wrap_pyfunction!(_restore_trajectory, m)?)?;
+    m.add_function(wrap_pyfunction!(_restore_state, m)?)?;
     Ok(())
 }

@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::batch::SIGNAL_CHECK_EVERY;
-use super::convert::{fixed, positive_int, real_vec, rows, type_name};
+use super::convert::{fixed, positive_int, real, real_vec, rows, type_name};
 use super::errors::{divergence_with_trajectory, to_py};
 use super::keywords::{name_keyword, scenario_arg};
 use super::scenario::PyScenario;
@@ -80,14 +80,20 @@ impl Simulator {
     fn run(
         &mut self,
         py: Python<'_>,
-        t_end: Option<f64>,
-        dt: Option<f64>,
+        t_end: Option<Bound<'_, PyAny>>,
+        dt: Option<Bound<'_, PyAny>>,
         log_every: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Trajectory> {
         self.continuous_only()?;
         let sim = &self.scenario.simulation;
-        let t_end = t_end.unwrap_or(sim.t_end);
-        let dt = dt.unwrap_or(sim.dt);
+        let t_end = match t_end {
+            None => sim.t_end,
+            Some(v) => real("t_end", &v)?,
+        };
+        let dt = match dt {
+            None => sim.dt,
+            Some(v) => real("dt", &v)?,
+        };
         let log_every = match log_every {
             None => sim.log_every,
             Some(v) => positive_int("log_every", &v)?,
@@ -126,8 +132,12 @@ impl Simulator {
     }
 
     /// Advance one step of size `dt` [s] of the continuous loop.
-    #[pyo3(signature = (dt = 1e-3))]
-    fn step(&mut self, dt: f64) -> PyResult<()> {
+    #[pyo3(signature = (dt = None))]
+    fn step(&mut self, dt: Option<Bound<'_, PyAny>>) -> PyResult<()> {
+        let dt = match dt {
+            None => 1e-3,
+            Some(v) => real("dt", &v)?,
+        };
         self.continuous_only()?;
         self.inner.step(dt).map(|_| ()).map_err(to_py)
     }
@@ -176,7 +186,7 @@ impl Simulator {
         q: Bound<'_, PyAny>,
         v: Bound<'_, PyAny>,
         weights: Option<Bound<'_, PyAny>>,
-        time: Option<f64>,
+        time: Option<Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         let q = fixed::<3>("q", real_vec("q", &q)?)?;
         let v = fixed::<2>("v", real_vec("v", &v)?)?;
@@ -202,7 +212,10 @@ impl Simulator {
                 rows.concat()
             }
         };
-        let t = time.unwrap_or(self.inner.time());
+        let t = match time {
+            None => self.inner.time(),
+            Some(v) => real("time", &v)?,
+        };
         self.inner
             .set_state(PlantState::new(q.into(), v.into()), &w, t)
             .map_err(to_py)

@@ -132,6 +132,52 @@ impl Trajectory {
     fn __repr__(&self) -> String {
         format!("Trajectory({} records)", self.len)
     }
+
+    /// Pickle (and deep-copy) as its arrays.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py, (Vec<Py<PyAny>>,)>> {
+        let restore = py.import("nhtrack._core")?.getattr("_restore_trajectory")?;
+        let fields = [
+            &self.t,
+            &self.q,
+            &self.q_ref,
+            &self.v,
+            &self.u,
+            &self.u_star,
+            &self.tau,
+            &self.tau_applied,
+            &self.weights,
+            &self.psi_max,
+        ];
+        Ok((restore, (fields.iter().map(|f| f.clone_ref(py)).collect(),)))
+    }
+}
+
+/// What `__reduce__` returns: the function that rebuilds an object, and its arguments.
+type Reduced<'py, A> = (Bound<'py, PyAny>, A);
+
+/// A State's q, v and weights.
+type StateArrays = (Py<PyAny>, Py<PyAny>, Py<PyAny>);
+
+/// Rebuild a pickled Trajectory from its ten arrays, in field order.
+#[pyfunction]
+pub(crate) fn _restore_trajectory(py: Python<'_>, fields: Vec<Py<PyAny>>) -> PyResult<Trajectory> {
+    let [t, q, q_ref, v, u, u_star, tau, tau_applied, weights, psi_max]: [Py<PyAny>; 10] = fields
+        .try_into()
+        .map_err(|_| PyRuntimeError::new_err("a pickled Trajectory holds ten arrays"))?;
+    let len = t.bind(py).len()?;
+    Ok(Trajectory {
+        t,
+        q,
+        q_ref,
+        v,
+        u,
+        u_star,
+        tau,
+        tau_applied,
+        weights,
+        psi_max,
+        len,
+    })
 }
 
 /// The state of a simulator: q, v and the weights W (l x 2).
@@ -157,4 +203,23 @@ impl State {
             self.v.bind(py).repr()?
         ))
     }
+
+    /// Pickle (and deep-copy) as its arrays.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py, StateArrays>> {
+        let restore = py.import("nhtrack._core")?.getattr("_restore_state")?;
+        Ok((
+            restore,
+            (
+                self.q.clone_ref(py),
+                self.v.clone_ref(py),
+                self.weights.clone_ref(py),
+            ),
+        ))
+    }
+}
+
+/// Rebuild a pickled State.
+#[pyfunction]
+pub(crate) fn _restore_state(q: Py<PyAny>, v: Py<PyAny>, weights: Py<PyAny>) -> State {
+    State { q, v, weights }
 }

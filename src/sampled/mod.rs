@@ -198,8 +198,8 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
         self.controller.reset();
     }
 
-    fn check_horizon(&self, t_end: f64) -> Result<()> {
-        within_horizon(t_end, self.controller.tracker().reference.horizon())
+    fn check_horizon(&self, field: &str, t_end: f64) -> Result<()> {
+        within_horizon(field, t_end, self.controller.tracker().reference.horizon())
     }
 
     /// Write [q, v, W] into the joint scratch.
@@ -272,7 +272,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
     pub fn step(&mut self) -> Result<Update> {
         let (t, h) = (self.time(), self.period);
         let next = grid_time(t, 1, h);
-        self.check_horizon(next)?;
+        self.check_horizon("control_period", next)?;
         let u = self.advance(t, h, 0)?;
         self.plant.set_time(next);
         Ok(u)
@@ -333,7 +333,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
         let t_start = self.time();
         let n = steps_between(t_start, t_end, period)?;
         let whole = divides(t_start, t_end, period, n);
-        self.check_horizon(t_end)?;
+        self.check_horizon("t_end", t_end)?;
         log.clear(self.controller.weight_len());
         if log.capacity() < records as usize {
             log.reserve(records as usize);

@@ -86,11 +86,11 @@ def test_step_rejects(dt):
 
 def test_set_state_rejects():
     sim = nhtrack.Simulator.paper()
-    with pytest.raises(ValueError, match="q"):
+    with pytest.raises(ValueError, match=r"^q must have length 3, got 2"):
         sim.set_state(q=[1.0, 2.0], v=[0.0, 0.0])
     with pytest.raises(ValueError, match="weights"):
         sim.set_state(q=[1.0, 2.0, 3.0], v=[0.0, 0.0], weights=[[0.0, 0.0]])
-    with pytest.raises(ValueError, match="v"):
+    with pytest.raises(ValueError, match=r"^v\[0\] must be finite, got NaN"):
         sim.set_state(q=[1.0, 2.0, 3.0], v=[math.nan, 0.0])
 
 

@@ -146,4 +146,3 @@ def test_path_reference(xs, ys):
 def test_profiles_are_registered():
     assert settings.get_profile("ci").max_examples * 6 >= 2000
     assert settings.get_profile("slow").max_examples * 6 >= 10_000
-    assert not math.isnan(1.0)

@@ -4,6 +4,8 @@ import ast
 import inspect
 from pathlib import Path
 
+import pytest
+
 import nhtrack
 from nhtrack import _core
 
@@ -44,10 +46,9 @@ def test_stub_members_match_classes():
         obj = getattr(_core, cls)
         if issubclass(obj, BaseException):
             # attributes are set on each raised instance; check one
-            try:
+            with pytest.raises(obj) as info:
                 nhtrack.Simulator(k1=1e6).run(t_end=5.0, dt=1e-2)
-            except obj as e:
-                assert {n for n in names if not n.startswith("_")} <= set(dir(e))
+            assert {n for n in names if not n.startswith("_")} <= set(dir(info.value))
             continue
         assert {n for n in names if not n.startswith("_")} == public(obj), cls
 

@@ -30,6 +30,9 @@ def test_ci_runs_the_readme_test_command():
     assert test_command in ci.splitlines()
 
 
-@pytest.mark.parametrize("name", ["fig1.png", "fig2.png", "fig3.png", "fig4.png", "summary.json"])
-def test_readme_names_the_outputs(name):
-    assert name in README.read_text()
+def test_readme_names_exactly_the_files_reproduce_writes(tmp_path):
+    from nhtrack.reproduce import reproduce
+
+    written = {Path(f).name for f in reproduce(tmp_path, t_end=0.2)["files"]}
+    named = set(re.findall(r"`out/([\w.]+)`", README.read_text()))
+    assert written == named == {p.name for p in tmp_path.iterdir()}

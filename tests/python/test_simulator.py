@@ -124,10 +124,22 @@ def test_applied_torque_is_what_moved_the_robot(paper_traj):
     assert np.max(np.abs(dv[:, 1] - h * torque / i0)) < 1e-12
 
 
-def test_largest_activation_is_the_max_of_the_logged_ones(paper_traj):
+def test_activations_match_a_numpy_rbf(paper_traj):
+    """psi_i = exp(-|z - c_i 1|^2 / eta^2) with z = [X, X', u*, u*'] (20) and the paper's
+    diagonal centres, recomputed in numpy at several states of the run."""
+    centres = np.array(nhtrack.PAPER_CENTERS)
+    sim = nhtrack.Simulator.paper()
+    for k in (0, 500, 2350, 4000):
+        sim.set_state(paper_traj.q[k], paper_traj.v[k], weights=paper_traj.weights[k], time=paper_traj.t[k])
+        e = sim.evaluate()
+        z = np.concatenate([e["x"], e["x_dot"], e["u_star"], e["u_star_dot"]])
+        psi = np.exp(-np.sum((z[None, :] - centres[:, None]) ** 2, axis=1) / 1.0**2)
+        np.testing.assert_allclose(e["psi"], psi, rtol=1e-12, atol=1e-300)
+        assert e["psi_max"] == pytest.approx(psi.max(), rel=1e-12, abs=1e-300)
+        assert paper_traj.psi_max[k] == pytest.approx(psi.max(), rel=1e-12, abs=1e-300)
+    # the summary's largest activation is the largest over the run (1.3e-3 at t = 2.35 s)
     s = nhtrack.summary(paper_traj)
-    assert s["max_rbf_activation"] == float(np.max(paper_traj.psi_max))
-    assert 0.0 < s["max_rbf_activation"] < 1.0
+    assert s["max_rbf_activation"] == pytest.approx(1.326e-3, rel=1e-3)
 
 
 def test_ctrl_c_stops_a_long_run():

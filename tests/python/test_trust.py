@@ -1,0 +1,97 @@
+"""Defects found trying nhtrack as a new user: each test failed before its fix."""
+
+import _thread
+import copy
+import pickle
+import subprocess
+import sys
+import threading
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import nhtrack
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _diverge(_):
+    try:
+        nhtrack.Simulator(k1=1e6).run(t_end=5.0, dt=1e-2)
+    except nhtrack.DivergenceError as e:
+        return e
+    return None
+
+
+def test_divergence_errors_trajectories_and_states_pickle():
+    e = _diverge(0)
+    assert type(e).__module__ == "nhtrack._core"
+    again = pickle.loads(pickle.dumps(e))
+    assert type(again) is nhtrack.DivergenceError and again.time == e.time and again.step == e.step
+    np.testing.assert_array_equal(again.last_state, e.last_state)
+    np.testing.assert_array_equal(again.trajectory.q, e.trajectory.q)
+    with ProcessPoolExecutor(1) as pool:  # a worker's error travels back
+        remote = pool.submit(_diverge, 0).result()
+    assert isinstance(remote, nhtrack.DivergenceError) and remote.time == e.time
+    traj = nhtrack.Simulator.paper().run(t_end=0.1)
+    for clone in (pickle.loads(pickle.dumps(traj)), copy.deepcopy(traj)):
+        assert len(clone) == len(traj)
+        for f in ("t", "q", "q_ref", "v", "u", "u_star", "tau", "tau_applied", "weights", "psi_max"):
+            np.testing.assert_array_equal(getattr(clone, f), getattr(traj, f))
+    state = nhtrack.Simulator.paper().state
+    np.testing.assert_array_equal(copy.deepcopy(state).q, state.q)
+    np.testing.assert_array_equal(pickle.loads(pickle.dumps(state)).weights, state.weights)
+
+
+@pytest.mark.parametrize("call", [
+    lambda s: s.run(t_end=True), lambda s: s.step(True), lambda s: s.run(t_end="1"),
+    lambda s: s.set_state([3, 0, 0.5], [0, 0], time=True),
+])
+def test_bools_and_strings_are_not_numbers(call):
+    with pytest.raises(TypeError, match=r"^(t_end|dt|time) must be a real number"):
+        call(nhtrack.Simulator())
+
+
+def test_batches_keep_finished_work_and_empty_ones_have_the_columns():
+    a = nhtrack.Scenario.paper().with_values({"simulation.t_end": 0.1})
+    b = a.with_values({"controller.kind": "robust"})  # no network: other weight shapes
+    rows = nhtrack.run_batch([a, b], keep="full")
+    assert len(rows.trajectories) == 2 and rows.arrays is None
+    assert rows.trajectories[0].weights.shape[1] == 9 and rows.trajectories[1].weights.shape[1] == 0
+    empty = nhtrack.run_batch([])
+    assert set(empty.columns) == set(rows.columns) and all(len(empty[c]) == 0 for c in empty.columns)
+    with pytest.raises(ValueError, match="^grid: give at least one key"):
+        nhtrack.sweep(a, grid={})
+
+
+def test_errors_name_the_right_key():
+    s = nhtrack.Scenario.paper().with_values({"simulation.mode": "sampled", "simulation.control_period": 20.0})
+    with pytest.raises(ValueError, match=r"^simulation.control_period: 20"):
+        nhtrack.run_scenario(s)
+    t = np.linspace(0, 1.0, 11)
+    path = nhtrack.Scenario.paper().with_values({
+        "reference.kind": "path", "reference.t": t, "reference.x": 3 * np.sin(0.6 * t),
+        "reference.y": -1.5 * np.cos(0.6 * t), "simulation.t_end": 1.0, "initial.q": [0.0, -1.5, 0.0]})
+    sim = nhtrack.Simulator(path)
+    sim.run(t_end=1.0)
+    with pytest.raises(ValueError, match=r"^dt: 1.001\d* is beyond the reference's horizon"):
+        sim.step(1e-3)
+    out = subprocess.run([sys.executable, "-m", "nhtrack", "reproduce", "--out", "/nonexistent-never",
+                          "--t-end", "1e9"], capture_output=True, text=True, check=False)
+    assert out.returncode == 2 and "--t-end" in out.stderr and "log_every" in out.stderr
+    assert "raise log_every" not in out.stderr
+
+
+def test_ctrl_c_stops_a_sampled_run():
+    long = nhtrack.Scenario.paper().with_values({
+        "simulation.mode": "sampled", "simulation.t_end": 2e4, "simulation.log_every": 1_000_000})
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    start = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        nhtrack.run_scenario(long)
+    timer.cancel()
+    assert time.perf_counter() - start < 5.0
