@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use crate::error::{Error, Result};
 use crate::log::Log;
 use crate::metrics::Metrics;
-use crate::scenario::{within, ModeSpec, Scenario};
+use crate::scenario::{within, Scenario};
 use crate::traction::Traction;
 
 /// What to keep of each run besides its metrics.
@@ -39,11 +39,8 @@ pub struct RunResult {
 /// Check every scenario before any work starts; the error names the index and the key.
 pub fn validate_all(scenarios: &[Scenario]) -> Result<()> {
     for (i, s) in scenarios.iter().enumerate() {
-        let checked = match s.simulation.mode {
-            ModeSpec::Continuous => s.build().map(|_| ()),
-            ModeSpec::Sampled => s.build_sampled().map(|_| ()),
-        };
-        checked.map_err(|e| within(&format!("scenarios[{i}]"), e))?;
+        s.validate()
+            .map_err(|e| within(&format!("scenarios[{i}]"), e))?;
     }
     Ok(())
 }

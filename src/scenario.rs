@@ -719,18 +719,43 @@ impl Scenario {
 
     /// Parse a TOML document (unknown keys are errors). A `[reference]` or `[planner]`
     /// section without `kind` is the default kind's (the paper's circle and Riccati planner).
+    ///
+    /// # Errors
+    ///
+    /// A parse error, an unknown key (with a suggestion), or any invalid value, named by its key
+    /// ([`Scenario::validate`]: one validation, at construction).
     pub fn from_toml_str(text: &str) -> Result<Self> {
-        toml::from_str(text).map_err(|e: toml::de::Error| Error::Invalid {
+        let s: Self = toml::from_str(text).map_err(|e: toml::de::Error| Error::Invalid {
             field: "scenario".into(),
             reason: crate::suggest::with_suggestion(e.to_string().trim_end()),
-        })
+        })?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Check every value: build what the scenario describes (the simulator of its mode), so
+    /// that whatever a run would refuse is refused here, with its key.
+    ///
+    /// # Errors
+    ///
+    /// Any invalid key, named.
+    pub fn validate(&self) -> Result<()> {
+        self.build()?;
+        if self.simulation.mode == ModeSpec::Sampled {
+            self.build_sampled()?;
+        }
+        Ok(())
     }
 
     /// A scenario from a TOML value (say, built from a Python dict). Errors name the key,
     /// e.g. "robot.mass: invalid type: string \"x\", expected f64". As for a document, a
     /// `[reference]` or `[planner]` table without `kind` is the default kind's.
+    ///
+    /// # Errors
+    ///
+    /// As [`Scenario::from_toml_str`].
     pub fn from_toml_value(value: toml::Value) -> Result<Self> {
-        Self::deserialize(value).map_err(|e| {
+        let s = Self::deserialize(value).map_err(|e| {
             let text = e.to_string();
             let text = text.trim_end();
             // the deserializer's "message\nin `key`" as "key: message"
@@ -742,7 +767,9 @@ impl Scenario {
                 field,
                 reason: crate::suggest::with_suggestion(reason),
             }
-        })
+        })?;
+        s.validate()?;
+        Ok(s)
     }
 
     /// Read a TOML file.

@@ -119,13 +119,8 @@ fn errors_name_the_key() {
         let e = Scenario::from_toml_str(text).unwrap_err().to_string();
         assert!(e.contains(key) && e.contains("exactly"), "{text}: {e}");
     }
-    let bad = |text: &str| {
-        Scenario::from_toml_str(text)
-            .unwrap()
-            .build()
-            .unwrap_err()
-            .to_string()
-    };
+    // one validation, at construction: a parsed scenario is a valid one
+    let bad = |text: &str| Scenario::from_toml_str(text).unwrap_err().to_string();
     assert!(bad("[robot]\nmass = -1.0\n").starts_with("robot.mass must be > 0"));
     assert!(bad("[nominal]\nwheel_radius = 0.0\n").starts_with("nominal.wheel_radius"));
     assert!(bad("[planner]\nkind = \"riccati\"\nr2 = 0.0\n").starts_with("planner.r2"));
@@ -304,21 +299,13 @@ kind = "profile"
 v = { offset = 1.0 }
 w = { offset = 0.3, amplitude = [0.5], frequency = [1.0] }
 "#;
-    let e = Scenario::from_toml_str(text)
-        .unwrap()
-        .build()
-        .unwrap_err()
-        .to_string();
+    let e = Scenario::from_toml_str(text).unwrap_err().to_string();
     assert!(
         e.starts_with("reference.w") && e.contains("Assumption 3") && e.contains("t ="),
         "{e}"
     );
     let line = "[reference]\nkind = \"path\"\nt = [0.0, 1.0, 2.0, 3.0]\nx = [0.0, 1.0, 2.0, 3.0]\ny = [0.0, 0.0, 0.0, 0.0]\n";
-    let e = Scenario::from_toml_str(line)
-        .unwrap()
-        .build()
-        .unwrap_err()
-        .to_string();
+    let e = Scenario::from_toml_str(line).unwrap_err().to_string();
     assert!(e.contains("Assumption 3"), "{e}");
 }
 

@@ -161,7 +161,7 @@ impl PyScenario {
 
     /// Check every value (builds the simulator once); raises ValueError naming the key.
     fn validate(&self) -> PyResult<()> {
-        self.inner.build().map(|_| ()).map_err(to_py)
+        self.inner.validate().map_err(to_py)
     }
 
     fn __eq__(&self, other: &Self) -> bool {

@@ -47,9 +47,11 @@ def test_batch_is_bit_identical_to_one_by_one_for_any_thread_count():
 
 def test_bad_scenario_is_named_by_index():
     ss = scenarios()
-    ss[4] = ss[4].with_values({"robot.mass": -2.0})
-    with pytest.raises(ValueError, match=r"scenarios\[4\]\.robot\.mass"):
-        nhtrack.run_batch(ss)
+    # one validation, at construction: a bad value never makes a Scenario, so a batch cannot
+    # hold one (in Rust, where a Scenario's fields can be set directly, the batch names it by
+    # index: tests/batch.rs)
+    with pytest.raises(ValueError, match=r"^robot\.mass must be > 0, got -2.0"):
+        ss[4].with_values({"robot.mass": -2.0})
     with pytest.raises(TypeError, match=r"scenarios\[1\]"):
         nhtrack.run_batch([ss[0], "not a scenario"])
     with pytest.raises(ValueError, match="threads"):

@@ -68,9 +68,14 @@ def test_batches_keep_finished_work_and_empty_ones_have_the_columns():
 
 
 def test_errors_name_the_right_key():
-    s = nhtrack.Scenario.paper().with_values({"simulation.mode": "sampled", "simulation.control_period": 20.0})
     with pytest.raises(ValueError, match=r"^simulation.control_period: 20"):
-        nhtrack.run_scenario(s)
+        nhtrack.Scenario.paper().with_values({"simulation.mode": "sampled", "simulation.control_period": 20.0})
+    # one validation, at construction, the same for every way of making a scenario
+    for make in (lambda: nhtrack.Scenario.paper().with_values({"robot.mass": float("nan")}),
+                 lambda: nhtrack.Scenario.from_dict({"robot": {"mass": -1.0}}),
+                 lambda: nhtrack.Scenario.from_toml_str("[robot]\nmass = nan\n")):
+        with pytest.raises(ValueError, match=r"^robot.mass must be"):
+            make()
     t = np.linspace(0, 1.0, 11)
     path = nhtrack.Scenario.paper().with_values({
         "reference.kind": "path", "reference.t": t, "reference.x": 3 * np.sin(0.6 * t),
