@@ -57,7 +57,8 @@ pub enum Error {
     /// The closed loop produced a non-finite state, or one beyond the configured bound.
     #[error(
         "simulation diverged at t = {t} (step {step}): {reason} (if the closed loop should be \
-         stable here, a smaller step may help)"
+         stable here, a smaller step may help, or simulation.integrator = \"rk45\" with a \
+         boundary layer)"
     )]
     Divergence {
         /// Time of the last finite state.

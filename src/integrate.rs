@@ -1,6 +1,10 @@
 //! Fixed-step integrators over a flat state vector. They own their scratch buffers, allocated
 //! once at construction, so stepping never allocates.
 
+mod dopri;
+
+pub use dopri::Tolerance;
+
 use crate::error::{Error, Result};
 
 /// A system y' = f(t, y) that writes its derivative in place and returns a by-product of the
@@ -35,6 +39,9 @@ pub enum Method {
     Rk4,
     /// Explicit Euler.
     Euler,
+    /// Dormand-Prince 5(4) with step-size control ([`Tolerance`]): each step of the caller is
+    /// an output interval, covered in as many substeps as the tolerance needs.
+    Rk45,
 }
 
 impl Method {
@@ -43,9 +50,12 @@ impl Method {
         match s.to_ascii_lowercase().as_str() {
             "rk4" => Ok(Method::Rk4),
             "euler" => Ok(Method::Euler),
+            "rk45" | "dopri5" => Ok(Method::Rk45),
             other => Err(Error::Invalid {
                 field: field.into(),
-                reason: format!("unknown integrator {other:?}; expected \"rk4\" or \"euler\""),
+                reason: format!(
+                    "unknown integrator {other:?}; expected \"rk4\", \"euler\" or \"rk45\""
+                ),
             }),
         }
     }
@@ -55,6 +65,7 @@ impl Method {
         match self {
             Method::Rk4 => "rk4",
             Method::Euler => "euler",
+            Method::Rk45 => "rk45",
         }
     }
 }
@@ -68,6 +79,7 @@ pub struct Integrator {
     k3: Vec<f64>,
     k4: Vec<f64>,
     tmp: Vec<f64>,
+    dopri: Option<Box<dopri::Dopri>>,
 }
 
 impl Integrator {
@@ -76,8 +88,9 @@ impl Integrator {
         let z = vec![0.0; dim];
         let (k2, k3, k4, tmp) = match method {
             Method::Rk4 => (z.clone(), z.clone(), z.clone(), z.clone()),
-            Method::Euler => (Vec::new(), Vec::new(), Vec::new(), Vec::new()),
+            Method::Euler | Method::Rk45 => (Vec::new(), Vec::new(), Vec::new(), Vec::new()),
         };
+        let dopri = (method == Method::Rk45).then(|| Box::new(dopri::Dopri::new(dim)));
         Self {
             method,
             k1: z,
@@ -85,6 +98,35 @@ impl Integrator {
             k3,
             k4,
             tmp,
+            dopri,
+        }
+    }
+
+    /// Set the adaptive method's tolerances (no effect on the fixed-step ones).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::NonPositive`] or [`Error::NonFinite`] naming `rtol` or `atol`.
+    pub fn set_tolerance(&mut self, tolerance: Tolerance) -> Result<()> {
+        crate::validate::positive("rtol", tolerance.rtol)?;
+        crate::validate::positive("atol", tolerance.atol)?;
+        if let Some(d) = &mut self.dopri {
+            d.tolerance = tolerance;
+        }
+        Ok(())
+    }
+
+    /// The adaptive method's tolerances (the defaults for a fixed-step method).
+    pub fn tolerance(&self) -> Tolerance {
+        self.dopri
+            .as_ref()
+            .map_or_else(Tolerance::default, |d| d.tolerance)
+    }
+
+    /// Forget what the adaptive method carries between steps (its substep size).
+    pub fn reset(&mut self) {
+        if let Some(d) = &mut self.dopri {
+            d.reset();
         }
     }
 
@@ -128,6 +170,13 @@ impl Integrator {
     ) -> Result<S::Output> {
         self.check(y.len())?;
         match self.method {
+            Method::Rk45 => match &mut self.dopri {
+                Some(d) => d.step(sys, t, y, h, &mut self.k1),
+                None => Err(Error::Invalid {
+                    field: "integrator".into(),
+                    reason: "rk45 without its buffers".into(),
+                }),
+            },
             Method::Euler => {
                 let out = sys.first_stage(t, y, &mut self.k1)?;
                 sys.on_stage(0, 1.0, &out);

@@ -26,7 +26,7 @@ use crate::dynamic::{
 };
 use crate::error::{Error, Result};
 use crate::input_map::{InputMap, NetworkInput};
-use crate::integrate::Method;
+use crate::integrate::{Method, Tolerance};
 use crate::kanayama::KanayamaPlanner;
 use crate::log::Log;
 use crate::model::{Geometry, Inertia};
@@ -636,6 +636,10 @@ pub struct Simulation {
     pub mode: ModeSpec,
     /// control period \[s\] in sampled mode
     pub control_period: f64,
+    /// relative tolerance of `integrator = "rk45"`
+    pub rtol: f64,
+    /// absolute tolerance of `integrator = "rk45"`
+    pub atol: f64,
 }
 
 impl Default for Simulation {
@@ -648,6 +652,8 @@ impl Default for Simulation {
             seed: 0,
             mode: ModeSpec::Continuous,
             control_period: 1e-3,
+            rtol: Tolerance::default().rtol,
+            atol: Tolerance::default().atol,
         }
     }
 }
@@ -1035,8 +1041,39 @@ impl Scenario {
     }
 
     /// The integration method.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Invalid`] naming `simulation.integrator`: an unknown name, or `rk45` with sgn
+    /// switching (a torque that jumps inside every step defeats step control).
     pub fn method(&self) -> Result<Method> {
-        Method::parse("simulation.integrator", &self.simulation.integrator)
+        let m = Method::parse("simulation.integrator", &self.simulation.integrator)?;
+        if m == Method::Rk45
+            && self.controller.switching == SwitchingSpec::Sign
+            && self.simulation.mode == ModeSpec::Continuous
+        {
+            return Err(Error::Invalid {
+                field: "simulation.integrator".into(),
+                reason: "rk45 with controller.switching = \"sign\": sgn(u_e) jumps inside every \
+                         step, so step control shrinks the step without end; use switching = \
+                         \"boundary\" (a boundary layer), or a fixed-step integrator"
+                    .into(),
+            });
+        }
+        Ok(m)
+    }
+
+    /// The adaptive integrator's tolerances, `simulation.rtol` and `simulation.atol`.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::NonPositive`] or [`Error::NonFinite`] naming them.
+    pub fn tolerance(&self) -> Result<Tolerance> {
+        let s = &self.simulation;
+        Ok(Tolerance {
+            rtol: crate::validate::positive("simulation.rtol", s.rtol)?,
+            atol: crate::validate::positive("simulation.atol", s.atol)?,
+        })
     }
 
     /// Check the `[simulation]` numbers.
@@ -1085,6 +1122,10 @@ impl Scenario {
             s.control_period,
             self.substeps(),
         )
+        .and_then(|mut sim| {
+            sim.set_tolerance(self.tolerance()?)?;
+            Ok(sim)
+        })
         .map_err(|e| within("simulation", e))
     }
 
@@ -1121,7 +1162,9 @@ impl Scenario {
     ///
     /// Any invalid key, named.
     pub fn build_plant(&self) -> Result<PlantSimulator<UnicycleDynamics>> {
-        PlantSimulator::new(self.plant()?, self.initial_state()?, 0.0, self.method()?)
+        let mut p = PlantSimulator::new(self.plant()?, self.initial_state()?, 0.0, self.method()?)?;
+        p.set_tolerance(self.tolerance()?)?;
+        Ok(p)
     }
 
     /// Run the scenario as its `[simulation]` section says (either mode) and return the log.
@@ -1182,6 +1225,8 @@ impl Scenario {
             });
         }
         let tracker = Tracker::new(reference, self.planner()?, self.controller()?);
-        Simulator::new(plant, tracker, self.initial_state()?, 0.0, self.method()?)
+        let mut sim = Simulator::new(plant, tracker, self.initial_state()?, 0.0, self.method()?)?;
+        sim.set_tolerance(self.tolerance()?)?;
+        Ok(sim)
     }
 }

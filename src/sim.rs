@@ -384,7 +384,17 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
     pub fn reset(&mut self) {
         self.y.copy_from_slice(&self.y0);
         self.t = self.t0;
+        self.integrator.reset();
         self.system.tracker.reference.reset_chart();
+    }
+
+    /// Set the tolerances of the adaptive integrator ([`Method::Rk45`]; no effect otherwise).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::NonPositive`] or [`Error::NonFinite`] naming `rtol` or `atol`.
+    pub fn set_tolerance(&mut self, tolerance: crate::integrate::Tolerance) -> Result<()> {
+        self.integrator.set_tolerance(tolerance)
     }
 
     /// Evaluate the control law at the current state without stepping. A non-finite torque

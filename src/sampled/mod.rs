@@ -135,6 +135,15 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
         self.plant.set_divergence_bound(bound)
     }
 
+    /// Set the tolerances of the plant's adaptive integrator ([`Method::Rk45`]).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::NonPositive`] or [`Error::NonFinite`] naming `rtol` or `atol`.
+    pub fn set_tolerance(&mut self, tolerance: crate::integrate::Tolerance) -> Result<()> {
+        self.plant.set_tolerance(tolerance)
+    }
+
     /// The divergence bound.
     pub fn divergence_bound(&self) -> f64 {
         self.plant.bound

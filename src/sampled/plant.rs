@@ -173,8 +173,18 @@ impl<P: Plant> PlantSimulator<P> {
         Ok(())
     }
 
+    /// Set the tolerances of the adaptive integrator ([`Method::Rk45`]; no effect otherwise).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::NonPositive`] or [`Error::NonFinite`] naming `rtol` or `atol`.
+    pub fn set_tolerance(&mut self, tolerance: crate::integrate::Tolerance) -> Result<()> {
+        self.integrator.set_tolerance(tolerance)
+    }
+
     /// Back to the initial state and time, and a zero held torque.
     pub fn reset(&mut self) {
+        self.integrator.reset();
         self.x = self.x0;
         self.t = self.t0;
         self.system.tau = Vector2::zeros();
