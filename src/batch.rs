@@ -69,6 +69,42 @@ fn decimate(log: &Log, stride: usize) -> Log {
     out
 }
 
+/// What a batch will hold, against the memory budget ([`crate::memory`]): every kept log
+/// (`keep`: all of them, or one in `stride` of their records), and one running log per thread.
+///
+/// # Errors
+///
+/// [`Error::Memory`] naming `keep` (what the batch keeps) or `simulation.log_every` (what
+/// each run holds while it runs).
+pub fn check_memory(scenarios: &[Scenario], threads: Option<usize>, keep: Keep) -> Result<()> {
+    let mut kept = 0.0;
+    let mut largest = 0.0f64;
+    for s in scenarios {
+        let b = s.log_bytes()?;
+        largest = largest.max(b);
+        kept += match keep {
+            Keep::Metrics => 0.0,
+            Keep::Full => b,
+            Keep::Decimated(stride) => b / stride.max(1) as f64,
+        };
+    }
+    let at_once = threads
+        .unwrap_or_else(rayon::current_num_threads)
+        .clamp(1, scenarios.len().max(1));
+    let running = largest * at_once as f64;
+    let what = if at_once == 1 {
+        "the log of the largest run".to_string()
+    } else {
+        format!("{at_once} runs at a time")
+    };
+    crate::memory::check("simulation.log_every", running, &what)?;
+    crate::memory::check(
+        "keep",
+        kept + running,
+        &format!("keeping {} trajectories", scenarios.len()),
+    )
+}
+
 /// Run one scenario (as its `[simulation]` says), checking `cancel` every few thousand steps.
 pub fn run_one(
     s: &Scenario,
@@ -119,6 +155,7 @@ pub fn run_batch(
     done: &AtomicUsize,
 ) -> Result<Vec<RunResult>> {
     validate_all(scenarios)?;
+    check_memory(scenarios, threads, keep)?;
     for (i, th) in thresholds.iter().enumerate() {
         crate::validate::positive(&format!("thresholds[{i}]"), *th)?;
     }

@@ -70,12 +70,38 @@ pub enum Error {
         /// The last finite joint state [q, v, W].
         last_state: Vec<f64>,
     },
+    /// A run would need more memory than the budget ([`crate::memory`]), or the allocator
+    /// refused it.
+    #[error("{field}: {reason}")]
+    Memory {
+        /// The setting to change.
+        field: String,
+        /// How much, and what the budget is.
+        reason: String,
+    },
     /// A run was stopped by its interrupt callback (e.g. Ctrl-C from Python).
     #[error("interrupted at t = {t}")]
     Interrupted {
         /// Time at which the run stopped.
         t: f64,
     },
+}
+
+impl Error {
+    /// A run that leaves a chart (the path chart's |heading error| < pi/2 and its radius of
+    /// curvature) has gone where its control law is not defined: for the simulators that is a
+    /// divergence at (`t`, `step`), with the last state on the chart.
+    pub(crate) fn chart_exit_as_divergence(self, t: f64, step: u64, last_state: &[f64]) -> Self {
+        match self {
+            Error::Invalid { field, reason } if field == "planner.chart" => Error::Divergence {
+                t,
+                step,
+                reason: format!("planner.chart: {reason}"),
+                last_state: last_state.to_vec(),
+            },
+            other => other,
+        }
+    }
 }
 
 /// Short alias used throughout the crate.

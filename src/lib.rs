@@ -40,6 +40,7 @@ pub mod input_map;
 pub mod integrate;
 pub mod kanayama;
 pub mod log;
+pub mod memory;
 pub mod metrics;
 pub mod model;
 pub mod neural;

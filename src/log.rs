@@ -36,24 +36,43 @@ pub struct Log {
     pub psi_max: Vec<f64>,
 }
 
-/// The largest log a run may ask for (4 GiB): beyond it the run is refused, naming `log_every`.
-pub const MAX_LOG_BYTES: f64 = 4.0 * (1u64 << 30) as f64;
-
 impl Log {
-    /// [`Log::with_capacity`] for a run of `records` records, refused (naming `log_every`) when
-    /// it would take more than [`MAX_LOG_BYTES`].
+    /// Bytes a log of `records` records of `n_weights` weights holds.
+    pub fn bytes_for(records: u64, n_weights: usize) -> f64 {
+        records as f64 * (16 + n_weights) as f64 * 8.0
+    }
+
+    /// A log for a run of `records` records, refused (naming `log_every`) when it would take
+    /// more than the memory budget ([`crate::memory`]) or the allocator refuses it.
     pub(crate) fn for_run(records: u64, n_weights: usize) -> Result<Self> {
-        let bytes = records as f64 * (16 + n_weights) as f64 * 8.0;
-        if bytes > MAX_LOG_BYTES {
-            return Err(Error::Invalid {
-                field: "log_every".into(),
-                reason: format!(
-                    "the log would need {:.1} GiB for {records} records; raise log_every",
-                    bytes / (1u64 << 30) as f64
-                ),
-            });
-        }
-        Ok(Self::with_capacity(records as usize, n_weights))
+        crate::memory::check(
+            "log_every",
+            Self::bytes_for(records, n_weights),
+            &format!("the log of {records} records"),
+        )?;
+        Self::try_with_capacity(records as usize, n_weights)
+    }
+
+    /// [`Log::with_capacity`], with an error instead of an abort when memory runs out.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Memory`] naming `log_every`.
+    pub fn try_with_capacity(records: usize, n_weights: usize) -> Result<Self> {
+        let col = |width: usize| pool::try_take(width.saturating_mul(records));
+        Ok(Self {
+            n_weights,
+            t: col(1)?,
+            q: col(3)?,
+            q_ref: col(3)?,
+            v: col(2)?,
+            u: col(2)?,
+            u_star: col(2)?,
+            tau: col(2)?,
+            tau_applied: col(2)?,
+            weights: col(n_weights)?,
+            psi_max: col(1)?,
+        })
     }
 
     /// An empty log with room for `records` records of `n_weights` weights each. Large

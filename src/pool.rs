@@ -79,6 +79,16 @@ pub(crate) fn take(capacity: usize) -> Vec<f64> {
     Vec::with_capacity(capacity)
 }
 
+/// [`take`], with an error naming `log_every` instead of an abort when the allocator refuses.
+pub(crate) fn try_take(capacity: usize) -> crate::error::Result<Vec<f64>> {
+    if bytes(capacity) >= MIN_BYTES {
+        if let Some(v) = POOL.lock().ok().and_then(|mut p| p.take(capacity)) {
+            return Ok(v);
+        }
+    }
+    crate::memory::try_vec("log_every", capacity)
+}
+
 /// Hand a buffer back for reuse.
 pub(crate) fn give(v: Vec<f64>) {
     if bytes(v.capacity()) >= MIN_BYTES {

@@ -415,13 +415,13 @@ pub enum ChartKind {
 }
 
 impl ChartKind {
-    /// Parse "world" or "path" (case-insensitive); the error names `field`.
+    /// Parse "world" or "path" (as every other kind: exactly); the error names `field`.
     ///
     /// # Errors
     ///
     /// [`Error::Invalid`] naming `field` for anything else.
     pub fn parse(field: &str, s: &str) -> Result<Self> {
-        match s.to_ascii_lowercase().as_str() {
+        match s {
             "world" => Ok(ChartKind::World),
             "path" => Ok(ChartKind::Path),
             other => Err(Error::Invalid {
@@ -705,6 +705,10 @@ pub(crate) fn within(section: &str, e: Error) -> Error {
             got,
         },
         Error::Invalid { field, reason } => Error::Invalid {
+            field: p(field),
+            reason,
+        },
+        Error::Memory { field, reason } => Error::Memory {
             field: p(field),
             reason,
         },
@@ -1127,6 +1131,28 @@ impl Scenario {
             Ok(sim)
         })
         .map_err(|e| within("simulation", e))
+    }
+
+    /// The bytes the log of this scenario's run holds (its records times their width).
+    ///
+    /// # Errors
+    ///
+    /// Any invalid `simulation.*` or `controller.*` key, named.
+    pub fn log_bytes(&self) -> Result<f64> {
+        let s = &self.simulation;
+        let step = match s.mode {
+            ModeSpec::Continuous => s.dt,
+            ModeSpec::Sampled => s.control_period,
+        };
+        let steps =
+            crate::sim::steps_between(0.0, s.t_end, step).map_err(|e| within("simulation", e))?;
+        let records =
+            crate::sim::records_for(steps, s.log_every).map_err(|e| within("simulation", e))?;
+        let weights = match self.controller.kind {
+            ControllerKind::Neural => self.network()?.0.weight_len(),
+            _ => 0,
+        };
+        Ok(Log::bytes_for(records, weights))
     }
 
     /// Plant integration steps per control period in sampled mode: ceil(control_period / dt).

@@ -444,7 +444,9 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         let next = grid_time(t, 1, dt);
         self.check_horizon("dt", next)?;
         let (system, mut stepper) = self.split();
-        stepper.advance(system, t, dt)?;
+        if let Err(e) = stepper.advance(system, t, dt) {
+            return Err(stepper.failed(e, t, 0));
+        }
         let e = *system.captured()?;
         stepper.check_divergence(t, 0)?;
         self.t = next;
@@ -557,6 +559,14 @@ impl Stepper<'_> {
         Ok(())
     }
 
+    /// A step that failed: the state as it was at `t`, and a chart exit reported as a
+    /// divergence there.
+    fn failed(&mut self, e: Error, t: f64, step: u64) -> Error {
+        self.y.copy_from_slice(self.y_prev);
+        *self.t = t;
+        e.chart_exit_as_divergence(t, step, self.y_prev)
+    }
+
     /// Reject a state with a non-finite entry or one beyond the bound, restoring the last
     /// finite state (taken at time `t`, before step `step`).
     fn check_divergence(&mut self, t: f64, step: u64) -> Result<()> {
@@ -605,7 +615,9 @@ impl<I: FnMut() -> bool> Run<'_, I> {
             } else {
                 dt
             };
-            self.stepper.advance(system, t, h)?;
+            if let Err(e) = self.stepper.advance(system, t, h) {
+                return Err(self.stepper.failed(e, t, k));
+            }
             if k % self.log_every == 0 {
                 let q_ref = system.tracker.reference.sample(t).q;
                 self.log.push(

@@ -19,7 +19,9 @@ from ._core import (
     State,
     Trajectory,
     __version__,
+    memory_budget,
     run_scenario,
+    set_memory_budget,
 )
 from pathlib import Path as _Path
 
@@ -43,9 +45,11 @@ __all__ = [
     "Trajectory",
     "__version__",
     "friction_needed",
+    "memory_budget",
     "metrics",
     "run_batch",
     "run_scenario",
+    "set_memory_budget",
     "sweep",
     "settling_time",
     "summary",

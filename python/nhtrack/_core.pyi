@@ -251,3 +251,10 @@ def friction_needed(
     wheel_radius: float,
 ) -> dict[str, Any]:
     """The tyre friction each wheel needs (flat columns; see ``nhtrack.friction_needed``)."""
+
+def set_memory_budget(bytes: Optional[int] = None) -> None:
+    """Set the memory budget [bytes] runs and batches are checked against (None: the default,
+    half the available memory)."""
+
+def memory_budget() -> int:
+    """The memory budget [bytes]."""

@@ -45,6 +45,73 @@ const SEARCH_POINTS: usize = 2400;
 /// No projection yet (a NaN's bits).
 const NONE: u64 = 0x7ff8_0000_0000_0001;
 
+/// The local minima of the distance a first projection has found: of those nearly as near as
+/// the nearest (within 5 % or 1 mm: a closed path, or a spline through one, passes close to the
+/// same point again and again), the one nearest in time to `t`. Allocation-free.
+struct Candidates {
+    t: f64,
+    nearest: f64,
+    kept: [(f64, f64); 16],
+    count: usize,
+}
+
+impl Candidates {
+    fn new(t: f64) -> Self {
+        Self {
+            t,
+            nearest: f64::INFINITY,
+            kept: [(f64::INFINITY, t); 16],
+            count: 0,
+        }
+    }
+
+    fn near(&self, d: f64) -> bool {
+        d <= self.nearest + (0.05 * self.nearest).max(1e-3)
+    }
+
+    fn push(&mut self, d: f64, sigma: f64) {
+        if d < self.nearest {
+            self.nearest = d;
+        }
+        // drop those no longer near; keep the ones nearest in time when full
+        let mut n = 0;
+        for i in 0..self.count {
+            if self.near(self.kept[i].0) {
+                self.kept[n] = self.kept[i];
+                n += 1;
+            }
+        }
+        self.count = n;
+        if !self.near(d) {
+            return;
+        }
+        if self.count < self.kept.len() {
+            self.kept[self.count] = (d, sigma);
+            self.count += 1;
+        } else if let Some(worst) = (0..self.count)
+            .max_by(|&a, &b| {
+                (self.kept[a].1 - self.t)
+                    .abs()
+                    .total_cmp(&(self.kept[b].1 - self.t).abs())
+            })
+            .filter(|&w| (sigma - self.t).abs() < (self.kept[w].1 - self.t).abs())
+        {
+            self.kept[worst] = (d, sigma);
+        }
+    }
+
+    fn choice(&self) -> f64 {
+        (0..self.count)
+            .filter(|&i| self.near(self.kept[i].0))
+            .min_by(|&a, &b| {
+                (self.kept[a].1 - self.t)
+                    .abs()
+                    .total_cmp(&(self.kept[b].1 - self.t).abs())
+            })
+            .map_or(self.t, |i| self.kept[i].1)
+    }
+}
+
 /// The projection state of the path chart: the last projection, from which the next one starts
 /// (a cache behind `&self`, as evaluations take the reference by shared reference; atomic so
 /// that a chart can be shared between threads, each access relaxed).
@@ -131,7 +198,7 @@ impl PathChart {
             (q[0] - p[0]).hypot(q[1] - p[1])
         };
         // one pass over the grid with a window of three distances (no allocation)
-        let mut best = (f64::INFINITY, t);
+        let mut candidates = Candidates::new(t);
         let (mut left, mut here) = (f64::INFINITY, distance(at(0)));
         for k in 0..=SEARCH_POINTS {
             let right = if k == SEARCH_POINTS {
@@ -142,15 +209,11 @@ impl PathChart {
             if here <= left && here <= right {
                 let sigma = Self::refine(r, at(k), p).unwrap_or(at(k));
                 let d = distance(sigma);
-                let tie = 1e-9 * (1.0 + best.0.min(d));
-                if d < best.0 - tie || (d <= best.0 + tie && (sigma - t).abs() < (best.1 - t).abs())
-                {
-                    best = (d, sigma);
-                }
+                candidates.push(d, sigma);
             }
             (left, here) = (here, right);
         }
-        best.1
+        candidates.choice()
     }
 
     /// Newton's method for the projection from `sigma`; None if it does not converge.
@@ -163,9 +226,13 @@ impl PathChart {
             if !positive(a) {
                 return None;
             }
-            let step = (cs * dx + sn * dy) / a;
+            let along = cs * dx + sn * dy;
+            let step = along / a;
             sigma += step;
-            if step.abs() <= 1e-13 * sigma.abs().max(1.0) {
+            // converged when the step is at the rounding of sigma, or the along-path offset at
+            // the rounding of the coordinates (far from the origin they are large)
+            let scale = p[0].abs() + p[1].abs() + s.q[0].abs() + s.q[1].abs() + 1.0;
+            if step.abs() <= 1e-13 * sigma.abs().max(1.0) || along.abs() <= 1e-14 * scale {
                 return sigma.is_finite().then_some(sigma);
             }
         }

@@ -195,6 +195,7 @@ impl Controller {
                 self.inner.weight_rate().to_vec(),
                 self.inner.last_time(),
                 self.inner.last_heading(),
+                self.inner.tracker().reference.projection(),
             ),
         ))
     }
@@ -211,20 +212,30 @@ impl Controller {
 }
 
 /// What a pickled Controller carries.
-type ControllerPickle = (PyScenario, Vec<f64>, Vec<f64>, Option<f64>, Option<f64>);
+type ControllerPickle = (
+    PyScenario,
+    Vec<f64>,
+    Vec<f64>,
+    Option<f64>,
+    Option<f64>,
+    Option<f64>,
+);
 
 /// Rebuild a pickled Controller (see `Controller.__reduce__`).
 #[pyfunction]
+#[pyo3(signature = (scenario, weights, weight_rate, time, heading, projection = None))]
 pub(crate) fn _restore_controller(
     scenario: PyRef<'_, PyScenario>,
     weights: Vec<f64>,
     weight_rate: Vec<f64>,
     time: Option<f64>,
     heading: Option<f64>,
+    projection: Option<f64>,
 ) -> PyResult<Controller> {
     let mut c = build(scenario.inner.clone())?;
     c.inner
         .restore(&weights, &weight_rate, time, heading)
         .map_err(to_py)?;
+    c.inner.tracker().reference.set_projection(projection);
     Ok(c)
 }

@@ -19,6 +19,7 @@ create_exception!(
 pub(crate) fn to_py(e: Error) -> PyErr {
     match e {
         Error::Divergence { .. } => Python::attach(|py| divergence_with_trajectory(py, e, None)),
+        Error::Memory { .. } => pyo3::exceptions::PyMemoryError::new_err(e.to_string()),
         other => PyValueError::new_err(other.to_string()),
     }
 }

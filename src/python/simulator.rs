@@ -267,6 +267,7 @@ impl Simulator {
                 },
                 self.inner.time(),
                 self.inner.joint_state().to_vec(),
+                self.inner.system().tracker.reference.projection(),
             ),
         ))
     }
@@ -282,14 +283,16 @@ impl Simulator {
 }
 
 /// What a pickled Simulator carries: its scenario, time and joint state [q, v, W].
-type SimulatorState = (PyScenario, f64, Vec<f64>);
+type SimulatorState = (PyScenario, f64, Vec<f64>, Option<f64>);
 
 /// Rebuild a pickled Simulator (see `Simulator.__reduce__`).
 #[pyfunction]
+#[pyo3(signature = (scenario, time, state, projection = None))]
 pub(crate) fn _restore_simulator(
     scenario: PyRef<'_, PyScenario>,
     time: f64,
     state: Vec<f64>,
+    projection: Option<f64>,
 ) -> PyResult<Simulator> {
     let mut sim = build(scenario.inner.clone())?;
     let x = PlantState::from_slice(&state).ok_or_else(|| {
@@ -298,5 +301,10 @@ pub(crate) fn _restore_simulator(
     sim.inner
         .set_state(x, &state[PlantState::DIM..], time)
         .map_err(to_py)?;
+    sim.inner
+        .system()
+        .tracker
+        .reference
+        .set_projection(projection);
     Ok(sim)
 }

@@ -173,6 +173,9 @@ impl PathSpline {
             });
             heading = end;
         }
+        if !turning {
+            check_steady(&segments, t)?;
+        }
         Ok(Self {
             times: t.to_vec(),
             segments,
@@ -286,6 +289,56 @@ fn straightens(t: f64) -> Error {
              turn the same way throughout, with no straight stretch or inflection"
         ),
     }
+}
+
+/// The path chart needs steady forward motion: a spline that nearly stops (its speed below
+/// 1e-3 of its fastest, on the grid) turns its heading around over no distance, where the
+/// chart's radius of curvature vanishes; refused with the time.
+fn check_steady(segments: &[Segment], t: &[f64]) -> Result<()> {
+    let mut slowest = (f64::INFINITY, t[0]);
+    let mut fastest = 0.0f64;
+    let mut previous: Option<(f64, f64)> = None;
+    for (seg, pair) in segments.iter().zip(t.windows(2)) {
+        let h = pair[1] - pair[0];
+        for j in 0..=GRID_STEPS {
+            let s = h * j as f64 / GRID_STEPS as f64;
+            let (vx, vy) = (cubic(&seg.x, s)[1], cubic(&seg.y, s)[1]);
+            let speed = vx.hypot(vy);
+            fastest = fastest.max(speed);
+            if speed < slowest.0 {
+                slowest = (speed, pair[0] + s);
+            }
+            // a heading that turns by more than 90 degrees between neighbouring grid points:
+            // the path runs back on itself (a cusp)
+            if let Some((px, py)) = previous {
+                if px * vx + py * vy < 0.0 {
+                    return Err(Error::Invalid {
+                        field: "path".into(),
+                        reason: format!(
+                            "the path reverses near t = {:.3} s (its direction turns around \
+                             within {:.3e} s): the path chart needs steady forward motion \
+                             (v_d > 0); space the points by time as the robot should move",
+                            pair[0] + s,
+                            h / GRID_STEPS as f64
+                        ),
+                    });
+                }
+            }
+            previous = Some((vx, vy));
+        }
+    }
+    if slowest.0 < 1e-3 * fastest {
+        return Err(Error::Invalid {
+            field: "path".into(),
+            reason: format!(
+                "the path nearly stops near t = {:.3} s (speed {:.3e} m/s, up to {:.3e} m/s \
+                 elsewhere): the path chart needs steady forward motion (v_d > 0); space the \
+                 points by time as the robot should move",
+                slowest.1, slowest.0, fastest
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// Check one segment: speed > 0 on the grid, and sign * (x' y'' - y' x'') bounded away from 0

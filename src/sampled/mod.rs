@@ -268,7 +268,10 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
                     last_state: self.joint.clone(),
                 })
             }
-            Err(err) => Err(err),
+            Err(err) => {
+                self.save_joint();
+                Err(err.chart_exit_as_divergence(t, step, &self.joint))
+            }
         }
     }
 

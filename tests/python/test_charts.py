@@ -119,7 +119,7 @@ def test_the_circle_in_both_charts():
         assert np.linalg.norm(t.q[-1] - t.q_ref[-1]) < 1e-4
     # the paper's start (heading error 61 degrees from the path, the paper's gains) leaves the
     # path chart within milliseconds: a clear error, not a NaN
-    with pytest.raises(ValueError, match="^planner.chart: the robot left the path chart at t = "):
+    with pytest.raises(nhtrack.DivergenceError, match="planner.chart: the robot left the path chart at t = "):
         nhtrack.run_scenario(nhtrack.Scenario.paper().with_values({"planner.chart": "path"}))
     assert np.linalg.norm(world.q[-1] - world.q_ref[-1]) < 1e-4
 
@@ -151,3 +151,61 @@ def test_controller_and_plant_use_the_chart_and_reproduce_sampled_mode():
         if k < 3000:
             plant.step(tau, 1e-3)
     np.testing.assert_allclose(plant.state[0], traj.q[-1], atol=1e-9)
+
+
+def test_the_path_chart_works_at_map_coordinates():
+    # the lane change placed at UTM-like coordinates and turned
+    s = nhtrack.Scenario.from_toml(ROOT / "scenarios" / "lane_change.toml")
+    t = np.asarray(s.get("reference.t"))
+    x, y = np.asarray(s.get("reference.x")), np.asarray(s.get("reference.y"))
+    q0 = s.get("initial.q")
+    dx, dy, phi = 5.0e5, 5.0e6, 0.8
+    c, sn = math.cos(phi), math.sin(phi)
+    far = s.with_values({"reference.x": c * x - sn * y + dx, "reference.y": sn * x + c * y + dy,
+                         "initial.q": moved(q0, dx, dy, phi)})
+    near = errors_in_reference_frame(nhtrack.run_scenario(s))
+    e = errors_in_reference_frame(nhtrack.run_scenario(far))
+    assert np.abs(e[-1, :2]).max() < 1e-3
+    assert np.abs(e - near).max() < 1e-6  # the coordinates' own rounding is 1e-9 m out there
+
+
+def test_a_path_chart_run_resumes_where_it_was():
+    import pickle
+
+    s = nhtrack.Scenario.from_toml(ROOT / "scenarios" / "ellipse_path.toml").with_values(
+        {"planner.chart": "path", "planner.r1": 1.0, "planner.r2": 1.0})
+    whole = nhtrack.Simulator(s)
+    whole.run(t_end=5.0)
+    a = nhtrack.Simulator(s)
+    a.run(t_end=0.3)
+    projection = a.evaluate()["x"][0]
+    b = pickle.loads(pickle.dumps(a))
+    assert b.evaluate()["x"][0] == projection  # the same lap of the closed path
+    b.run(t_end=5.0)
+    np.testing.assert_allclose(b.state.q, whole.state.q, atol=1e-9)
+    # a restart from a state (no projection to start from) finds the lap nearest in time
+    c = nhtrack.Simulator(s)
+    st = a.state
+    c.set_state(st.q, st.v, weights=st.weights, time=a.time)
+    assert c.evaluate()["x"][0] == pytest.approx(projection, abs=1e-9)
+
+
+def test_leaving_the_path_chart_is_a_divergence_a_batch_survives():
+    g = nhtrack.Scenario.paper().with_values({"simulation.t_end": 1.0})
+    bad = nhtrack.Scenario.paper().with_values({"planner.chart": "path"})
+    rows = nhtrack.run_batch([g, bad, g])
+    assert rows["diverged"].tolist() == [False, True, False]
+    with pytest.raises(nhtrack.DivergenceError, match="planner.chart: the robot left the path chart") as info:
+        nhtrack.run_scenario(bad)
+    assert info.value.time < 0.01 and len(info.value.trajectory) >= 1
+
+
+def test_paths_that_nearly_stop_are_refused_for_the_path_chart():
+    t = np.linspace(0, 10, 11)
+    with pytest.raises(ValueError, match=r"^reference.path: the path (reverses|nearly stops) near t = [34]"):
+        nhtrack.Scenario.paper().with_values({
+            "reference.kind": "path", "reference.t": t,
+            "reference.x": [0, 1, 2, 3, 3, 3, 4, 5, 6, 7, 8.0], "reference.y": 0 * t,
+            "planner.chart": "path"})
+    with pytest.raises(ValueError, match="unknown chart"):
+        nhtrack.Scenario.paper().with_values({"planner.chart": "PATH"})

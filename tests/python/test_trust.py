@@ -100,3 +100,21 @@ def test_ctrl_c_stops_a_sampled_run():
         nhtrack.run_scenario(long)
     timer.cancel()
     assert time.perf_counter() - start < 5.0
+
+
+def test_memory_is_checked_before_a_run_and_named():
+    try:
+        nhtrack.set_memory_budget(10**8)  # 95 MiB
+        with pytest.raises(MemoryError, match=r"^log_every: the log of 1000001 records would need 259"):
+            nhtrack.Simulator.paper().run(t_end=1000.0, log_every=1)
+        with pytest.raises(MemoryError, match=r"^keep: keeping 100 trajectories"):
+            nhtrack.run_batch([nhtrack.Scenario.paper()] * 100, keep="full")
+        long = nhtrack.Scenario.paper().with_values({"simulation.t_end": 5000.0})
+        with pytest.raises(MemoryError, match=r"^simulation.log_every"):
+            nhtrack.run_batch([long] * 8, keep="metrics")
+        assert nhtrack.memory_budget() == 10**8
+        # within the budget the same run goes
+        nhtrack.Simulator.paper().run(t_end=10.0, log_every=1)
+    finally:
+        nhtrack.set_memory_budget(None)
+    assert nhtrack.memory_budget() > 10**8
