@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import nhtrack
+from conftest import interrupted_after
 
 ROOT = Path(__file__).resolve().parents[2]
 SHIPPED = sorted((ROOT / "scenarios").glob("*.toml"))
@@ -148,10 +149,6 @@ def test_vanishing_turn_rate_is_refused_with_the_time():
 
 
 def test_run_scenario_divergence_and_ctrl_c():
-    import _thread
-    import threading
-    import time
-
     s = nhtrack.Scenario.paper().with_values({"controller.k1": 1e6, "simulation.dt": 1e-2, "simulation.t_end": 5.0})
     with pytest.raises(nhtrack.DivergenceError) as info:
         nhtrack.run_scenario(s)
@@ -159,10 +156,4 @@ def test_run_scenario_divergence_and_ctrl_c():
     assert 0 <= e.time < 5.0 and e.last_state.shape == (23,) and np.isfinite(e.last_state).all()
     assert len(e.trajectory) >= 1 and e.trajectory.t[-1] <= e.time
     long = nhtrack.Scenario.paper().with_values({"simulation.t_end": 1e4, "simulation.log_every": 100000})
-    timer = threading.Timer(0.3, _thread.interrupt_main)
-    start = time.perf_counter()
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        nhtrack.run_scenario(long)
-    timer.cancel()
-    assert time.perf_counter() - start < 20.0
+    assert interrupted_after(0.3, lambda: nhtrack.run_scenario(long)) < 20.0

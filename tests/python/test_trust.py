@@ -1,12 +1,9 @@
 """Defects found trying nhtrack as a new user: each test failed before its fix."""
 
-import _thread
 import copy
 import pickle
 import subprocess
 import sys
-import threading
-import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -14,6 +11,7 @@ import numpy as np
 import pytest
 
 import nhtrack
+from conftest import interrupted_after
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -93,13 +91,7 @@ def test_errors_name_the_right_key():
 def test_ctrl_c_stops_a_sampled_run():
     long = nhtrack.Scenario.paper().with_values({
         "simulation.mode": "sampled", "simulation.t_end": 2e4, "simulation.log_every": 1_000_000})
-    timer = threading.Timer(0.3, _thread.interrupt_main)
-    start = time.perf_counter()
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        nhtrack.run_scenario(long)
-    timer.cancel()
-    assert time.perf_counter() - start < 5.0
+    assert interrupted_after(0.3, lambda: nhtrack.run_scenario(long)) < 5.0
 
 
 def test_memory_is_checked_before_a_run_and_named():
