@@ -10,7 +10,9 @@ use crate::log::Log;
 use crate::neural::NeuralAdaptiveController;
 use crate::planner::{KinematicPlanner, Plan, RiccatiPlanner};
 use crate::plant::UnicycleDynamics;
-use crate::reference::{Arc, ChainedRef, Circle, PathSpline, RefSample, Reference, SpeedProfile};
+use crate::reference::{
+    Arc, ChainedRef, Circle, PathSpline, RefSample, Reference, Road, SpeedProfile,
+};
 use crate::robust::RobustNoNN;
 use crate::signals::Signals;
 use crate::sim::{ClosedLoop, Run, Simulator};
@@ -89,6 +91,8 @@ pub enum AnyReference {
     Profile(Box<SpeedProfile>),
     /// A spline through a user's planar path.
     Path(Box<PathSpline>),
+    /// Lines, arcs and clothoids at a speed profile.
+    Road(Box<Road>),
 }
 
 macro_rules! each_reference {
@@ -98,6 +102,7 @@ macro_rules! each_reference {
             AnyReference::Arc($r) => $e,
             AnyReference::Profile($r) => $e,
             AnyReference::Path($r) => $e,
+            AnyReference::Road($r) => $e,
         }
     };
 }

@@ -36,7 +36,9 @@ use crate::plant::{
     BandLimitedNoise, PlantState, SensorNoise, SinusoidalDisturbance, UnicycleDynamics,
 };
 use crate::rbf::{RbfNetwork, PAPER_CENTERS};
-use crate::reference::{Arc, Circle, PathSpline, Reference, Requirement, Sines, SpeedProfile};
+use crate::reference::{
+    Arc, Circle, PathSpline, Reference, Requirement, Road, Segment, Sines, SpeedProfile,
+};
 use crate::robust::RobustNoNN;
 use crate::sampled::{PlantSimulator, SampledController, SampledSimulator};
 use crate::sim::Simulator;
@@ -239,6 +241,23 @@ pub enum ReferenceSpec {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         horizon: Option<f64>,
     },
+    /// lines, arcs and clothoids from a start pose, at a speed profile
+    Road {
+        /// start x \[m\]
+        #[serde(default)]
+        x0: f64,
+        /// start y \[m\]
+        #[serde(default)]
+        y0: f64,
+        /// start heading \[rad\]
+        #[serde(default)]
+        theta0: f64,
+        /// speed profile v_d(t) > 0 [m/s] (default 1)
+        #[serde(default)]
+        speed: SinesSpec,
+        /// the segments, in order
+        segments: Vec<SegmentSpec>,
+    },
     /// a planar path x(t), y(t) given at times t (cubic spline, flat outputs)
     Path {
         /// times \[s\], increasing
@@ -248,6 +267,41 @@ pub enum ReferenceSpec {
         /// y(t) \[m\]
         y: Vec<f64>,
     },
+}
+
+/// One segment of a `road` reference, selected by `kind`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SegmentSpec {
+    /// a straight line
+    Line {
+        /// \[m\]
+        length: f64,
+    },
+    /// a circular arc
+    Arc {
+        /// \[m\]
+        radius: f64,
+        /// turn \[rad\], > 0 to the left
+        angle: f64,
+    },
+    /// curvature linear in arc length, from the previous segment's to `curvature`
+    Clothoid {
+        /// \[m\]
+        length: f64,
+        /// at its end [1/m], > 0 to the left
+        curvature: f64,
+    },
+}
+
+impl SegmentSpec {
+    fn build(&self) -> Segment {
+        match *self {
+            SegmentSpec::Line { length } => Segment::Line { length },
+            SegmentSpec::Arc { radius, angle } => Segment::Arc { radius, angle },
+            SegmentSpec::Clothoid { length, curvature } => Segment::Clothoid { length, curvature },
+        }
+    }
 }
 
 /// offset + sum_k amplitude_k sin(frequency_k t + phase_k)
@@ -876,6 +930,24 @@ impl Scenario {
                         v.build("reference.v")?,
                         wd.build("reference.w")?,
                         horizon,
+                        need,
+                    )
+                    .map_err(w)?,
+                ))
+            }
+            ReferenceSpec::Road {
+                x0,
+                y0,
+                theta0,
+                speed,
+                segments,
+            } => {
+                let segments: Vec<Segment> = segments.iter().map(SegmentSpec::build).collect();
+                AnyReference::Road(Box::new(
+                    Road::new(
+                        [*x0, *y0, *theta0],
+                        &segments,
+                        speed.build("reference.speed")?,
                         need,
                     )
                     .map_err(w)?,

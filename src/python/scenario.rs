@@ -174,6 +174,7 @@ impl PyScenario {
             ReferenceSpec::Arc { .. } => "arc",
             ReferenceSpec::Profile { .. } => "profile",
             ReferenceSpec::Path { .. } => "path",
+            ReferenceSpec::Road { .. } => "road",
         };
         format!(
             "Scenario(reference={kind:?}, controller={:?}, t_end={})",

@@ -5,9 +5,11 @@ mod arc;
 mod circle;
 mod path;
 mod profile;
+mod road;
 pub use arc::Arc;
 pub use path::PathSpline;
 pub use profile::{Sines, SpeedProfile};
+pub use road::{Road, Segment};
 
 pub use circle::Circle;
 

@@ -169,7 +169,7 @@ const MAX_DEPTH: u32 = 60;
 
 /// 8-point Gauss-Legendre nodes on [-1, 1] (the positive half; the rule is symmetric).
 #[allow(clippy::excessive_precision)]
-const GL_NODES: [f64; 4] = [
+pub(super) const GL_NODES: [f64; 4] = [
     0.183_434_642_495_649_804_939_476_1,
     0.525_532_409_916_328_985_817_739_0,
     0.796_666_477_413_626_739_591_553_9,
@@ -177,7 +177,7 @@ const GL_NODES: [f64; 4] = [
 ];
 /// The matching weights (summing to 1 over the half, 2 over the whole rule).
 #[allow(clippy::excessive_precision)]
-const GL_WEIGHTS: [f64; 4] = [
+pub(super) const GL_WEIGHTS: [f64; 4] = [
     0.362_683_783_378_361_982_965_150_4,
     0.313_706_645_877_887_287_337_962_2,
     0.222_381_034_453_374_470_544_356_0,

@@ -39,6 +39,16 @@ def scene(kind, chart, dx=0.0, dy=0.0, phi=0.0, mode="continuous"):
                        "reference.theta0": th0,
                        "reference.v": {"offset": 1.5, "amplitude": [0.3], "frequency": [0.8]},
                        "reference.w": {"offset": 0.6, "amplitude": [0.2], "frequency": [0.5]}})
+    elif kind == "road":
+        x0, y0, th0 = moved([0.0, -2.0, 0.0], dx, dy, phi)
+        turning = [{"kind": "arc", "radius": 2.0, "angle": 2.0},
+                   {"kind": "clothoid", "length": 2.0, "curvature": 0.3},
+                   {"kind": "arc", "radius": 1 / 0.3, "angle": 2.0}]
+        straight = [{"kind": "line", "length": 3.0}, {"kind": "clothoid", "length": 2.0, "curvature": 0.5},
+                    {"kind": "arc", "radius": 2.0, "angle": 2.0}, {"kind": "line", "length": 6.0}]
+        values.update({"reference.kind": "road", "reference.x0": x0, "reference.y0": y0,
+                       "reference.theta0": th0, "reference.speed": {"offset": 1.5},
+                       "reference.segments": turning if chart == "world" else straight})
     elif kind == "path":
         t = np.linspace(0.0, 9.0, 46)
         pts = [moved([3 * math.sin(0.6 * ti), -1.5 * math.cos(0.6 * ti), 0.0], dx, dy, phi) for ti in t]
@@ -60,8 +70,8 @@ def errors_in_reference_frame(traj):
 
 @pytest.mark.parametrize("mode", ["continuous", "sampled"])
 @pytest.mark.parametrize("kind, chart", [
-    ("arc", "world"), ("profile", "world"), ("path", "world"),
-    ("arc", "path"), ("profile", "path"), ("path", "path"),
+    ("arc", "world"), ("profile", "world"), ("path", "world"), ("road", "world"),
+    ("arc", "path"), ("profile", "path"), ("path", "path"), ("road", "path"),
 ])
 def test_moving_the_whole_scene_changes_nothing(kind, chart, mode):
     base = errors_in_reference_frame(nhtrack.run_scenario(scene(kind, chart, mode=mode)))
@@ -88,13 +98,13 @@ def test_without_the_reference_frame_the_world_chart_depends_on_the_origin():
     assert np.abs(e[-1, :2]).max() < 1e-2
 
 
-@pytest.mark.parametrize("name", ["corridor", "lane_change", "waypoints"])
+@pytest.mark.parametrize("name", ["corridor", "lane_change", "waypoints", "road"])
 def test_roads_converge_in_the_path_chart_and_the_world_chart_refuses_them(name):
     s = nhtrack.Scenario.from_toml(ROOT / "scenarios" / f"{name}.toml")
     traj = nhtrack.run_scenario(s)
     err = np.linalg.norm(traj.q[:, :2] - traj.q_ref[:, :2], axis=1)
     assert err[0] > 0.3 and err[-1] < 1e-3, err[-1]
-    with pytest.raises(ValueError, match=r"u1d = w_d vanishes or changes sign near t = \d"):
+    with pytest.raises(ValueError, match=r"u1d = w_d (= kappa v )?vanishes or changes sign (near t = \d|there)"):
         s.with_values({"planner.chart": "world"}).validate()
 
 
@@ -209,3 +219,16 @@ def test_paths_that_nearly_stop_are_refused_for_the_path_chart():
             "planner.chart": "path"})
     with pytest.raises(ValueError, match="unknown chart"):
         nhtrack.Scenario.paper().with_values({"planner.chart": "PATH"})
+
+
+def test_road_segments_are_checked_with_their_index():
+    base = {"reference.kind": "road", "planner.chart": "path"}
+    for seg, message in (({"kind": "line", "length": -1.0}, r"segments\[1\]\.length must be > 0"),
+                         ({"kind": "arc", "radius": 2.0, "angle": 0.0}, r"segments\[1\]\.angle"),
+                         ({"kind": "spiral", "length": 1.0}, "unknown variant")):
+        with pytest.raises(ValueError, match=message):
+            nhtrack.Scenario.paper().with_values(
+                {**base, "reference.segments": [{"kind": "line", "length": 1.0}, seg]})
+    with pytest.raises(ValueError, match="speed: must stay > 0"):
+        nhtrack.Scenario.paper().with_values({**base, "reference.segments": [{"kind": "line", "length": 1.0}],
+                                              "reference.speed": {"offset": 0.1, "amplitude": [0.5], "frequency": [1.0]}})
