@@ -45,9 +45,9 @@ pub enum Method {
 }
 
 impl Method {
-    /// Parse "rk4" or "euler" (case-insensitive).
+    /// Parse "rk4", "euler" or "rk45" (exactly, as every other kind in a scenario).
     pub fn parse(field: &str, s: &str) -> Result<Self> {
-        match s.to_ascii_lowercase().as_str() {
+        match s {
             "rk4" => Ok(Method::Rk4),
             "euler" => Ok(Method::Euler),
             "rk45" | "dopri5" => Ok(Method::Rk45),

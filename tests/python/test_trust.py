@@ -110,3 +110,12 @@ def test_memory_is_checked_before_a_run_and_named():
     finally:
         nhtrack.set_memory_budget(None)
     assert nhtrack.memory_budget() > 10**8
+
+
+def test_names_are_exact_everywhere():
+    for key, value in (("simulation.integrator", "RK4"), ("planner.chart", "Path"),
+                       ("controller.network.input", "Paper"), ("controller.kind", "Neural")):
+        with pytest.raises(ValueError, match=key.split(".")[-1] if key != "controller.kind" else "variant"):
+            nhtrack.Scenario.paper().with_values({key: value})
+    with pytest.raises(ValueError, match="integrator"):
+        nhtrack.Simulator(integrator="RK4")
