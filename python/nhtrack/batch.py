@@ -33,13 +33,25 @@ class Table(dict):
         return pd.DataFrame({k: v for k, v in self.items()})
 
     def to_csv(self, path: Any) -> None:
-        """Write the table as CSV (header line, then one row per run)."""
+        """Write the table as CSV (csv module quoting): a header line, then one row per run;
+        numbers in their shortest round-trip form, strings as they are, list values (a grid
+        over ``initial.q``, say) as JSON lists."""
+        import csv
+        import json
+
+        def cell(v: Any) -> Any:
+            if np.ndim(v) > 0:
+                return json.dumps(np.asarray(v).tolist())
+            v = v.item() if hasattr(v, "item") else v
+            return repr(v) if isinstance(v, float) else v
+
         names = self.columns
-        cols = [np.asarray(self[k]) for k in names]
-        with open(path, "w") as f:
-            f.write(",".join(names) + "\n")
+        cols = [self[k] for k in names]
+        with open(path, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(names)
             for i in range(len(self)):
-                f.write(",".join(repr(c[i].item()) if hasattr(c[i], "item") else repr(c[i]) for c in cols) + "\n")
+                w.writerow([cell(c[i]) for c in cols])
 
 
 def _progress_bar(total: int, enabled: bool) -> tuple[Optional[Callable[[int, int], None]], Any]:

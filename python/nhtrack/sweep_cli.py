@@ -54,12 +54,12 @@ def run_sweep_file(path: Path, out: Path, progress: bool = True, engine: str | N
         grid=spec.get("grid"),
         sample=spec.get("sample"),
         n=spec.get("n"),
-        seed=int(spec.get("seed", 0)),
+        seed=_integer(spec, "seed", 0),
         threads=spec.get("threads"),
         progress=progress,
         engine=engine or spec.get("engine", "local"),
         scheduler=scheduler or spec.get("scheduler"),
-        chunk=int(spec.get("chunk", 16)),
+        chunk=_integer(spec, "chunk", 16),
     )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -107,3 +107,11 @@ def plot_sweep(table: Table, params: list[str], metric: str, path: Path, grid: b
     fig.savefig(path, bbox_inches="tight")
     plt.close(fig)
     return path
+
+
+def _integer(spec: dict, key: str, default: int) -> int:
+    """An integer setting of a sweep file, or a TypeError naming it."""
+    value = spec.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise TypeError(f"{key} must be an integer, got {type(value).__name__} {value!r}")
+    return value

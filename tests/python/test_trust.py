@@ -119,3 +119,23 @@ def test_names_are_exact_everywhere():
             nhtrack.Scenario.paper().with_values({key: value})
     with pytest.raises(ValueError, match="integrator"):
         nhtrack.Simulator(integrator="RK4")
+
+
+def test_sweep_tables_with_strings_and_lists_write_csv(tmp_path):
+    import csv
+
+    base = nhtrack.Scenario.paper().with_values({"simulation.t_end": 0.2, "simulation.log_every": 100})
+    table = nhtrack.sweep(base, grid={"controller.kind": ["neural", "robust"],
+                                      "initial.q": [[3.0, 0.0, 0.5], [2.0, 0.0, 0.5]]})
+    table.to_csv(tmp_path / "t.csv")
+    rows = list(csv.reader(open(tmp_path / "t.csv")))
+    assert len(rows) == 5 and rows[0][:2] == ["controller.kind", "initial.q"]
+    assert {r[0] for r in rows[1:]} == {"neural", "robust"}  # no Python quotes
+    assert {r[1] for r in rows[1:]} == {"[3.0, 0.0, 0.5]", "[2.0, 0.0, 0.5]"}
+    k = rows[0].index("position_rms")
+    np.testing.assert_array_equal([float(r[k]) for r in rows[1:]], table["position_rms"])  # round trip
+    sweep_file = tmp_path / "s.toml"
+    sweep_file.write_text('seed = "x"\n[sample]\n"robot.mass" = [0.5, 1.0]\n')
+    out = subprocess.run([sys.executable, "-m", "nhtrack", "sweep", str(sweep_file), "--out", str(tmp_path / "o"),
+                          "--quiet"], capture_output=True, text=True, check=False)
+    assert out.returncode == 2 and "seed must be an integer" in out.stderr
