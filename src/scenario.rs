@@ -1035,10 +1035,8 @@ impl Scenario {
         let switching = match c.switching {
             SwitchingSpec::Sign => Switching::Sign,
             SwitchingSpec::Boundary => {
-                Switching::boundary_layer(c.boundary).map_err(|_| Error::NonPositive {
-                    field: "controller.boundary".into(),
-                    value: c.boundary,
-                })?
+                crate::validate::positive("controller.boundary", c.boundary)?;
+                Switching::boundary_layer(c.boundary).map_err(|e| within("controller", e))?
             }
         };
         let g = NeuralGains {

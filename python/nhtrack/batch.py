@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 import numbers
 from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, Union
 
@@ -165,6 +166,8 @@ def _sample_points(sample: Mapping[str, Any], n: int, seed: int, base: Scenario)
         if (isinstance(spec, (tuple, list)) and len(spec) == 2
                 and all(isinstance(x, numbers.Real) and not isinstance(x, (bool, np.bool_)) for x in spec)):
             lo, hi = float(spec[0]), float(spec[1])
+            if not (math.isfinite(lo) and math.isfinite(hi)):
+                raise ValueError(f"sample[{k!r}]: the range must be finite, got {spec!r}")
             if not hi >= lo:
                 raise ValueError(f"sample[{k!r}]: range must be (low, high), got {spec!r}")
             if _holds_integer(base, k):

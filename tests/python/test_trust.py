@@ -139,3 +139,10 @@ def test_sweep_tables_with_strings_and_lists_write_csv(tmp_path):
     out = subprocess.run([sys.executable, "-m", "nhtrack", "sweep", str(sweep_file), "--out", str(tmp_path / "o"),
                           "--quiet"], capture_output=True, text=True, check=False)
     assert out.returncode == 2 and "seed must be an integer" in out.stderr
+
+
+def test_infinite_bounds_and_widths_say_so():
+    with pytest.raises(ValueError, match=r"sample\['robot.mass'\]: the range must be finite"):
+        nhtrack.sweep(nhtrack.Scenario.paper(), sample={"robot.mass": (1, float("inf"))}, n=2)
+    with pytest.raises(ValueError, match=r"^boundary_layer \(controller.boundary\) must be finite, got inf"):
+        nhtrack.Simulator(boundary_layer=float("inf"))
