@@ -119,10 +119,19 @@ pub fn run_one(
         Err(e) => return Err(e),
     };
     if log.is_empty() {
-        return Err(Error::Invalid {
-            field: "scenario".into(),
-            reason: "produced no record".into(),
-        });
+        // a run that fails in its very first step records nothing: its metrics are unknown
+        return match divergence {
+            Some(_) => Ok(RunResult {
+                metrics: Metrics::unknown(thresholds),
+                diverged_at,
+                divergence,
+                log: (keep != Keep::Metrics).then(Log::default),
+            }),
+            None => Err(Error::Invalid {
+                field: "scenario".into(),
+                reason: "produced no record".into(),
+            }),
+        };
     }
     let mut metrics = Metrics::from_log(&log, thresholds)?;
     metrics.traction = Some(Traction::from_log(

@@ -89,16 +89,26 @@ pub enum Error {
 
 impl Error {
     /// A run that leaves a chart (the path chart's |heading error| < pi/2 and its radius of
-    /// curvature) has gone where its control law is not defined: for the simulators that is a
-    /// divergence at (`t`, `step`), with the last state on the chart.
-    pub(crate) fn chart_exit_as_divergence(self, t: f64, step: u64, last_state: &[f64]) -> Self {
+    /// curvature) has gone where its control law is not defined, and one whose adaptive step
+    /// cannot meet its tolerance has no trustworthy next state: for the simulators both are a
+    /// divergence at (`t`, `step`), with the last good state.
+    pub(crate) fn runtime_failure_as_divergence(
+        self,
+        t: f64,
+        step: u64,
+        last_state: &[f64],
+    ) -> Self {
         match self {
-            Error::Invalid { field, reason } if field == "planner.chart" => Error::Divergence {
-                t,
-                step,
-                reason: format!("planner.chart: {reason}"),
-                last_state: last_state.to_vec(),
-            },
+            Error::Invalid { field, reason }
+                if field == "planner.chart" || field == "simulation.integrator" =>
+            {
+                Error::Divergence {
+                    t,
+                    step,
+                    reason: format!("{field}: {reason}"),
+                    last_state: last_state.to_vec(),
+                }
+            }
             other => other,
         }
     }

@@ -158,6 +158,31 @@ impl Metrics {
         })
     }
 
+    /// The metrics of a run that recorded nothing (it failed in its first step): every number
+    /// NaN, no settling time.
+    pub fn unknown(thresholds: &[f64]) -> Self {
+        let nan = ErrorIntegrals {
+            iae: f64::NAN,
+            ise: f64::NAN,
+            itae: f64::NAN,
+            rms: f64::NAN,
+            last: f64::NAN,
+            max: f64::NAN,
+        };
+        Self {
+            duration: 0.0,
+            position: nan,
+            heading: nan,
+            settling: thresholds.iter().map(|&th| (th, None)).collect(),
+            peak_torque: f64::NAN,
+            control_energy: f64::NAN,
+            max_activation: f64::NAN,
+            max_abs_weight: f64::NAN,
+            tail: nan,
+            traction: None,
+        }
+    }
+
     /// From a log.
     pub fn from_log(log: &crate::log::Log, thresholds: &[f64]) -> Result<Self> {
         let mut m = Self::compute(

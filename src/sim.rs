@@ -564,7 +564,7 @@ impl Stepper<'_> {
     fn failed(&mut self, e: Error, t: f64, step: u64) -> Error {
         self.y.copy_from_slice(self.y_prev);
         *self.t = t;
-        e.chart_exit_as_divergence(t, step, self.y_prev)
+        e.runtime_failure_as_divergence(t, step, self.y_prev)
     }
 
     /// Reject a state with a non-finite entry or one beyond the bound, restoring the last

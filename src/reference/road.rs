@@ -19,6 +19,9 @@ use crate::error::{Error, Result};
 use crate::fastmath;
 use crate::validate;
 
+/// The slowest a road's reference may move [m/s]: the path chart's gains grow as 1 / v_d.
+pub const MIN_SPEED: f64 = 0.01;
+
 /// Most knots a road may hold.
 const MAX_KNOTS: usize = 10_000_000;
 
@@ -82,7 +85,8 @@ pub struct Road {
 
 impl Road {
     /// A road from the start pose (x0, y0, theta0), its `segments` and the speed profile
-    /// `speed` [m/s], which must stay > 0 (its offset larger than the sum of its amplitudes).
+    /// `speed` [m/s], which must stay >= [`MIN_SPEED`] (its offset larger than the sum of its
+    /// amplitudes by that much).
     ///
     /// With [`Requirement::TurnRate`] (the world chart) every segment must turn one way, never
     /// straight (u1d = w_d = kappa v must keep its sign).
@@ -107,11 +111,12 @@ impl Road {
             });
         }
         let slowest = speed.value(0.0).min(2.0 * speed.offset() - speed.bound());
-        if slowest.is_nan() || slowest <= 0.0 {
+        if slowest.is_nan() || slowest < MIN_SPEED {
             return Err(Error::Invalid {
                 field: "speed".into(),
                 reason: format!(
-                    "must stay > 0: its offset {} must exceed the sum of its amplitudes ({})",
+                    "must stay >= {MIN_SPEED} m/s: its offset {} must exceed the sum of its \
+                     amplitudes ({}) by that much (the path chart's gains grow as 1 / v_d)",
                     speed.offset(),
                     speed.bound() - speed.offset().abs()
                 ),

@@ -250,7 +250,10 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
                     last_state: self.joint.clone(),
                 })
             }
-            Err(e) => Err(e),
+            Err(e) => {
+                self.plant.set_time(t);
+                Err(e.runtime_failure_as_divergence(t, step, &self.joint))
+            }
         }
     }
 
@@ -270,7 +273,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
             }
             Err(err) => {
                 self.save_joint();
-                Err(err.chart_exit_as_divergence(t, step, &self.joint))
+                Err(err.runtime_failure_as_divergence(t, step, &self.joint))
             }
         }
     }

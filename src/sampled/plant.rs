@@ -232,8 +232,11 @@ impl<P: Plant> PlantSimulator<P> {
         self.system.tau = self.system.plant.applied_torque(tau);
         let hs = h / substeps as f64;
         for j in 0..substeps {
-            self.integrator
-                .step(&mut self.system, t + j as f64 * hs, &mut self.x, hs)?;
+            let tj = t + j as f64 * hs;
+            if let Err(e) = self.integrator.step(&mut self.system, tj, &mut self.x, hs) {
+                self.x = before;
+                return Err(e.runtime_failure_as_divergence(t, 0, &before));
+            }
         }
         if let Some((i, value)) = out_of_bounds(&self.x, self.bound) {
             self.x = before;

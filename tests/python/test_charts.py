@@ -229,6 +229,6 @@ def test_road_segments_are_checked_with_their_index():
         with pytest.raises(ValueError, match=message):
             nhtrack.Scenario.paper().with_values(
                 {**base, "reference.segments": [{"kind": "line", "length": 1.0}, seg]})
-    with pytest.raises(ValueError, match="speed: must stay > 0"):
+    with pytest.raises(ValueError, match="speed: must stay >= 0.01"):
         nhtrack.Scenario.paper().with_values({**base, "reference.segments": [{"kind": "line", "length": 1.0}],
                                               "reference.speed": {"offset": 0.1, "amplitude": [0.5], "frequency": [1.0]}})

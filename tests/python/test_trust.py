@@ -146,3 +146,21 @@ def test_infinite_bounds_and_widths_say_so():
         nhtrack.sweep(nhtrack.Scenario.paper(), sample={"robot.mass": (1, float("inf"))}, n=2)
     with pytest.raises(ValueError, match=r"^boundary_layer \(controller.boundary\) must be finite, got inf"):
         nhtrack.Simulator(boundary_layer=float("inf"))
+
+
+def test_runs_that_fail_in_their_first_step_are_flagged_in_a_batch():
+    road = nhtrack.Scenario.from_toml(nhtrack.SCENARIOS / "road.toml").with_values({"simulation.t_end": 2.0})
+    bad = nhtrack.Scenario.paper().with_values({"planner.chart": "path", "simulation.dt": 0.01})
+    with pytest.raises(nhtrack.DivergenceError, match="planner.chart") as info:
+        nhtrack.run_scenario(bad)
+    assert info.value.time == 0.0 and len(info.value.trajectory) == 0
+    rows = nhtrack.run_batch([road, bad, road], keep="full")
+    assert rows["diverged"].tolist() == [False, True, False]
+    assert np.isnan(rows["position_rms"][1]) and rows["position_rms"][0] < 1.0
+    # an adaptive step that cannot meet its tolerance is flagged the same way
+    far = nhtrack.Scenario.paper().with_values({"controller.switching": "boundary", "simulation.t_end": 1.0,
+                                                "simulation.integrator": "rk45", "initial.q": [1e7, 0.0, 0.0]})
+    rows = nhtrack.run_batch([road, far])
+    assert rows["diverged"].tolist() == [False, True]
+    with pytest.raises(ValueError, match="bytes must be from 1"):
+        nhtrack.set_memory_budget(0)
