@@ -408,7 +408,7 @@ mod tests {
         )
         .unwrap_err();
         assert!(
-            slow.to_string().starts_with("speed: must stay > 0"),
+            slow.to_string().starts_with("speed: must stay >= 0.01 m/s"),
             "{slow}"
         );
         let arcs = road(
