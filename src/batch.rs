@@ -81,7 +81,12 @@ pub fn check_memory(scenarios: &[Scenario], threads: Option<usize>, keep: Keep) 
     let mut largest = 0.0f64;
     for s in scenarios {
         let b = s.log_bytes()?;
-        largest = largest.max(b);
+        // a metrics-only run holds one piece of its log at a time
+        let held = match keep {
+            Keep::Metrics => b.min(crate::log::Log::bytes_for(STREAM_CHUNK + 1, 2 * 729)),
+            _ => b,
+        };
+        largest = largest.max(held);
         kept += match keep {
             Keep::Metrics => 0.0,
             Keep::Full => b,
@@ -105,6 +110,9 @@ pub fn check_memory(scenarios: &[Scenario], threads: Option<usize>, keep: Keep) 
     )
 }
 
+/// Steps of log a metrics-only run holds at a time.
+pub const STREAM_CHUNK: u64 = 65_536;
+
 /// Run one scenario (as its `[simulation]` says), checking `cancel` every few thousand steps.
 pub fn run_one(
     s: &Scenario,
@@ -112,6 +120,23 @@ pub fn run_one(
     thresholds: &[f64],
     cancel: &AtomicBool,
 ) -> Result<RunResult> {
+    if keep == Keep::Metrics {
+        // metrics only: streamed, the log held a piece at a time
+        let (metrics, outcome) = s.run_metrics(thresholds, STREAM_CHUNK, 5_000, || {
+            cancel.load(Ordering::Relaxed)
+        })?;
+        let (diverged_at, divergence) = match outcome {
+            Ok(()) => (None, None),
+            Err(e @ Error::Divergence { t, .. }) => (Some(t), Some(e)),
+            Err(e) => return Err(e),
+        };
+        return Ok(RunResult {
+            metrics,
+            diverged_at,
+            divergence,
+            log: None,
+        });
+    }
     let (log, outcome) = s.run_recorded(5_000, || cancel.load(Ordering::Relaxed))?;
     let (diverged_at, divergence) = match outcome {
         Ok(()) => (None, None),

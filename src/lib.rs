@@ -42,6 +42,7 @@ pub mod kanayama;
 pub mod log;
 pub mod memory;
 pub mod metrics;
+pub mod metrics_stream;
 pub mod model;
 pub mod neural;
 pub mod noise;

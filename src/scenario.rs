@@ -29,6 +29,8 @@ use crate::input_map::{InputMap, NetworkInput};
 use crate::integrate::{Method, Tolerance};
 use crate::kanayama::KanayamaPlanner;
 use crate::log::Log;
+use crate::metrics::Metrics;
+use crate::metrics_stream::MetricsStream;
 use crate::model::{Geometry, Inertia};
 use crate::neural::NeuralAdaptiveController;
 use crate::planner::{RiccatiPlanner, RiccatiWeights};
@@ -1304,7 +1306,101 @@ impl Scenario {
         })
     }
 
-    /// Validate everything and build the continuous-mode simulator.
+    /// Run the scenario and return only its metrics, holding at most `chunk_steps` steps of
+    /// log at a time (memory independent of the run's length): the run goes in pieces that
+    /// end on its step grid, which give the records of one run bit for bit, and the metrics
+    /// are those of [`Metrics::from_log`] with the traction set, computed as the records come
+    /// ([`MetricsStream`]). For a run that diverges, the metrics of its finite part (its last
+    /// third counted from the planned `t_end`) and the divergence.
+    ///
+    /// # Errors
+    ///
+    /// Setup errors as [`Scenario::run`]; the run's own outcome comes with the metrics.
+    pub fn run_metrics(
+        &self,
+        thresholds: &[f64],
+        chunk_steps: u64,
+        check_every: u64,
+        mut interrupt: impl FnMut() -> bool,
+    ) -> Result<(Metrics, Result<()>)> {
+        let s = &self.simulation;
+        let step = match s.mode {
+            ModeSpec::Continuous => s.dt,
+            ModeSpec::Sampled => s.control_period,
+        };
+        let named = |e| within("simulation", e);
+        let total = crate::sim::steps_between(0.0, s.t_end, step).map_err(named)?;
+        let per = (chunk_steps / s.log_every)
+            .max(1)
+            .saturating_mul(s.log_every);
+        let mut stream = MetricsStream::new(
+            thresholds,
+            0.0,
+            s.t_end,
+            self.robot.mass,
+            self.robot.wheel_radius,
+        );
+        let mut continuous = match s.mode {
+            ModeSpec::Continuous => Some(self.build()?),
+            ModeSpec::Sampled => None,
+        };
+        let mut sampled = match s.mode {
+            ModeSpec::Sampled => Some(self.build_sampled()?),
+            ModeSpec::Continuous => None,
+        };
+        let weights = crate::controller::AdaptiveController::weight_len(&self.controller()?);
+        let mut log = Log::for_run(
+            crate::sim::records_for(per.min(total), s.log_every)?,
+            weights,
+        )
+        .map_err(named)?;
+        let mut done = 0u64;
+        loop {
+            let last = total - done <= per;
+            let t_chunk = if last {
+                s.t_end
+            } else {
+                crate::sim::grid_time(0.0, done + per, step)
+            };
+            let outcome = match (&mut continuous, &mut sampled) {
+                (Some(sim), _) => crate::dynamic::run_into_dispatched(
+                    sim,
+                    t_chunk,
+                    step,
+                    s.log_every,
+                    &mut log,
+                    check_every,
+                    &mut interrupt,
+                ),
+                (_, Some(sim)) => {
+                    sim.run_into_with(t_chunk, s.log_every, &mut log, check_every, &mut interrupt)
+                }
+                _ => unreachable!("one of the two simulators is built"),
+            };
+            match outcome {
+                Ok(()) => {
+                    // a piece's final record is the next piece's first (with the torque applied
+                    // over the step that follows it), except at the end of the run
+                    let keep = if last { log.len() } else { log.len() - 1 };
+                    stream.feed(&log, 0..keep);
+                    if last {
+                        return Ok((stream.finish()?, Ok(())));
+                    }
+                    done += per;
+                }
+                Err(e) => {
+                    stream.feed(&log, 0..log.len());
+                    let metrics = if stream.is_empty() {
+                        Metrics::unknown(thresholds)
+                    } else {
+                        stream.finish()?
+                    };
+                    return Ok((metrics, Err(e)));
+                }
+            }
+        }
+    }
+
     pub fn build(&self) -> Result<ScenarioSimulator> {
         self.check_simulation()?;
         let plant = self.plant()?;

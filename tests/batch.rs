@@ -117,3 +117,38 @@ fn a_cancelled_batch_stops() {
     .unwrap_err();
     assert!(matches!(e, nhtrack::Error::Interrupted { .. }));
 }
+
+/// Metrics-only runs stream their metrics a piece of log at a time: the same numbers as the
+/// whole log's, bit for bit, in both modes, with log_every not dividing the pieces' ends and a
+/// t_end that dt does not divide.
+#[test]
+fn streamed_metrics_equal_the_whole_logs() {
+    use nhtrack::scenario::{ModeSpec, Scenario};
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/uncertain_robot.toml"
+    ))
+    .unwrap();
+    let base = Scenario::from_toml_str(&text).unwrap();
+    for (mode, log_every, t_end) in [
+        (ModeSpec::Continuous, 1, 2.0),
+        (ModeSpec::Continuous, 7, 2.0005),
+        (ModeSpec::Sampled, 3, 2.0),
+    ] {
+        let mut s = base.clone();
+        s.simulation.mode = mode;
+        s.simulation.log_every = log_every;
+        s.simulation.t_end = t_end;
+        let log = s.run().unwrap();
+        let mut whole = nhtrack::metrics::Metrics::from_log(&log, &[0.1, 0.01]).unwrap();
+        whole.traction =
+            Some(nhtrack::Traction::from_log(&log, s.robot.mass, s.robot.wheel_radius).unwrap());
+        let (streamed, outcome) = s.run_metrics(&[0.1, 0.01], 300, 1000, || false).unwrap();
+        outcome.unwrap();
+        assert_eq!(
+            streamed, whole,
+            "{mode:?}, log_every {log_every}, t_end {t_end}"
+        );
+        assert!(whole.position.iae > 0.0 && whole.control_energy > 0.0);
+    }
+}

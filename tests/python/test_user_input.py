@@ -187,8 +187,9 @@ def test_messages_stay_short_and_name_the_setting():
     with pytest.raises(ValueError, match="optional one this scenario does not set"):
         nhtrack.Scenario.paper().get("robot.torque_limit")
     huge = nhtrack.Scenario.paper().with_values({"simulation.t_end": 1e6, "simulation.log_every": 1})
+    # metrics only, a run streams its log (memory independent of its length); kept, it is refused
     with pytest.raises(MemoryError, match=r"^simulation\.log_every: the log of the largest run would need"):
-        nhtrack.run_batch([huge])
+        nhtrack.run_batch([huge], keep="decimated", stride=1)
 
 
 def test_evaluate_refuses_a_non_finite_torque():

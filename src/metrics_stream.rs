@@ -1,0 +1,224 @@
+//! The metrics of a run computed record by record, so a run can be summarised without holding
+//! its log: [`MetricsStream`] gives the same numbers as [`Metrics::from_log`] and
+//! [`crate::Traction::from_log`] on the whole log, bit for bit (the same operations in the same
+//! order).
+
+use crate::error::Result;
+use crate::log::Log;
+use crate::metrics::{wrap_angle, ErrorIntegrals, Metrics};
+use crate::traction::{Traction, WheelTraction, GRAVITY};
+
+/// Trapezoidal integrals of one error signal, fed one record at a time.
+#[derive(Debug, Clone, Copy)]
+struct Integrals {
+    iae: f64,
+    ise: f64,
+    itae: f64,
+    max: f64,
+    first: Option<(f64, f64)>,
+    last: Option<(f64, f64)>,
+}
+
+impl Integrals {
+    fn new() -> Self {
+        Self {
+            iae: 0.0,
+            ise: 0.0,
+            itae: 0.0,
+            max: 0.0,
+            first: None,
+            last: None,
+        }
+    }
+
+    fn push(&mut self, t: f64, e: f64) {
+        let b = e.abs();
+        if let Some((tp, a)) = self.last {
+            let h = t - tp;
+            self.iae += 0.5 * h * (a + b);
+            self.ise += 0.5 * h * (a * a + b * b);
+            self.itae += 0.5 * h * (tp * a + t * b);
+        } else {
+            self.first = Some((t, b));
+        }
+        self.max = self.max.max(b);
+        self.last = Some((t, b));
+    }
+
+    fn finish(&self) -> ErrorIntegrals {
+        let (t0, e0) = self.first.unwrap_or((0.0, 0.0));
+        let (t1, e1) = self.last.unwrap_or((0.0, 0.0));
+        let duration = t1 - t0;
+        ErrorIntegrals {
+            iae: self.iae,
+            ise: self.ise,
+            itae: self.itae,
+            rms: if duration > 0.0 {
+                (self.ise / duration).sqrt()
+            } else {
+                e0
+            },
+            last: e1,
+            max: self.max,
+        }
+    }
+}
+
+/// The metrics of a run whose records arrive in order, from `t0` to `t_end`.
+#[derive(Debug, Clone)]
+pub struct MetricsStream {
+    thresholds: Vec<f64>,
+    /// per threshold: the time of the record after the last one above it, and whether the
+    /// latest record is above
+    settling: Vec<(Option<f64>, bool)>,
+    tail_start: f64,
+    position: Integrals,
+    heading: Integrals,
+    tail: Integrals,
+    energy: f64,
+    previous_applied: Option<(f64, [f64; 2])>,
+    peak_torque: f64,
+    max_activation: f64,
+    max_abs_weight: f64,
+    mass: f64,
+    wheel_radius: f64,
+    wheels: [WheelTraction; 2],
+    count: usize,
+}
+
+impl MetricsStream {
+    /// A stream for a run from `t0` to `t_end` (the last third, the tail, starts at
+    /// t0 + 2/3 (t_end - t0)), with settling `thresholds`, of a robot of `mass` and
+    /// `wheel_radius` (for the friction it needs).
+    pub fn new(thresholds: &[f64], t0: f64, t_end: f64, mass: f64, wheel_radius: f64) -> Self {
+        Self {
+            thresholds: thresholds.to_vec(),
+            settling: vec![(None, false); thresholds.len()],
+            tail_start: t0 + 2.0 / 3.0 * (t_end - t0),
+            position: Integrals::new(),
+            heading: Integrals::new(),
+            tail: Integrals::new(),
+            energy: 0.0,
+            previous_applied: None,
+            peak_torque: 0.0,
+            max_activation: 0.0,
+            max_abs_weight: 0.0,
+            mass,
+            wheel_radius,
+            wheels: [WheelTraction::default(); 2],
+            count: 0,
+        }
+    }
+
+    /// Feed records `range` of `log`.
+    pub fn feed(&mut self, log: &Log, range: std::ops::Range<usize>) {
+        let nw = log.n_weights();
+        let normal = self.mass * GRAVITY / 2.0;
+        for k in range {
+            let t = log.t[k];
+            let ex = log.q[3 * k] - log.q_ref[3 * k];
+            let ey = log.q[3 * k + 1] - log.q_ref[3 * k + 1];
+            let eth = wrap_angle(log.q[3 * k + 2] - log.q_ref[3 * k + 2]);
+            let p = (ex * ex + ey * ey).sqrt();
+            let norm = (p * p + eth * eth).sqrt();
+            self.position.push(t, p);
+            self.heading.push(t, eth);
+            if t >= self.tail_start {
+                self.tail.push(t, p);
+            }
+            for (i, &th) in self.thresholds.iter().enumerate() {
+                let above = norm.is_nan() || norm >= th;
+                let (settle, was_above) = &mut self.settling[i];
+                if !above && (*was_above || self.count == 0) {
+                    *settle = Some(t);
+                }
+                *was_above = above;
+            }
+            let applied = [log.tau_applied[2 * k], log.tau_applied[2 * k + 1]];
+            if let Some((tp, a)) = self.previous_applied {
+                self.energy += (t - tp) * (a[0].powi(2) + a[1].powi(2));
+            }
+            self.previous_applied = Some((t, applied));
+            for &x in &log.tau[2 * k..2 * k + 2] {
+                self.peak_torque = self.peak_torque.max(x.abs());
+            }
+            let psi = log.psi_max[k];
+            if psi > self.max_activation {
+                self.max_activation = psi;
+            }
+            for &w in &log.weights[nw * k..nw * (k + 1)] {
+                if w.abs() > self.max_abs_weight {
+                    self.max_abs_weight = w.abs();
+                }
+            }
+            let lateral = self.mass * log.v[2 * k] * log.v[2 * k + 1] / 2.0;
+            for (i, w) in self.wheels.iter_mut().enumerate() {
+                let mu = (applied[i] / self.wheel_radius).hypot(lateral) / normal;
+                if mu.is_nan() && !w.peak.is_nan() {
+                    *w = WheelTraction {
+                        peak: f64::NAN,
+                        time: t,
+                    };
+                } else if mu > w.peak {
+                    *w = WheelTraction { peak: mu, time: t };
+                }
+            }
+            self.count += 1;
+        }
+    }
+
+    /// Records fed so far.
+    pub fn len(&self) -> usize {
+        self.count
+    }
+
+    /// Whether nothing was fed.
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+
+    /// The metrics of what was fed (as [`Metrics::from_log`] with the traction set).
+    ///
+    /// # Errors
+    ///
+    /// [`crate::Error::Invalid`] when nothing was fed.
+    pub fn finish(&self) -> Result<Metrics> {
+        if self.count == 0 {
+            return Err(crate::Error::Invalid {
+                field: "trajectory".into(),
+                reason: "is empty".into(),
+            });
+        }
+        let t0 = self.position.first.map_or(0.0, |f| f.0);
+        let t1 = self.position.last.map_or(0.0, |l| l.0);
+        let tail = if self.tail.first.is_some() {
+            self.tail.finish()
+        } else {
+            // no record in the last third: the last record alone, as from_log takes it
+            let mut last = Integrals::new();
+            if let Some((t, e)) = self.position.last {
+                last.push(t, e);
+            }
+            last.finish()
+        };
+        Ok(Metrics {
+            duration: t1 - t0,
+            position: self.position.finish(),
+            heading: self.heading.finish(),
+            settling: self
+                .thresholds
+                .iter()
+                .zip(&self.settling)
+                .map(|(&th, &(settle, above))| (th, if above { None } else { settle }))
+                .collect(),
+            peak_torque: self.peak_torque,
+            control_energy: self.energy,
+            max_activation: self.max_activation,
+            max_abs_weight: self.max_abs_weight,
+            tail,
+            traction: Some(Traction {
+                wheels: self.wheels,
+            }),
+        })
+    }
+}
