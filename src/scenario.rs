@@ -258,7 +258,7 @@ pub enum ReferenceSpec {
         #[serde(default)]
         speed: SinesSpec,
         /// the segments, in order
-        segments: Vec<SegmentSpec>,
+        segments: Vec<Segment>,
     },
     /// a planar path x(t), y(t) given at times t (cubic spline, flat outputs)
     Path {
@@ -269,41 +269,6 @@ pub enum ReferenceSpec {
         /// y(t) \[m\]
         y: Vec<f64>,
     },
-}
-
-/// One segment of a `road` reference, selected by `kind`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-pub enum SegmentSpec {
-    /// a straight line
-    Line {
-        /// \[m\]
-        length: f64,
-    },
-    /// a circular arc
-    Arc {
-        /// \[m\]
-        radius: f64,
-        /// turn \[rad\], > 0 to the left
-        angle: f64,
-    },
-    /// curvature linear in arc length, from the previous segment's to `curvature`
-    Clothoid {
-        /// \[m\]
-        length: f64,
-        /// at its end [1/m], > 0 to the left
-        curvature: f64,
-    },
-}
-
-impl SegmentSpec {
-    fn build(&self) -> Segment {
-        match *self {
-            SegmentSpec::Line { length } => Segment::Line { length },
-            SegmentSpec::Arc { radius, angle } => Segment::Arc { radius, angle },
-            SegmentSpec::Clothoid { length, curvature } => Segment::Clothoid { length, curvature },
-        }
-    }
 }
 
 /// offset + sum_k amplitude_k sin(frequency_k t + phase_k)
@@ -943,18 +908,15 @@ impl Scenario {
                 theta0,
                 speed,
                 segments,
-            } => {
-                let segments: Vec<Segment> = segments.iter().map(SegmentSpec::build).collect();
-                AnyReference::Road(Box::new(
-                    Road::new(
-                        [*x0, *y0, *theta0],
-                        &segments,
-                        speed.build("reference.speed")?,
-                        need,
-                    )
-                    .map_err(w)?,
-                ))
-            }
+            } => AnyReference::Road(Box::new(
+                Road::new(
+                    [*x0, *y0, *theta0],
+                    segments,
+                    speed.build("reference.speed")?,
+                    need,
+                )
+                .map_err(w)?,
+            )),
             ReferenceSpec::Path { t, x, y } => AnyReference::Path(Box::new(
                 PathSpline::with_requirement(t, x, y, need).map_err(w)?,
             )),

@@ -25,8 +25,9 @@ pub const MIN_SPEED: f64 = 0.01;
 /// Most knots a road may hold.
 const MAX_KNOTS: usize = 10_000_000;
 
-/// One piece of a road.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// One piece of a road (in a scenario file: `{ kind = "line", length = 5.0 }`, ...).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Segment {
     /// A straight line of this length \[m\].
     Line {
