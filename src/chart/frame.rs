@@ -7,7 +7,7 @@ use crate::chained::HeadingTrig;
 use crate::error::Result;
 use crate::fastmath;
 use crate::plant::Measurement;
-use crate::reference::{ChainedRef, RefSample, Reference};
+use crate::reference::{ChainedRef, RefSample};
 use crate::validate;
 
 /// A planar frame: origin (x, y) and heading, in the world.
@@ -72,37 +72,5 @@ impl Frame {
             -self.sin * dx + self.cos * dy,
             q[2] - self.heading,
         )
-    }
-}
-
-/// A reference whose world chart is taken in `frame` (the body velocities v, v_d do not depend
-/// on the frame, so only configurations are transformed).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Framed<R> {
-    /// The reference, in world coordinates.
-    pub reference: R,
-    /// The chart's frame.
-    pub frame: Frame,
-}
-
-impl<R: Reference> Reference for Framed<R> {
-    #[inline]
-    fn sample(&self, t: f64) -> RefSample {
-        self.reference.sample(t)
-    }
-
-    #[inline]
-    fn horizon(&self) -> f64 {
-        self.reference.horizon()
-    }
-
-    #[inline]
-    fn chained(&self, t: f64) -> ChainedRef {
-        self.frame.chained(self.reference.sample(t))
-    }
-
-    #[inline]
-    fn chart_point(&self, _t: f64, m: &Measurement, _trig: HeadingTrig) -> Result<ChartPoint> {
-        Ok(self.frame.point(m))
     }
 }

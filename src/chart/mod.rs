@@ -5,10 +5,9 @@
 //! [`crate::Reference::chained`], which must agree):
 //!
 //! - the **world chart** (the paper's, [`world_point`]): x1 = theta, x2 = x sin(theta) -
-//!   y cos(theta), x3 = x cos(theta) + y sin(theta), taken in a fixed frame ([`Frame`],
-//!   [`Framed`]); its u1d = w_d must not vanish (Assumption 3), and its gains scale with the
+//!   y cos(theta), x3 = x cos(theta) + y sin(theta), taken in a fixed frame ([`Frame`]); its u1d = w_d must not vanish (Assumption 3), and its gains scale with the
 //!   distance from the frame's origin;
-//! - the **path chart** ([`OnPath`]): the robot's projection onto the reference's path, its
+//! - the **path chart** ([`PathChart`]): the robot's projection onto the reference's path, its
 //!   lateral deviation and heading error (Samson's chained form), independent of any frame and
 //!   with u1d = 1 for any forward motion, straight or curved.
 //!
@@ -17,8 +16,8 @@
 mod frame;
 mod path;
 
-pub use frame::{Frame, Framed};
-pub use path::{configuration, path_reference, OnPath, PathChart};
+pub use frame::Frame;
+pub use path::{configuration, path_reference, PathChart};
 
 use nalgebra::{Matrix2, Vector2, Vector3};
 

@@ -28,7 +28,6 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use nalgebra::{Matrix2, Vector2, Vector3};
 
 use super::{ChartPoint, InputMatrix};
-use crate::chained::HeadingTrig;
 use crate::error::{Error, Result};
 use crate::fastmath;
 use crate::metrics::wrap_angle;
@@ -332,51 +331,6 @@ fn outside(t: f64, why: String) -> Error {
     Error::Invalid {
         field: "planner.chart".into(),
         reason: format!("the robot left the path chart at t = {t:.6}: {why}"),
-    }
-}
-
-/// A reference whose chart is the path chart of its own path.
-#[derive(Debug, Clone, PartialEq)]
-pub struct OnPath<R> {
-    /// The reference (its path and its timing).
-    pub reference: R,
-    /// The projection state.
-    pub chart: PathChart,
-}
-
-impl<R> OnPath<R> {
-    /// `reference` in the path chart.
-    pub fn new(reference: R) -> Self {
-        Self {
-            reference,
-            chart: PathChart::new(),
-        }
-    }
-}
-
-impl<R: Reference> Reference for OnPath<R> {
-    #[inline]
-    fn sample(&self, t: f64) -> RefSample {
-        self.reference.sample(t)
-    }
-
-    #[inline]
-    fn horizon(&self) -> f64 {
-        self.reference.horizon()
-    }
-
-    #[inline]
-    fn chained(&self, t: f64) -> ChainedRef {
-        path_reference(t)
-    }
-
-    #[inline]
-    fn chart_point(&self, t: f64, m: &Measurement, _trig: HeadingTrig) -> Result<ChartPoint> {
-        self.chart.point(&self.reference, t, m)
-    }
-
-    fn reset_chart(&self) {
-        self.chart.reset();
     }
 }
 
