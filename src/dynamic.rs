@@ -143,24 +143,6 @@ pub struct ScenarioReference {
     pub chart: AnyChart,
 }
 
-impl ScenarioReference {
-    /// The path chart's last projection, if this is a path chart that has one.
-    pub fn projection(&self) -> Option<f64> {
-        match &self.chart {
-            AnyChart::Path(c) => c.last_projection(),
-            AnyChart::World(_) => None,
-        }
-    }
-
-    /// Start the path chart's next projection from `sigma` (to restore a pickled run; no
-    /// effect for the world chart).
-    pub fn set_projection(&self, sigma: Option<f64>) {
-        if let AnyChart::Path(c) = &self.chart {
-            c.set_projection(sigma);
-        }
-    }
-}
-
 impl Reference for ScenarioReference {
     #[inline]
     fn sample(&self, t: f64) -> RefSample {
@@ -190,9 +172,16 @@ impl Reference for ScenarioReference {
         }
     }
 
-    fn reset_chart(&self) {
-        if let AnyChart::Path(chart) = &self.chart {
-            chart.reset();
+    fn projection(&self) -> Option<f64> {
+        match &self.chart {
+            AnyChart::Path(c) => c.last_projection(),
+            AnyChart::World(_) => None,
+        }
+    }
+
+    fn set_projection(&self, sigma: Option<f64>) {
+        if let AnyChart::Path(c) = &self.chart {
+            c.set_projection(sigma);
         }
     }
 }

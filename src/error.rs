@@ -55,11 +55,7 @@ pub enum Error {
     #[error("Riccati equation (18) could not be solved: {0}")]
     Riccati(String),
     /// The closed loop produced a non-finite state, or one beyond the configured bound.
-    #[error(
-        "simulation diverged at t = {t} (step {step}): {reason} (if the closed loop should be \
-         stable here, a smaller step may help, or simulation.integrator = \"rk45\" with a \
-         boundary layer)"
-    )]
+    #[error("simulation diverged at t = {t} (step {step}): {reason}")]
     Divergence {
         /// Time of the last finite state.
         t: f64,
@@ -88,6 +84,36 @@ pub enum Error {
 }
 
 impl Error {
+    /// A divergence with what may help appended to its reason, for a run integrated with
+    /// `method`: a smaller step or the adaptive integrator for a fixed step, tighter
+    /// tolerances for the adaptive one. Any other error is returned as it is.
+    pub(crate) fn with_hint(self, method: crate::integrate::Method) -> Self {
+        use crate::integrate::Method;
+        match self {
+            Error::Divergence {
+                t,
+                step,
+                reason,
+                last_state,
+            } => {
+                let hint = match method {
+                    Method::Rk45 => "smaller simulation.rtol and simulation.atol may help",
+                    Method::Rk4 | Method::Euler => {
+                        "a smaller step may help, or simulation.integrator = \"rk45\" with a \
+                         boundary layer"
+                    }
+                };
+                Error::Divergence {
+                    t,
+                    step,
+                    reason: format!("{reason} (if the closed loop should be stable here, {hint})"),
+                    last_state,
+                }
+            }
+            other => other,
+        }
+    }
+
     /// A run that leaves a chart (the path chart's |heading error| < pi/2 and its radius of
     /// curvature) has gone where its control law is not defined, and one whose adaptive step
     /// cannot meet its tolerance has no trustworthy next state: for the simulators both are a

@@ -39,7 +39,7 @@ use crate::plant::{
 };
 use crate::rbf::{RbfNetwork, PAPER_CENTERS};
 use crate::reference::{
-    Arc, Circle, PathSpline, Reference, Requirement, Road, Segment, Sines, SpeedProfile,
+    Arc, Circle, PathSpline, Reference, Requirement, Road, Segment, Sines, SpeedProfile, Spline,
 };
 use crate::robust::RobustNoNN;
 use crate::sampled::{PlantSimulator, SampledController, SampledSimulator};
@@ -260,7 +260,7 @@ pub enum ReferenceSpec {
         /// the segments, in order
         segments: Vec<Segment>,
     },
-    /// a planar path x(t), y(t) given at times t (cubic spline, flat outputs)
+    /// a planar path x(t), y(t) given at times t (a spline through them, flat outputs)
     Path {
         /// times \[s\], increasing
         t: Vec<f64>,
@@ -268,6 +268,9 @@ pub enum ReferenceSpec {
         x: Vec<f64>,
         /// y(t) \[m\]
         y: Vec<f64>,
+        /// cubic (default) | quintic
+        #[serde(default)]
+        spline: Spline,
     },
 }
 
@@ -917,8 +920,8 @@ impl Scenario {
                 )
                 .map_err(w)?,
             )),
-            ReferenceSpec::Path { t, x, y } => AnyReference::Path(Box::new(
-                PathSpline::with_requirement(t, x, y, need).map_err(w)?,
+            ReferenceSpec::Path { t, x, y, spline } => AnyReference::Path(Box::new(
+                PathSpline::with_spline(t, x, y, *spline, need).map_err(w)?,
             )),
         })
     }
@@ -1097,6 +1100,25 @@ impl Scenario {
                          \"boundary\" (a boundary layer), or a fixed-step integrator"
                     .into(),
             });
+        }
+        if m != Method::Rk45 {
+            let default = Tolerance::default();
+            for (field, value, d) in [
+                ("simulation.rtol", self.simulation.rtol, default.rtol),
+                ("simulation.atol", self.simulation.atol, default.atol),
+            ] {
+                if value.to_bits() != d.to_bits() {
+                    return Err(Error::Invalid {
+                        field: field.into(),
+                        reason: format!(
+                            "{value:e} is set but only integrator = \"rk45\" uses it (this \
+                             scenario's integrator is {:?}, a fixed step of simulation.dt); \
+                             remove it or choose rk45",
+                            self.simulation.integrator
+                        ),
+                    });
+                }
+            }
         }
         Ok(m)
     }

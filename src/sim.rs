@@ -385,7 +385,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         self.y.copy_from_slice(&self.y0);
         self.t = self.t0;
         self.integrator.reset();
-        self.system.tracker.reference.reset_chart();
+        self.system.tracker.reference.set_projection(None);
     }
 
     /// Set the tolerances of the adaptive integrator ([`Method::Rk45`]; no effect otherwise).
@@ -405,11 +405,15 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         Ok(e)
     }
 
-    /// The evaluation at the current state, as it is (a run's final record logs it so).
+    /// The evaluation at the current state, as it is (a run's final record logs it so). It
+    /// leaves the chart's memory as it was, so the next step is the one an uncut run takes.
     fn evaluation(&mut self) -> Result<Evaluation> {
+        let reference = &self.system.tracker.reference;
+        let projection = reference.projection();
         self.system.captured = None;
-        self.integrator
-            .evaluate(&mut self.system, self.t, &self.y)?;
+        let result = self.integrator.evaluate(&mut self.system, self.t, &self.y);
+        self.system.tracker.reference.set_projection(projection);
+        result?;
         self.system.captured().copied()
     }
 
@@ -439,6 +443,11 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
 
     /// One step of size `dt`; returns the evaluation at the state before the step.
     pub fn step(&mut self, dt: f64) -> Result<Evaluation> {
+        let method = self.method();
+        self.step_unhinted(dt).map_err(|e| e.with_hint(method))
+    }
+
+    fn step_unhinted(&mut self, dt: f64) -> Result<Evaluation> {
         validate::positive("dt", dt)?;
         let t = self.t;
         let next = grid_time(t, 1, dt);
@@ -495,6 +504,22 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
     /// [`crate::dynamic::run_into_dispatched`]); checks and the final record are shared.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn run_into_via<I: FnMut() -> bool>(
+        &mut self,
+        t_end: f64,
+        dt: f64,
+        log_every: u64,
+        log: &mut Log,
+        check_every: u64,
+        interrupt: I,
+        steps: impl FnOnce(&mut ClosedLoop<P, R, K, C>, Run<'_, I>) -> Result<()>,
+    ) -> Result<()> {
+        let method = self.method();
+        self.run_unhinted(t_end, dt, log_every, log, check_every, interrupt, steps)
+            .map_err(|e| e.with_hint(method))
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn run_unhinted<I: FnMut() -> bool>(
         &mut self,
         t_end: f64,
         dt: f64,

@@ -73,8 +73,10 @@ fn a_far_start_runs_with_the_adaptive_step() {
         s.simulation.dt = dt;
         s.simulation.t_end = 6.0;
         s.simulation.log_every = 1_000_000;
-        s.simulation.rtol = 1e-8;
-        s.simulation.atol = 1e-10;
+        if integrator == "rk45" {
+            s.simulation.rtol = 1e-8;
+            s.simulation.atol = 1e-10;
+        }
         s.run()
     };
     let fixed = far("rk4", 1e-3);
@@ -85,6 +87,14 @@ fn a_far_start_runs_with_the_adaptive_step() {
     let message = fixed.unwrap_err().to_string();
     assert!(message.contains("rk45"), "{message}");
     let adaptive = far("rk45", 1e-3).unwrap();
+    // tolerances are the adaptive integrator's: set with a fixed step they are refused
+    let mut fixed_with_rtol = Scenario::paper();
+    fixed_with_rtol.simulation.rtol = 1e-8;
+    let refused = fixed_with_rtol.validate().unwrap_err().to_string();
+    assert!(
+        refused.starts_with("simulation.rtol: ") && refused.contains("only integrator = \"rk45\""),
+        "{refused}"
+    );
     let fine = far("rk4", 1e-4).unwrap();
     let (a, f) = (adaptive.len() - 1, fine.len() - 1);
     let dq: f64 = (0..3)

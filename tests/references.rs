@@ -6,7 +6,9 @@ use std::f64::consts::PI;
 
 use nalgebra::SVector;
 use nhtrack::chained::HeadingTrig;
-use nhtrack::reference::{Arc, ChainedRef, PathSpline, Reference, Sines, SpeedProfile};
+use nhtrack::reference::{
+    Arc, ChainedRef, PathSpline, Reference, Requirement, Sines, SpeedProfile, Spline,
+};
 use nhtrack::{Circle, Error};
 
 /// Finite-difference step [s].
@@ -376,6 +378,59 @@ fn path_spline_reproduces_a_cubic_exactly() {
             assert!((s.v_dot[1] - w_dot).abs() < 1e-10, "t = {tt}");
         }
     }
+}
+
+/// The largest jump of v2d' (the turn rate's rate) across the interior knots.
+fn largest_jump_of_the_turn_rate_rate(path: &PathSpline, t: &[f64]) -> f64 {
+    t[1..t.len() - 1]
+        .iter()
+        .map(|&k| (path.sample(k + 1e-9).v_dot[1] - path.sample(k - 1e-9).v_dot[1]).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn a_quintic_path_has_a_continuous_turn_rate_rate_and_follows_the_circle_closer() {
+    // the circle sampled every 0.25 s on uneven knots
+    let t: Vec<f64> = (0..=40)
+        .map(|k| 0.25 * k as f64 + if k % 3 == 1 { 0.05 } else { 0.0 })
+        .collect();
+    let x: Vec<f64> = t.iter().map(|t| 2.0 * t.sin()).collect();
+    let y: Vec<f64> = t.iter().map(|t| -2.0 * t.cos()).collect();
+    let fit = |spline| PathSpline::with_spline(&t, &x, &y, spline, Requirement::TurnRate).unwrap();
+    let (cubic, quintic) = (fit(Spline::Cubic), fit(Spline::Quintic));
+    let (jc, jq) = (
+        largest_jump_of_the_turn_rate_rate(&cubic, &t),
+        largest_jump_of_the_turn_rate_rate(&quintic, &t),
+    );
+    assert!(jc > 1e-4, "the cubic's w_d' jumps at the knots: {jc:e}");
+    assert!(jq < 1e-7, "the quintic's w_d' is continuous: {jq:e}");
+    // away from the natural ends the quintic is closer to the circle (w_d = 1, w_d' = 0)
+    let circle = Circle::paper();
+    let worst = |p: &PathSpline| {
+        grid(2.0, 8.0, 600)
+            .iter()
+            .map(|&tt| {
+                let (s, c) = (p.sample(tt), circle.sample(tt));
+                (s.v[1] - c.v[1]).abs().max(s.v_dot[1].abs())
+            })
+            .fold(0.0, f64::max)
+    };
+    let (wc, wq) = (worst(&cubic), worst(&quintic));
+    assert!(wq < 0.1 * wc, "quintic {wq:e} vs cubic {wc:e}");
+    // through the points, and consistent with its own derivatives
+    for i in 0..t.len() {
+        let s = quintic.sample(t[i]);
+        assert!((s.q[0] - x[i]).abs() < 1e-12 && (s.q[1] - y[i]).abs() < 1e-12);
+    }
+    check_consistency("quintic path", &quintic, &grid(0.3, 9.7, 40), 1e-6);
+    // the same checks refuse what the cubic refuses: a straight stretch in the world chart
+    let line: Vec<f64> = t.iter().map(|&t| 0.0 * t).collect();
+    let e =
+        PathSpline::with_spline(&t, &t, &line, Spline::Quintic, Requirement::TurnRate).unwrap_err();
+    assert!(e.to_string().contains("Assumption 3"), "{e}");
+    assert!(
+        PathSpline::with_spline(&t, &t, &line, Spline::Quintic, Requirement::ForwardSpeed).is_ok()
+    );
 }
 
 #[test]

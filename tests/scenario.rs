@@ -285,7 +285,12 @@ boundary = 0.05
     let x: Vec<f64> = t.iter().map(|t| 2.0 * t.sin()).collect();
     let y: Vec<f64> = t.iter().map(|t| -2.0 * t.cos()).collect();
     let mut s = Scenario::paper();
-    s.reference = nhtrack::scenario::ReferenceSpec::Path { t, x, y };
+    s.reference = nhtrack::scenario::ReferenceSpec::Path {
+        t,
+        x,
+        y,
+        spline: nhtrack::reference::Spline::Cubic,
+    };
     s.controller.switching = nhtrack::scenario::SwitchingSpec::Boundary;
     let e = final_error(&s, 10.0);
     assert!(e < 5e-3, "path reference: {e:e}");
@@ -366,4 +371,34 @@ fn a_run_logs_its_final_state_whatever_log_every_is() {
             assert!((t - (i as u64 * log_every) as f64 * dt).abs() < 1e-12);
         }
     }
+}
+
+/// In the path chart a run cut anywhere (with a final record and an evaluation at the cut)
+/// equals the uncut run bit for bit, in both modes: an evaluation that only looks (a final
+/// record, `evaluate`) leaves the chart's warm start as it was.
+#[test]
+fn path_chart_runs_cut_anywhere_equal_one_run() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/waypoints.toml");
+    let s = Scenario::from_toml_file(&path).unwrap();
+    let t_end = 6.0;
+    // continuous
+    let mut one = s.build().unwrap();
+    let mut log = one.new_log(t_end, 1e-3, 1000).unwrap();
+    one.run_into(t_end, 1e-3, 1000, &mut log).unwrap();
+    let mut cut = s.build().unwrap();
+    for stop in [1.0, 2.5, 2.5, 4.2, t_end] {
+        cut.run_into(stop, 1e-3, 1000, &mut log).unwrap();
+        cut.evaluate().unwrap();
+    }
+    assert_eq!(cut.joint_state(), one.joint_state());
+    // sampled
+    let mut one = s.build_sampled().unwrap();
+    let mut log = one.new_log(t_end, 1000).unwrap();
+    one.run_into(t_end, 1000, &mut log).unwrap();
+    let mut cut = s.build_sampled().unwrap();
+    for stop in [1.0, 2.5, 2.5, 4.2, t_end] {
+        cut.run_into(stop, 1000, &mut log).unwrap();
+    }
+    assert_eq!(cut.state(), one.state());
+    assert_eq!(cut.weights(), one.weights());
 }

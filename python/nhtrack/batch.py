@@ -79,7 +79,7 @@ def run_batch(
     scenarios: Iterable[Scenario],
     threads: Optional[int] = None,
     keep: str = "metrics",
-    stride: int = 10,
+    stride: Optional[int] = None,
     thresholds: Sequence[float] = (0.1, 0.01),
     progress: bool = False,
 ) -> Table:
@@ -87,20 +87,23 @@ def run_batch(
 
     Returns a :class:`Table` with one row of metrics per scenario (``position_rms``,
     ``heading_iae``, ``settling_0.1``, ``peak_torque``, ``control_energy``, ``diverged``, ...).
-    ``keep="decimated"`` (every ``stride``-th record) or ``"full"`` adds a ``trajectories`` list
+    ``keep="decimated"`` (every ``stride``-th record, default 10; ``stride`` with any other
+    ``keep`` is a ValueError) or ``"full"`` adds a ``trajectories`` list
     (not a column) and, when all runs have the same number of records and network nodes,
     ``arrays``: each trajectory field stacked into one (runs, records, ...) numpy array (else
     ``arrays`` is None). Results are bit-identical to running the scenarios one by one, whatever the
     thread count. A bad scenario raises ValueError naming its index before any work starts;
     Ctrl-C stops the batch.
     """
+    if not isinstance(keep, str):
+        raise TypeError(f'keep must be "metrics", "decimated" or "full", got {type(keep).__name__}')
     items = list(scenarios)
     for i, s in enumerate(items):
         if not isinstance(s, Scenario):
             raise TypeError(f"scenarios[{i}]: expected nhtrack.Scenario, got {type(s).__name__}")
     callback, bar = _progress_bar(len(items), progress)
     try:
-        raw = _core.run_batch(items, threads, keep, stride, [float(t) for t in thresholds], callback)
+        raw = _core.run_batch(items, threads, keep, stride, thresholds, callback)
     finally:
         if bar is not None:
             bar.close()

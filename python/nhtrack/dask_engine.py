@@ -14,7 +14,7 @@ def _run_chunk(tomls: list[str], thresholds: Sequence[float]) -> dict[str, Any]:
     from . import _core
 
     scenarios = [_core.Scenario.from_toml_str(t) for t in tomls]
-    raw = _core.run_batch(scenarios, 1, "metrics", 10, list(thresholds), None)
+    raw = _core.run_batch(scenarios, 1, "metrics", None, thresholds, None)
     raw.pop("n", None)
     return raw
 

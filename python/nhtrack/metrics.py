@@ -50,7 +50,7 @@ def metrics(
         _flat(traj.q_ref),
         _flat(traj.tau),
         _flat(traj.tau_applied),
-        [float(x) for x in thresholds],
+        thresholds,
     )
     if scenario is not None:
         m["friction_needed"] = friction_needed(traj, scenario)

@@ -2,11 +2,11 @@
 
 use numpy::ndarray::Array1;
 use numpy::{IntoPyArray, PyReadonlyArray1};
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::convert::positive_int;
+use super::convert::{positive_int, real_vec, type_name};
 use super::errors::{divergence_with_trajectory, to_py};
 use super::scenario::PyScenario;
 use super::trajectory::Trajectory;
@@ -110,8 +110,9 @@ pub(crate) fn metrics<'py>(
     q_ref: PyReadonlyArray1<'py, f64>,
     tau: PyReadonlyArray1<'py, f64>,
     tau_applied: PyReadonlyArray1<'py, f64>,
-    thresholds: Vec<f64>,
+    thresholds: Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let thresholds = real_vec("thresholds", &thresholds)?;
     let m = Metrics::compute(
         contiguous(&t, "t")?,
         contiguous(&q, "q")?,
@@ -232,27 +233,45 @@ fn metric_columns(m: &Metrics) -> Vec<(String, f64)> {
 
 /// Run many scenarios on all cores (see `nhtrack.run_batch`).
 #[pyfunction]
-#[pyo3(signature = (scenarios, threads = None, keep = "metrics", stride = None, thresholds = vec![0.1, 0.01], progress = None))]
+#[pyo3(signature = (scenarios, threads = None, keep = None, stride = None, thresholds = None, progress = None))]
 pub(crate) fn run_batch<'py>(
     py: Python<'py>,
     scenarios: Vec<PyRef<'py, PyScenario>>,
     threads: Option<Bound<'py, PyAny>>,
-    keep: &str,
+    keep: Option<Bound<'py, PyAny>>,
     stride: Option<Bound<'py, PyAny>>,
-    thresholds: Vec<f64>,
+    thresholds: Option<Bound<'py, PyAny>>,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let threads = match threads {
         None => None,
         Some(v) => Some(positive_int("threads", &v)? as usize),
     };
-    let stride = match stride {
-        None => 10,
-        Some(v) => positive_int("stride", &v)? as usize,
+    let thresholds = match thresholds {
+        None => vec![0.1, 0.01],
+        Some(v) => real_vec("thresholds", &v)?,
     };
-    let keep = match keep {
+    let keep_name: String = match keep {
+        None => "metrics".into(),
+        Some(v) => v.extract().map_err(|_| {
+            PyTypeError::new_err(format!(
+                "keep must be \"metrics\", \"decimated\" or \"full\", got {}",
+                type_name(&v)
+            ))
+        })?,
+    };
+    let stride = match stride {
+        None => None,
+        Some(v) => Some(positive_int("stride", &v)? as usize),
+    };
+    if stride.is_some() && keep_name != "decimated" {
+        return Err(PyValueError::new_err(format!(
+            "stride is only used with keep=\"decimated\" (keep is {keep_name:?})"
+        )));
+    }
+    let keep = match keep_name.as_str() {
         "metrics" => Keep::Metrics,
-        "decimated" => Keep::Decimated(stride),
+        "decimated" => Keep::Decimated(stride.unwrap_or(10)),
         "full" => Keep::Full,
         other => {
             return Err(PyValueError::new_err(format!(

@@ -4,12 +4,15 @@
 mod arc;
 mod circle;
 mod path;
+mod polynomial;
 mod profile;
 mod road;
+mod spline;
 pub use arc::Arc;
 pub use path::PathSpline;
 pub use profile::{Sines, SpeedProfile};
 pub use road::{Road, Segment};
+pub use spline::Spline;
 
 pub use circle::Circle;
 
@@ -108,9 +111,16 @@ pub trait Reference {
         Ok(world_point(m, trig))
     }
 
-    /// Forget whatever the chart remembers between evaluations (the path chart's last
-    /// projection); called when a simulator or controller is reset. Default: nothing.
-    fn reset_chart(&self) {}
+    /// What the chart remembers between evaluations: the path chart's last projection (the
+    /// reference time the next one starts from), `None` for a chart that remembers nothing.
+    /// Saved with a pickled run, and around an evaluation that must not change the next one.
+    fn projection(&self) -> Option<f64> {
+        None
+    }
+
+    /// Start the chart's next projection from `sigma` (None: search the path, as after a
+    /// reset). Default: nothing (a chart that remembers nothing).
+    fn set_projection(&self, _sigma: Option<f64>) {}
 }
 
 /// A borrowed reference is a reference (so a simulator can run over borrowed parts).
@@ -135,7 +145,11 @@ impl<T: Reference + ?Sized> Reference for &T {
         (**self).chart_point(t, m, trig)
     }
 
-    fn reset_chart(&self) {
-        (**self).reset_chart()
+    fn projection(&self) -> Option<f64> {
+        (**self).projection()
+    }
+
+    fn set_projection(&self, sigma: Option<f64>) {
+        (**self).set_projection(sigma)
     }
 }

@@ -6,6 +6,8 @@ use std::fmt;
 
 use nalgebra::{Vector2, Vector3};
 
+use super::polynomial::Poly;
+use super::spline::{derivatives, Coefficients, Spline};
 use super::{RefSample, Reference, Requirement};
 use crate::error::{Error, Result};
 use crate::validate;
@@ -19,30 +21,20 @@ const MAX_TURN: f64 = 1.8 * PI;
 /// Relative tolerance of the non-vanishing test of x' y'' - y' x''.
 const CURVATURE_TOL: f64 = 1e-12;
 
-/// One cubic segment on [t_i, t_{i+1}]: p(s) = c0 + c1 s + c2 s^2 + c3 s^3 with s = t - t_i.
+/// One segment on [t_i, t_{i+1}]: p(s) = c0 + c1 s + ... + c5 s^5 with s = t - t_i.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Segment {
-    x: [f64; 4],
-    y: [f64; 4],
+    x: Coefficients,
+    y: Coefficients,
     /// mean of the unwrapped headings at the segment's ends
     heading: f64,
 }
 
-/// p, p', p'', p''' of a cubic at s.
-#[inline]
-fn cubic(c: &[f64; 4], s: f64) -> [f64; 4] {
-    [
-        c[0] + s * (c[1] + s * (c[2] + s * c[3])),
-        c[1] + s * (2.0 * c[2] + s * 3.0 * c[3]),
-        2.0 * c[2] + s * 6.0 * c[3],
-        6.0 * c[3],
-    ]
-}
-
 /// A reference through a planar path given at times t_0 < ... < t_{n-1} (n >= 4): x(t), y(t)
-/// are C2 cubic splines with not-a-knot end conditions (the third derivative is continuous at
-/// t_1 and t_{n-2}; natural end conditions would force zero curvature, hence w_d = 0, at both
-/// ends, against Assumption 3), and from the flat outputs
+/// are splines ([`Spline`]): by default C2 cubics with not-a-knot end conditions (the third
+/// derivative is continuous at t_1 and t_{n-2}; natural end conditions would force zero
+/// curvature, hence w_d = 0, at both ends, against Assumption 3), or C4 natural quintics; and
+/// from the flat outputs
 ///
 /// ```text
 /// theta_d = atan2(y', x')                              (unwrapped continuously)
@@ -53,7 +45,8 @@ fn cubic(c: &[f64; 4], s: f64) -> [f64; 4] {
 /// ```
 ///
 /// which satisfy q_d' = S(q_d) v_d exactly. theta_d starts at atan2(y', x') in (-pi, pi] at
-/// t_0. x''' is piecewise constant, so v2d' jumps at the knots; everything else is continuous.
+/// t_0. A cubic's x''' is piecewise constant, so its v2d' jumps at the knots (everything else
+/// is continuous); a quintic's v2d' and v2d'' are continuous.
 /// Samples before t_0 or after t_{n-1} are clamped; the horizon is t_{n-1}.
 ///
 /// ```
@@ -69,6 +62,7 @@ fn cubic(c: &[f64; 4], s: f64) -> [f64; 4] {
 pub struct PathSpline {
     times: Vec<f64>,
     segments: Vec<Segment>,
+    spline: Spline,
 }
 
 impl PathSpline {
@@ -76,9 +70,10 @@ impl PathSpline {
     /// and the positions `x`, `y` (m) (finite, as many as `t`).
     ///
     /// The path must keep moving and keep turning one way (Assumption 3: u1d = v2d must not
-    /// vanish or change sign): x' y'' - y' x'' is a quadratic on each segment, and it must stay
-    /// away from zero (relative to 1e-12 of its own size and of v^2 / segment length) with the
-    /// sign it has at t_0; it is checked in closed form and on a grid of 51 points per segment.
+    /// vanish or change sign): x' y'' - y' x'', a polynomial on each segment, must stay away
+    /// from zero (relative to 1e-12 of its own size and of v^2 / segment length) with the sign
+    /// it has at t_0; it is certified on the whole segment (Bernstein bounds), the speed on a
+    /// grid of 51 points per segment.
     /// The heading may turn by at most 1.8 pi within one segment (add points otherwise).
     /// Errors name `t`, `x`, `y`, or `path` with the time at which the path stops or stops
     /// turning.
@@ -97,6 +92,21 @@ impl PathSpline {
         t: &[f64],
         x: &[f64],
         y: &[f64],
+        requirement: Requirement,
+    ) -> Result<Self> {
+        Self::with_spline(t, x, y, Spline::Cubic, requirement)
+    }
+
+    /// As [`PathSpline::with_requirement`], fitted with `spline`.
+    ///
+    /// # Errors
+    ///
+    /// As [`PathSpline::new`].
+    pub fn with_spline(
+        t: &[f64],
+        x: &[f64],
+        y: &[f64],
+        spline: Spline,
         requirement: Requirement,
     ) -> Result<Self> {
         if t.len() < 4 {
@@ -135,8 +145,8 @@ impl PathSpline {
                 });
             }
         }
-        let cx = not_a_knot(t, x);
-        let cy = not_a_knot(t, y);
+        let cx = spline.fit(t, x);
+        let cy = spline.fit(t, y);
         if cx.iter().chain(&cy).flatten().any(|c| !c.is_finite()) {
             return Err(Error::Invalid {
                 field: "t".into(),
@@ -145,8 +155,8 @@ impl PathSpline {
         }
 
         let mut segments = Vec::with_capacity(cx.len());
-        let start = cubic(&cx[0], 0.0);
-        let start_y = cubic(&cy[0], 0.0);
+        let start = derivatives(&cx[0], 0.0);
+        let start_y = derivatives(&cy[0], 0.0);
         let sign = (2.0 * (start[1] * start_y[2] - start_y[1] * start[2])).signum();
         // the world chart needs that turning sign kept; the path chart only needs motion
         let turning = requirement == Requirement::TurnRate;
@@ -179,6 +189,7 @@ impl PathSpline {
         Ok(Self {
             times: t.to_vec(),
             segments,
+            spline,
         })
     }
 
@@ -195,72 +206,9 @@ impl fmt::Debug for PathSpline {
             .field("start", &self.times[0])
             .field("horizon", &self.horizon())
             .field("points", &self.times.len())
+            .field("spline", &self.spline.name())
             .finish()
     }
-}
-
-/// Not-a-knot cubic spline through (t_i, v_i): per segment the coefficients [a, b, c, d] of
-/// a + b s + c s^2 + d s^3, s = t - t_i. Needs n >= 4 strictly increasing finite t.
-///
-/// The second derivatives M_i solve the C2 conditions
-/// h_{i-1} M_{i-1} + 2 (h_{i-1} + h_i) M_i + h_i M_{i+1} = 6 (delta_i - delta_{i-1}), i = 1..n-2,
-/// with M_0 and M_{n-1} eliminated by the not-a-knot conditions (M_1 - M_0) / h_0 =
-/// (M_2 - M_1) / h_1 and its mirror; the reduced system is tridiagonal and strictly diagonally
-/// dominant, so the Thomas algorithm needs no pivoting.
-fn not_a_knot(t: &[f64], v: &[f64]) -> Vec<[f64; 4]> {
-    let n = t.len();
-    let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    let delta: Vec<f64> = v
-        .windows(2)
-        .zip(&h)
-        .map(|(w, &hi)| (w[1] - w[0]) / hi)
-        .collect();
-    // unknowns M_1..M_{n-2}: row r = i - 1
-    let m = n - 2;
-    let mut sub = vec![0.0; m];
-    let mut diag = vec![0.0; m];
-    let mut sup = vec![0.0; m];
-    let mut rhs = vec![0.0; m];
-    for r in 0..m {
-        let i = r + 1;
-        sub[r] = h[i - 1];
-        diag[r] = 2.0 * (h[i - 1] + h[i]);
-        sup[r] = h[i];
-        rhs[r] = 6.0 * (delta[i] - delta[i - 1]);
-    }
-    let (h0, h1) = (h[0], h[1]);
-    diag[0] = (h0 + h1) * (h0 + 2.0 * h1) / h1;
-    sup[0] = (h1 - h0) * (h1 + h0) / h1;
-    sub[0] = 0.0;
-    let (p, q) = (h[n - 3], h[n - 2]);
-    diag[m - 1] = (p + q) * (2.0 * p + q) / p;
-    sub[m - 1] = (p - q) * (p + q) / p;
-    sup[m - 1] = 0.0;
-    // Thomas algorithm
-    for r in 1..m {
-        let f = sub[r] / diag[r - 1];
-        diag[r] -= f * sup[r - 1];
-        rhs[r] -= f * rhs[r - 1];
-    }
-    let mut second = vec![0.0; n];
-    second[m] = rhs[m - 1] / diag[m - 1];
-    for r in (0..m - 1).rev() {
-        second[r + 1] = (rhs[r] - sup[r] * second[r + 2]) / diag[r];
-    }
-    second[0] = ((h0 + h1) * second[1] - h0 * second[2]) / h1;
-    second[n - 1] = ((p + q) * second[n - 2] - q * second[n - 3]) / p;
-
-    (0..n - 1)
-        .map(|i| {
-            let (a, b) = (second[i], second[i + 1]);
-            [
-                v[i],
-                delta[i] - h[i] * (2.0 * a + b) / 6.0,
-                0.5 * a,
-                (b - a) / (6.0 * h[i]),
-            ]
-        })
-        .collect()
 }
 
 /// x > 0 (false for NaN).
@@ -302,7 +250,7 @@ fn check_steady(segments: &[Segment], t: &[f64]) -> Result<()> {
         let h = pair[1] - pair[0];
         for j in 0..=GRID_STEPS {
             let s = h * j as f64 / GRID_STEPS as f64;
-            let (vx, vy) = (cubic(&seg.x, s)[1], cubic(&seg.y, s)[1]);
+            let (vx, vy) = (derivatives(&seg.x, s)[1], derivatives(&seg.y, s)[1]);
             let speed = vx.hypot(vy);
             fastest = fastest.max(speed);
             if speed < slowest.0 {
@@ -342,15 +290,17 @@ fn check_steady(segments: &[Segment], t: &[f64]) -> Result<()> {
 }
 
 /// Check one segment: speed > 0 on the grid, and sign * (x' y'' - y' x'') bounded away from 0
-/// on [0, h] (in closed form, the expression being a quadratic in s).
+/// on [0, h] (certified by [`Poly::first_nonpositive`]).
 /// `sign` None: only the speed is checked (any turning allowed).
-fn check_segment(cx: &[f64; 4], cy: &[f64; 4], t0: f64, h: f64, sign: Option<f64>) -> Result<()> {
-    // x' y'' - y' x'' = a + b s + c s^2
-    let a = 2.0 * (cx[1] * cy[2] - cy[1] * cx[2]);
-    let b = 6.0 * (cx[1] * cy[3] - cy[1] * cx[3]);
-    let c = 6.0 * (cx[2] * cy[3] - cy[2] * cx[3]);
+fn check_segment(
+    cx: &Coefficients,
+    cy: &Coefficients,
+    t0: f64,
+    h: f64,
+    sign: Option<f64>,
+) -> Result<()> {
     let speed2 = |s: f64| {
-        let (dx, dy) = (cubic(cx, s)[1], cubic(cy, s)[1]);
+        let (dx, dy) = (derivatives(cx, s)[1], derivatives(cy, s)[1]);
         dx * dx + dy * dy
     };
     let grid = |j: usize| h * j as f64 / GRID_STEPS as f64;
@@ -365,61 +315,28 @@ fn check_segment(cx: &[f64; 4], cy: &[f64; 4], t0: f64, h: f64, sign: Option<f64
     let Some(sign) = sign else {
         return Ok(()); // any turning (the path chart): moving is all that is needed
     };
-    let tol = CURVATURE_TOL * (max_speed2 / h + a.abs() + b.abs() * h + c.abs() * h * h);
-    // g(s) = sign (a + b s + c s^2) - tol must stay > 0 on [0, h]
-    let g = |s: f64| sign * (a + s * (b + s * c)) - tol;
-    let vertex = if c != 0.0 { -b / (2.0 * c) } else { f64::NAN };
-    let mut lowest = g(0.0).min(g(h));
-    if vertex > 0.0 && vertex < h {
-        lowest = lowest.min(g(vertex));
+    // x' y'' - y' x''
+    let (dx, dy) = (Poly::derivative(cx, 1), Poly::derivative(cy, 1));
+    let (ddx, ddy) = (Poly::derivative(cx, 2), Poly::derivative(cy, 2));
+    let cross = dx.mul(&ddy).combine(1.0, &dy.mul(&ddx), -1.0);
+    let tol = CURVATURE_TOL * (max_speed2 / h + cross.scale(h));
+    // g(s) = sign (x' y'' - y' x'') - tol must stay > 0 on [0, h]
+    let g = cross.scaled(sign).shifted(-tol);
+    match g.first_nonpositive(h) {
+        None => Ok(()),
+        Some(s) if speed2(s) <= 1e-12 * max_speed2 => Err(stops(t0 + s)),
+        Some(s) => Err(straightens(t0 + s)),
     }
-    if lowest > 0.0 {
-        return Ok(());
-    }
-    // where: the first grid point with g <= 0, else the first root in (0, h), else the vertex
-    let s = (0..=GRID_STEPS)
-        .map(grid)
-        .find(|&s| !positive(g(s)))
-        .or_else(|| first_root(sign * c, sign * b, sign * a - tol, h))
-        .unwrap_or(if vertex.is_finite() { vertex } else { 0.0 });
-    if speed2(s) <= 1e-12 * max_speed2 {
-        Err(stops(t0 + s))
-    } else {
-        Err(straightens(t0 + s))
-    }
-}
-
-/// The smallest root of c s^2 + b s + a in (0, h], if any.
-fn first_root(c: f64, b: f64, a: f64, h: f64) -> Option<f64> {
-    let mut roots = [f64::NAN; 2];
-    if c == 0.0 {
-        if b != 0.0 {
-            roots[0] = -a / b;
-        }
-    } else {
-        let disc = b * b - 4.0 * a * c;
-        if disc >= 0.0 {
-            let q = -0.5 * (b + b.signum() * disc.sqrt());
-            roots[0] = q / c;
-            if q != 0.0 {
-                roots[1] = a / q;
-            }
-        }
-    }
-    roots
-        .into_iter()
-        .filter(|&r| r > 0.0 && r <= h)
-        .min_by(|p, q| p.total_cmp(q))
 }
 
 /// Follow the heading along one segment from its unwrapped start value `heading`: returns the
 /// unwrapped heading at the end. The heading is monotone on the segment
 /// (checked by [`check_segment`]), so a grid step whose signed angle has the wrong sign
 /// wrapped around by 2 pi.
-fn unwrap_segment(cx: &[f64; 4], cy: &[f64; 4], h: f64, sign: f64, heading: f64) -> f64 {
+fn unwrap_segment(cx: &Coefficients, cy: &Coefficients, h: f64, sign: f64, heading: f64) -> f64 {
     let tangent = |j: usize| {
         let s = h * j as f64 / GRID_STEPS as f64;
-        (cubic(cx, s)[1], cubic(cy, s)[1])
+        (derivatives(cx, s)[1], derivatives(cy, s)[1])
     };
     let mut theta = heading;
     let mut prev = tangent(0);
@@ -450,8 +367,8 @@ impl Reference for PathSpline {
             .min(self.segments.len() - 1);
         let seg = &self.segments[i];
         let s = t - self.times[i];
-        let [x, x1, x2, x3] = cubic(&seg.x, s);
-        let [y, y1, y2, y3] = cubic(&seg.y, s);
+        let [x, x1, x2, x3] = derivatives(&seg.x, s);
+        let [y, y1, y2, y3] = derivatives(&seg.y, s);
         let raw = y1.atan2(x1);
         let theta = raw + TAU * ((seg.heading - raw) / TAU).round();
         let speed2 = x1 * x1 + y1 * y1;

@@ -314,7 +314,7 @@ impl<R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> SampledControl
         self.heading = HeadingLift::default();
         self.last_t = None;
         self.last = None;
-        self.tracker.reference.reset_chart();
+        self.tracker.reference.set_projection(None);
     }
 
     /// Reference, planner and controller, read-only.

@@ -288,7 +288,9 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
         let (t, h) = (self.time(), self.period);
         let next = grid_time(t, 1, h);
         self.check_horizon("control_period", next)?;
-        let u = self.advance(t, h, 0)?;
+        let u = self
+            .advance(t, h, 0)
+            .map_err(|e| e.with_hint(self.method()))?;
         self.plant.set_time(next);
         Ok(u)
     }
@@ -341,6 +343,19 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
         log_every_ticks: u64,
         log: &mut Log,
         check_every: u64,
+        interrupt: impl FnMut() -> bool,
+    ) -> Result<()> {
+        let method = self.method();
+        self.run_unhinted(t_end, log_every_ticks, log, check_every, interrupt)
+            .map_err(|e| e.with_hint(method))
+    }
+
+    fn run_unhinted(
+        &mut self,
+        t_end: f64,
+        log_every_ticks: u64,
+        log: &mut Log,
+        check_every: u64,
         mut interrupt: impl FnMut() -> bool,
     ) -> Result<()> {
         let records = self.records(t_end, log_every_ticks)?;
@@ -383,7 +398,15 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
         let t = if n > 0 { t_end } else { t_start };
         self.plant.set_time(t);
         let m = self.plant.measure();
-        let u = self.tick(t, &m, n)?;
+        // the final update leaves the chart's memory as it was, so a run continued from t_end
+        // repeats it exactly as an uncut run makes it
+        let projection = self.controller.tracker().reference.projection();
+        let u = self.tick(t, &m, n);
+        self.controller
+            .tracker()
+            .reference
+            .set_projection(projection);
+        let u = u?;
         self.save_joint();
         let q_ref = self.controller.tracker().reference.sample(t).q;
         let applied = self.plant.applied_torque(&u.tau);

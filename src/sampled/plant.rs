@@ -207,7 +207,8 @@ impl<P: Plant> PlantSimulator<P> {
         validate::positive("dt", dt)?;
         validate::all_finite("tau", tau.as_slice())?;
         let next = grid_time(self.t, 1, dt);
-        self.advance_from(self.t, tau, dt, substeps)?;
+        self.advance_from(self.t, tau, dt, substeps)
+            .map_err(|e| e.with_hint(self.integrator.method()))?;
         self.t = next;
         Ok(())
     }

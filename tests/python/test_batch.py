@@ -128,7 +128,7 @@ def test_progress_callback_reaches_the_total():
     seen = []
     from nhtrack import _core
 
-    _core.run_batch(scenarios(4, 0.5), None, "metrics", 10, [0.1], lambda d, n: seen.append((d, n)))
+    _core.run_batch(scenarios(4, 0.5), None, "metrics", None, [0.1], lambda d, n: seen.append((d, n)))
     assert seen[-1] == (4, 4)
 
 

@@ -164,3 +164,45 @@ def test_runs_that_fail_in_their_first_step_are_flagged_in_a_batch():
     assert rows["diverged"].tolist() == [False, True]
     with pytest.raises(ValueError, match="bytes must be from 1"):
         nhtrack.set_memory_budget(0)
+
+
+def test_batch_arguments_are_checked_by_name():
+    s = [nhtrack.Scenario.paper().with_values({"simulation.t_end": 0.05})]
+    with pytest.raises(TypeError, match=r'^keep must be "metrics", "decimated" or "full", got NoneType'):
+        nhtrack.run_batch(s, keep=None)
+    with pytest.raises(ValueError, match=r'^stride is only used with keep="decimated" \(keep is "metrics"\)'):
+        nhtrack.run_batch(s, stride=5)
+    for bad in ([True], ["0.1"], [0.1, None]):
+        with pytest.raises(TypeError, match=r"^thresholds must be a 1-d sequence of real numbers"):
+            nhtrack.run_batch(s, thresholds=bad)
+    with pytest.raises(TypeError, match=r"^thresholds must be"):
+        nhtrack.metrics(nhtrack.run_scenario(s[0]), thresholds=[False])
+    # numpy thresholds are numbers, and a stride with keep="decimated" is used
+    rows = nhtrack.run_batch(s, keep="decimated", stride=7, thresholds=np.array([0.2]))
+    assert "settling_0.2" in rows.columns and len(rows.trajectories[0]) == 50 // 7 + 2
+
+
+def test_tolerances_belong_to_the_adaptive_integrator():
+    with pytest.raises(ValueError, match=r'^simulation.rtol: 1e-8 is set but only integrator = "rk45" uses it'):
+        nhtrack.Scenario.paper().with_values({"simulation.rtol": 1e-8})
+    with pytest.raises(ValueError, match=r"^simulation.atol: "):
+        nhtrack.Scenario.from_toml_str('[simulation]\nintegrator = "euler"\natol = 1e-3\n')
+    ok = nhtrack.Scenario.paper().with_values({"simulation.integrator": "rk45", "simulation.rtol": 1e-8,
+                                               "controller.switching": "boundary"})
+    assert ok.to_dict()["simulation"]["rtol"] == 1e-8
+
+
+def test_the_divergence_hint_fits_the_integrator():
+    far = {"q0": [20.0, 0.0, 0.0], "boundary_layer": 0.05}
+    with pytest.raises(nhtrack.DivergenceError) as fixed:
+        nhtrack.Simulator(**far).run(t_end=2.0, dt=1e-2)
+    assert "a smaller step may help" in str(fixed.value) and "rtol" not in str(fixed.value)
+    # rk45 with tolerances so loose that it diverges: the hint is the tolerances, not rk45
+    loose = nhtrack.Scenario.paper().with_values({
+        "initial.q": [20.0, 0.0, 0.0], "controller.switching": "boundary", "simulation.integrator": "rk45",
+        "simulation.rtol": 10.0, "simulation.atol": 10.0, "simulation.dt": 0.5, "simulation.t_end": 20.0})
+    with pytest.raises(nhtrack.DivergenceError) as adaptive:
+        nhtrack.run_scenario(loose)
+    message = str(adaptive.value)
+    assert "smaller simulation.rtol and simulation.atol may help" in message, message
+    assert 'integrator = "rk45"' not in message
