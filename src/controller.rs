@@ -1,7 +1,9 @@
 //! The dynamic (torque-level) controllers: the trait, the gains of (22)-(23), and the robust
 //! part of (22) that every controller here shares. The controllers themselves:
 //! [`NeuralAdaptiveController`] (the paper), [`RobustNoNN`] (the same law without the
-//! network) and [`ComputedTorque`] (knows the true model: the upper bound).
+//! network), [`ComputedTorque`] (knows the true model: the upper bound), and the classical
+//! adaptive baselines [`RegressorAdaptive`] (estimates mass, inertia and friction) and
+//! [`IntegralAction`] (integrates u_e).
 
 use nalgebra::Vector2;
 
@@ -10,7 +12,9 @@ use crate::signals::Signals;
 use crate::validate;
 
 pub use crate::computed_torque::ComputedTorque;
+pub use crate::integral::IntegralAction;
 pub use crate::neural::NeuralAdaptiveController;
+pub use crate::regressor::RegressorAdaptive;
 pub use crate::robust::RobustNoNN;
 
 /// What a controller returns at one instant.
@@ -156,13 +160,23 @@ pub fn robust_feedback(gains: &NeuralGains, s: &Signals) -> Vector2<f64> {
 /// For controllers without weights: both slices must be empty.
 #[inline(always)]
 pub fn no_weights(w: &[f64], w_dot: &[f64]) -> Result<()> {
-    if w.is_empty() && w_dot.is_empty() {
-        Ok(())
+    check_weight_len(0, w, w_dot)
+}
+
+/// The weights and their rate must both have `expected` entries; the error names the one
+/// that does not.
+#[inline(always)]
+pub fn check_weight_len(expected: usize, w: &[f64], w_dot: &[f64]) -> Result<()> {
+    let (field, got) = if w.len() != expected {
+        ("weights", w.len())
+    } else if w_dot.len() != expected {
+        ("weight_rate", w_dot.len())
     } else {
-        Err(Error::Length {
-            field: "weights".into(),
-            expected: 0,
-            got: w.len().max(w_dot.len()),
-        })
-    }
+        return Ok(());
+    };
+    Err(Error::Length {
+        field: field.into(),
+        expected,
+        got,
+    })
 }

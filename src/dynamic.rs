@@ -3,7 +3,7 @@
 //! evaluation; the concrete types stay available for Rust users who want monomorphic code).
 
 use crate::computed_torque::ComputedTorque;
-use crate::controller::{AdaptiveController, ControlOutput};
+use crate::controller::{AdaptiveController, ControlOutput, IntegralAction, RegressorAdaptive};
 use crate::error::Result;
 use crate::kanayama::KanayamaPlanner;
 use crate::log::Log;
@@ -217,6 +217,10 @@ pub enum AnyController {
     Robust(RobustNoNN),
     /// Computed torque with a model.
     ComputedTorque(ComputedTorque),
+    /// Certainty-equivalence adaptive law with a regressor.
+    Regressor(RegressorAdaptive),
+    /// Integral action on u_e.
+    Integral(IntegralAction),
 }
 
 impl AnyController {
@@ -235,6 +239,8 @@ impl AdaptiveController for AnyController {
             AnyController::Neural(c) => c.weight_len(),
             AnyController::Robust(c) => c.weight_len(),
             AnyController::ComputedTorque(c) => c.weight_len(),
+            AnyController::Regressor(c) => c.weight_len(),
+            AnyController::Integral(c) => c.weight_len(),
         }
     }
 
@@ -243,6 +249,8 @@ impl AdaptiveController for AnyController {
             AnyController::Neural(c) => c.initial_weights(w),
             AnyController::Robust(c) => c.initial_weights(w),
             AnyController::ComputedTorque(c) => c.initial_weights(w),
+            AnyController::Regressor(c) => c.initial_weights(w),
+            AnyController::Integral(c) => c.initial_weights(w),
         }
     }
 
@@ -252,6 +260,8 @@ impl AdaptiveController for AnyController {
             AnyController::Neural(c) => c.control(s, w, w_dot),
             AnyController::Robust(c) => c.control(s, w, w_dot),
             AnyController::ComputedTorque(c) => c.control(s, w, w_dot),
+            AnyController::Regressor(c) => c.control(s, w, w_dot),
+            AnyController::Integral(c) => c.control(s, w, w_dot),
         }
     }
 

@@ -37,6 +37,7 @@ pub mod error;
 mod exact_array;
 pub mod fastmath;
 pub mod input_map;
+pub mod integral;
 pub mod integrate;
 pub mod kanayama;
 pub mod log;
@@ -51,6 +52,7 @@ pub mod plant;
 pub mod pool;
 pub mod rbf;
 pub mod reference;
+pub mod regressor;
 pub mod riccati;
 pub mod robust;
 pub mod sampled;
@@ -69,8 +71,8 @@ mod python;
 
 pub use config::{PaperSimulator, SimConfig};
 pub use controller::{
-    AdaptiveController, ComputedTorque, ControlOutput, NeuralAdaptiveController, NeuralGains,
-    RobustNoNN, Switching,
+    AdaptiveController, ComputedTorque, ControlOutput, IntegralAction, NeuralAdaptiveController,
+    NeuralGains, RegressorAdaptive, RobustNoNN, Switching,
 };
 pub use error::{Error, Result};
 pub use input_map::InputMap;

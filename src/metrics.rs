@@ -45,6 +45,14 @@ pub struct Metrics {
     /// position error measures over the last third of the run (t >= t0 + 2/3 duration):
     /// what is left once the transient is over
     pub tail: ErrorIntegrals,
+    /// |heading error| measures over the last third of the run
+    pub tail_heading: ErrorIntegrals,
+    /// total variation of the applied torque over the records, sum over records and wheels of
+    /// |tau_applied(k) - tau_applied(k - 1)| [N m]: how much the torque chatters (it depends
+    /// on the record spacing; compare runs logged alike)
+    pub torque_variation: f64,
+    /// the same over the last third of the run [N m]
+    pub tail_torque_variation: f64,
     /// the tyre friction each wheel needs ([`crate::Traction`]); set by runs that know their
     /// robot (scenarios, batches), `None` from columns alone
     pub traction: Option<crate::traction::Traction>,
@@ -60,6 +68,13 @@ pub fn wrap_angle(a: f64) -> f64 {
     } else {
         w
     }
+}
+
+/// |a - b| summed over the two wheels: one record's contribution to the torque's total
+/// variation.
+#[inline]
+pub(crate) fn torque_step(before: &[f64], after: &[f64]) -> f64 {
+    (after[0] - before[0]).abs() + (after[1] - before[1]).abs()
 }
 
 /// First time from which `err` stays below `threshold` to the end (0 if always below, None if
@@ -137,6 +152,16 @@ impl Metrics {
             let h = t[k + 1] - t[k];
             energy += h * (tau_applied[2 * k].powi(2) + tau_applied[2 * k + 1].powi(2));
         }
+        let tail_start = t[0] + 2.0 / 3.0 * (t[n - 1] - t[0]);
+        let k0 = t.partition_point(|&x| x < tail_start).min(n - 1);
+        let variation = |from: usize| {
+            (from + 1..n).fold(0.0, |acc, k| {
+                acc + torque_step(
+                    &tau_applied[2 * k - 2..2 * k],
+                    &tau_applied[2 * k..2 * k + 2],
+                )
+            })
+        };
         Ok(Self {
             duration: t[n - 1] - t[0],
             position: integrals(t, &pos),
@@ -149,11 +174,10 @@ impl Metrics {
             control_energy: energy,
             max_activation: 0.0,
             max_abs_weight: 0.0,
-            tail: {
-                let start = t[0] + 2.0 / 3.0 * (t[n - 1] - t[0]);
-                let k0 = t.partition_point(|&x| x < start).min(n - 1);
-                integrals(&t[k0..], &pos[k0..])
-            },
+            tail: integrals(&t[k0..], &pos[k0..]),
+            tail_heading: integrals(&t[k0..], &head[k0..]),
+            torque_variation: variation(0),
+            tail_torque_variation: variation(k0),
             traction: None,
         })
     }
@@ -179,6 +203,9 @@ impl Metrics {
             max_activation: f64::NAN,
             max_abs_weight: f64::NAN,
             tail: nan,
+            tail_heading: nan,
+            torque_variation: f64::NAN,
+            tail_torque_variation: f64::NAN,
             traction: None,
         }
     }
@@ -236,5 +263,32 @@ mod tests {
         );
         assert_eq!(settling_time(&[0.0, 1.0], &[0.1, 0.1], 0.5), Some(0.0));
         assert!(Metrics::compute(&[], &[], &[], &[], &[], &[]).is_err());
+    }
+
+    #[test]
+    fn torque_variation_and_the_tail_heading() {
+        // 31 records over 3 s; wheel 1 alternates +-1 (chatters), wheel 2 ramps by 0.1
+        let n = 31;
+        let t: Vec<f64> = (0..n).map(|k| 0.1 * k as f64).collect();
+        let mut tau = vec![0.0; 2 * n];
+        let mut q = vec![0.0; 3 * n];
+        for k in 0..n {
+            tau[2 * k] = if k % 2 == 0 { 1.0 } else { -1.0 };
+            tau[2 * k + 1] = 0.1 * k as f64;
+            q[3 * k + 2] = if t[k] >= 2.0 { 0.5 } else { 3.0 }; // heading error
+        }
+        let zeros3 = vec![0.0; 3 * n];
+        let m = Metrics::compute(&t, &q, &zeros3, &tau, &tau, &[]).unwrap();
+        // 30 steps of 2 + 0.1
+        assert!(
+            (m.torque_variation - 30.0 * 2.1).abs() < 1e-9,
+            "{}",
+            m.torque_variation
+        );
+        // the last third starts at t = 2 (record 20): 10 steps within it
+        assert!((m.tail_torque_variation - 10.0 * 2.1).abs() < 1e-9);
+        assert_eq!(m.tail_heading.max, 0.5);
+        assert!((m.tail_heading.rms - 0.5).abs() < 1e-12);
+        assert_eq!(m.heading.max, 3.0);
     }
 }

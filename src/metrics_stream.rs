@@ -5,7 +5,7 @@
 
 use crate::error::Result;
 use crate::log::Log;
-use crate::metrics::{wrap_angle, ErrorIntegrals, Metrics};
+use crate::metrics::{torque_step, wrap_angle, ErrorIntegrals, Metrics};
 use crate::traction::{Traction, WheelTraction, GRAVITY};
 
 /// Trapezoidal integrals of one error signal, fed one record at a time.
@@ -75,7 +75,10 @@ pub struct MetricsStream {
     position: Integrals,
     heading: Integrals,
     tail: Integrals,
+    tail_heading: Integrals,
     energy: f64,
+    variation: f64,
+    tail_variation: f64,
     previous_applied: Option<(f64, [f64; 2])>,
     peak_torque: f64,
     max_activation: f64,
@@ -98,7 +101,10 @@ impl MetricsStream {
             position: Integrals::new(),
             heading: Integrals::new(),
             tail: Integrals::new(),
+            tail_heading: Integrals::new(),
             energy: 0.0,
+            variation: 0.0,
+            tail_variation: 0.0,
             previous_applied: None,
             peak_torque: 0.0,
             max_activation: 0.0,
@@ -123,8 +129,12 @@ impl MetricsStream {
             let norm = (p * p + eth * eth).sqrt();
             self.position.push(t, p);
             self.heading.push(t, eth);
-            if t >= self.tail_start {
+            let in_tail = t >= self.tail_start;
+            // a step of the torque counts for the tail when both its records are in it
+            let tail_step = in_tail && self.tail.first.is_some();
+            if in_tail {
                 self.tail.push(t, p);
+                self.tail_heading.push(t, eth);
             }
             for (i, &th) in self.thresholds.iter().enumerate() {
                 let above = norm.is_nan() || norm >= th;
@@ -137,6 +147,11 @@ impl MetricsStream {
             let applied = [log.tau_applied[2 * k], log.tau_applied[2 * k + 1]];
             if let Some((tp, a)) = self.previous_applied {
                 self.energy += (t - tp) * (a[0].powi(2) + a[1].powi(2));
+                let step = torque_step(&a, &applied);
+                self.variation += step;
+                if tail_step {
+                    self.tail_variation += step;
+                }
             }
             self.previous_applied = Some((t, applied));
             for &x in &log.tau[2 * k..2 * k + 2] {
@@ -191,16 +206,20 @@ impl MetricsStream {
         }
         let t0 = self.position.first.map_or(0.0, |f| f.0);
         let t1 = self.position.last.map_or(0.0, |l| l.0);
-        let tail = if self.tail.first.is_some() {
-            self.tail.finish()
-        } else {
-            // no record in the last third: the last record alone, as from_log takes it
-            let mut last = Integrals::new();
-            if let Some((t, e)) = self.position.last {
-                last.push(t, e);
+        // no record in the last third: the last record alone, as from_log takes it
+        let last_only = |whole: &Integrals, tail: &Integrals| {
+            if tail.first.is_some() {
+                tail.finish()
+            } else {
+                let mut last = Integrals::new();
+                if let Some((t, e)) = whole.last {
+                    last.push(t, e);
+                }
+                last.finish()
             }
-            last.finish()
         };
+        let tail = last_only(&self.position, &self.tail);
+        let tail_heading = last_only(&self.heading, &self.tail_heading);
         Ok(Metrics {
             duration: t1 - t0,
             position: self.position.finish(),
@@ -216,6 +235,9 @@ impl MetricsStream {
             max_activation: self.max_activation,
             max_abs_weight: self.max_abs_weight,
             tail,
+            tail_heading,
+            torque_variation: self.variation,
+            tail_torque_variation: self.tail_variation,
             traction: Some(Traction {
                 wheels: self.wheels,
             }),

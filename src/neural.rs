@@ -2,7 +2,9 @@
 
 use nalgebra::Vector2;
 
-use crate::controller::{robust_feedback, AdaptiveController, ControlOutput, NeuralGains};
+use crate::controller::{
+    check_weight_len, robust_feedback, AdaptiveController, ControlOutput, NeuralGains,
+};
 use crate::error::{Error, Result};
 use crate::input_map::{InputMap, NetworkInput};
 use crate::model::Geometry;
@@ -103,19 +105,7 @@ impl AdaptiveController for NeuralAdaptiveController {
 
     #[inline(always)]
     fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
-        let n = self.network.weight_len();
-        if w.len() != n || w_dot.len() != n {
-            return Err(Error::Length {
-                field: if w.len() != n {
-                    "weights"
-                } else {
-                    "weight_rate"
-                }
-                .into(),
-                expected: n,
-                got: if w.len() != n { w.len() } else { w_dot.len() },
-            });
-        }
+        check_weight_len(self.network.weight_len(), w, w_dot)?;
         // z and psi were sized at construction
         let psi_max = match self.input.identity_values(s) {
             // the paper's input stays a local value on its way into the network (no store and

@@ -10,7 +10,7 @@
 //! [reference]
 //! kind = "circle"    # circle | arc | profile | path
 //! [controller]
-//! kind = "neural"    # neural | robust | computed_torque
+//! kind = "neural"    # neural | robust | computed_torque | regressor | integral
 //! [simulation]
 //! t_end = 10.0
 //! ```
@@ -26,6 +26,7 @@ use crate::dynamic::{
 };
 use crate::error::{Error, Result};
 use crate::input_map::{InputMap, NetworkInput};
+use crate::integral::IntegralAction;
 use crate::integrate::{Method, Tolerance};
 use crate::kanayama::KanayamaPlanner;
 use crate::log::Log;
@@ -41,6 +42,7 @@ use crate::rbf::{RbfNetwork, PAPER_CENTERS};
 use crate::reference::{
     Arc, Circle, PathSpline, Reference, Requirement, Road, Segment, Sines, SpeedProfile, Spline,
 };
+use crate::regressor::RegressorAdaptive;
 use crate::robust::RobustNoNN;
 use crate::sampled::{PlantSimulator, SampledController, SampledSimulator};
 use crate::sim::Simulator;
@@ -513,6 +515,10 @@ pub enum ControllerKind {
     Robust,
     /// computed torque with a model
     ComputedTorque,
+    /// certainty-equivalence adaptive law estimating mass, inertia and friction (a regressor)
+    Regressor,
+    /// integral action on u_e
+    Integral,
 }
 
 /// Which model a computed-torque controller uses.
@@ -541,7 +547,7 @@ pub enum SwitchingSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerSpec {
-    /// neural | robust | computed_torque
+    /// neural | robust | computed_torque | regressor | integral
     pub kind: ControllerKind,
     /// k1
     pub k1: f64,
@@ -557,6 +563,8 @@ pub struct ControllerSpec {
     pub leakage: f64,
     /// computed torque: true | nominal
     pub model: ModelChoice,
+    /// integral gain of `kind = "integral"`
+    pub ki: f64,
     /// `[controller.network]`
     pub network: NetworkSpec,
 }
@@ -572,6 +580,7 @@ impl Default for ControllerSpec {
             gamma: 10.0,
             leakage: 0.0,
             model: ModelChoice::True,
+            ki: 25.0,
             network: NetworkSpec::default(),
         }
     }
@@ -971,6 +980,12 @@ impl Scenario {
                         "computed_torque's M2, C2 are written for the world chart",
                     ));
                 }
+                if self.controller.kind == ControllerKind::Regressor {
+                    return Err(refuse(
+                        "planner.chart",
+                        "the regressor's Y is written for the world chart's M2, C2",
+                    ));
+                }
                 AnyChart::Path(PathChart::new())
             }
         };
@@ -1070,6 +1085,18 @@ impl Scenario {
                         .map_err(|e| within("controller", e))?,
                 )
             }
+            ControllerKind::Regressor => AnyController::Regressor(
+                RegressorAdaptive::new(
+                    geometry,
+                    gains,
+                    [inertia.mass, inertia.inertia, friction[0], friction[1]],
+                )
+                .map_err(|e| within("controller", e))?,
+            ),
+            ControllerKind::Integral => AnyController::Integral(
+                IntegralAction::new(geometry, gains, self.controller.ki)
+                    .map_err(|e| within("controller", e))?,
+            ),
         })
     }
 

@@ -26,7 +26,7 @@ from ._core import (
 from pathlib import Path as _Path
 
 from .batch import Table, run_batch, sweep
-from .metrics import friction_needed, metrics, settling_time, summary, tracking_error
+from .metrics import friction_needed, improvement_factor, metrics, settling_time, summary, tracking_error
 
 SCENARIOS = _Path(__file__).with_name("scenarios")
 """The folder of the shipped scenario files: ``Scenario.from_toml(nhtrack.SCENARIOS / "feasible.toml")``."""
@@ -45,6 +45,7 @@ __all__ = [
     "Trajectory",
     "__version__",
     "friction_needed",
+    "improvement_factor",
     "memory_budget",
     "metrics",
     "run_batch",

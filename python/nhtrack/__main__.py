@@ -108,7 +108,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     sw.set_defaults(func=_sweep)
     ab = sub.add_parser("ablation", help="when does the network help? controllers x plants x references")
     ab.add_argument("--out", required=True, help="output directory")
-    ab.add_argument("--quick", action="store_true", help="a 2 x 2 plant grid (under a minute)")
+    ab.add_argument("--quick", action="store_true", help="2 x 2 plants, k2 = 10 and 0.1, the paper's k1 and r (seconds)")
     ab.add_argument("--threads", type=int, default=None)
     ab.add_argument("--quiet", action="store_true", help="no progress bar")
     ab.set_defaults(func=_ablation)

@@ -50,7 +50,8 @@ class Trajectory:
         torque applied at that state (``tau`` clipped to the limit)"""
     @property
     def weights(self) -> npt.NDArray[np.float64]:
-        """(N, l, 2) RBF weights W"""
+        """(N, l, 2) adaptive weights: the network's W; for ``kind = "regressor"`` the estimate
+        [[m, I], [d1, d2]], for ``"integral"`` the integral [[z1, z2]] of u_e; (N, 0, 2) without"""
     @property
     def psi_max(self) -> npt.NDArray[np.float64]:
         """(N,) largest RBF activation at each record"""
@@ -100,6 +101,7 @@ class _Overrides(TypedDict, total=False):
     r2: Optional[float]
     k1: Optional[float]
     k2: Optional[float]
+    ki: Optional[float]
     gamma: Optional[float]
     leakage: Optional[float]
     boundary_layer: Optional[float]

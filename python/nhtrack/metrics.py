@@ -39,8 +39,11 @@ def metrics(
     """IAE, ISE, ITAE, RMS, final and max of the position error sqrt(ex^2 + ey^2) [m] and of the
     heading error (wrapped to (-pi, pi]) [rad]; settling times of the tracking norm
     sqrt(position^2 + heading^2) to each threshold; peak commanded torque [N m]; control energy
-    = integral of |tau_applied|^2 dt [N^2 m^2 s]; with the run's ``scenario``, also
-    ``friction_needed`` (see :func:`friction_needed`). Computed in Rust.
+    = integral of |tau_applied|^2 dt [N^2 m^2 s]; ``torque_variation``, the total variation
+    of tau_applied over the records [N m] (chattering); ``last_third``: the RMS and max of the
+    position and heading errors and the torque variation over the last third of the run; with
+    the run's ``scenario``, also ``friction_needed`` (see :func:`friction_needed`). Computed in
+    Rust.
     """
     if len(traj) == 0:
         raise ValueError("traj: the trajectory is empty")
@@ -55,6 +58,24 @@ def metrics(
     if scenario is not None:
         m["friction_needed"] = friction_needed(traj, scenario)
     return m
+
+
+def improvement_factor(without: float, with_: float, without_diverged: bool = False,
+                       with_diverged: bool = False) -> float:
+    """How much precision an adaptation buys: the tail RMS position error of the law without it
+    divided by the one with it (> 1: it helps, < 1: it hurts). A run that diverged is infinitely
+    imprecise: the factor is 0 when only the adaptive run diverged, inf when only the other one
+    did, nan when both did. The ablation and its tables compute every factor with this function.
+    """
+    if with_diverged or without_diverged:
+        if with_diverged and without_diverged:
+            return float("nan")
+        return 0.0 if with_diverged else float("inf")
+    if not (np.isfinite(without) and np.isfinite(with_)) or without < 0 or with_ < 0:
+        raise ValueError(f"improvement_factor: the errors must be finite and >= 0, got {without!r}, {with_!r}")
+    if with_ == 0.0:
+        return float("inf") if without > 0.0 else 1.0
+    return float(without / with_)
 
 
 def friction_needed(traj: Trajectory, scenario: Scenario) -> dict[str, Any]:

@@ -146,9 +146,13 @@ fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict
     let tail = PyDict::new(py);
     tail.set_item("position_rms", m.tail.rms)?;
     tail.set_item("position_max", m.tail.max)?;
+    tail.set_item("heading_rms", m.tail_heading.rms)?;
+    tail.set_item("heading_max", m.tail_heading.max)?;
+    tail.set_item("torque_variation", m.tail_torque_variation)?;
     d.set_item("last_third", tail)?;
     d.set_item("peak_torque", m.peak_torque)?;
     d.set_item("control_energy", m.control_energy)?;
+    d.set_item("torque_variation", m.torque_variation)?;
     if let Some(tr) = &m.traction {
         d.set_item("friction_needed", traction_dict(py, tr)?)?;
     }
@@ -221,6 +225,10 @@ fn metric_columns(m: &Metrics) -> Vec<(String, f64)> {
     c.push(("max_abs_weight".into(), m.max_abs_weight));
     c.push(("tail_position_rms".into(), m.tail.rms));
     c.push(("tail_position_max".into(), m.tail.max));
+    c.push(("tail_heading_rms".into(), m.tail_heading.rms));
+    c.push(("tail_heading_max".into(), m.tail_heading.max));
+    c.push(("torque_variation".into(), m.torque_variation));
+    c.push(("tail_torque_variation".into(), m.tail_torque_variation));
     for (i, w) in m.traction.unwrap_or_default().wheels.iter().enumerate() {
         let known = m.traction.is_some();
         c.push((

@@ -12,7 +12,7 @@ use crate::error::Error;
 use crate::scenario::Scenario;
 
 /// The keyword arguments of `Simulator`, `Plant` and `Controller` and the scenario keys they set.
-const KEYWORDS: [(&str, &str); 24] = [
+const KEYWORDS: [(&str, &str); 25] = [
     ("mass", "robot.mass"),
     ("inertia", "robot.inertia"),
     ("wheel_radius", "robot.wheel_radius"),
@@ -25,6 +25,7 @@ const KEYWORDS: [(&str, &str); 24] = [
     ("r2", "planner.r2"),
     ("k1", "controller.k1"),
     ("k2", "controller.k2"),
+    ("ki", "controller.ki"),
     ("gamma", "controller.gamma"),
     ("leakage", "controller.leakage"),
     ("boundary_layer", "controller.boundary"),

@@ -66,6 +66,28 @@ def test_plant_and_controller_reproduce_sampled_mode_bit_for_bit():
     assert ctrl.last["tau"].tolist() == np.clip(ctrl.last["tau_law"], -20, 20).tolist()
 
 
+@pytest.mark.parametrize("kind", ["regressor", "integral"])
+def test_the_classical_baselines_run_as_components_too(kind):
+    s = uncertain(**{"controller.kind": kind, "controller.switching": "boundary", "simulation.t_end": 0.5})
+    traj = nhtrack.run_scenario(s)
+    rec, _, ctrl = loop(s, 500, 1e-3)
+    for field in rec:
+        np.testing.assert_array_equal(rec[field], getattr(traj, field), err_msg=field)
+    # the regressor's weights are its estimate [m, I, d1, d2], from the nominal model; the
+    # integral's are the integral of u_e, from zero
+    start = traj.weights[0].ravel()
+    if kind == "regressor":
+        nominal = s.to_dict()["nominal"]
+        robot = s.to_dict()["robot"]
+        expected = [nominal.get("mass", robot["mass"]), nominal.get("inertia", robot["inertia"]),
+                    *nominal.get("friction", robot["friction"])]
+        np.testing.assert_array_equal(start, expected)
+    else:
+        np.testing.assert_array_equal(start, [0.0, 0.0])
+    assert np.abs(traj.weights[-1].ravel() - start).max() > 1e-6  # it adapts
+    assert ctrl.weights.size == start.size
+
+
 def test_substeps_reproduce_sampled_mode_with_a_finer_plant_step():
     s = uncertain(**{"simulation.dt": 2.5e-4, "simulation.t_end": 0.5})
     traj = nhtrack.run_scenario(s)

@@ -1,0 +1,92 @@
+//! The classical adaptive baselines: a regressor (certainty-equivalence) law and integral
+//! action on u_e, against computed torque and the law without adaptation.
+
+use nhtrack::scenario::Scenario;
+
+/// The paper's circle for a robot of 2x the believed mass and 4x the believed inertia, a
+/// boundary layer of 0.05 and robust gain `k2`, 15 s; `extra` sets the controller.
+fn circle(controller: &str, k2: f64, extra: &str) -> Scenario {
+    Scenario::from_toml_str(&format!(
+        "[robot]\nmass = 1.0\ninertia = 2.0\n[nominal]\nmass = 0.5\ninertia = 0.5\n\
+         [controller]\nkind = \"{controller}\"\nswitching = \"boundary\"\nboundary = 0.05\n\
+         k2 = {k2}\n{extra}\n[simulation]\nt_end = 15.0\nlog_every = 10\n"
+    ))
+    .unwrap()
+}
+
+/// RMS position error over the last third of the run.
+fn tail_rms(s: &Scenario) -> f64 {
+    let log = s.run().unwrap();
+    nhtrack::metrics::Metrics::from_log(&log, &[])
+        .unwrap()
+        .tail
+        .rms
+}
+
+#[test]
+fn the_regressor_with_the_true_parameters_and_no_adaptation_is_computed_torque() {
+    // [nominal] = the robot: theta^ starts at the truth; gamma = 1e300 freezes it
+    let text = |kind: &str| {
+        format!(
+            "[robot]\nmass = 1.3\ninertia = 0.7\nfriction = [0.2, 0.05]\n[controller]\n\
+             kind = \"{kind}\"\ngamma = 1e300\n[simulation]\nt_end = 3.0\n"
+        )
+    };
+    let regressor = Scenario::from_toml_str(&text("regressor")).unwrap();
+    let computed = Scenario::from_toml_str(&text("computed_torque")).unwrap();
+    let (a, b) = (regressor.run().unwrap(), computed.run().unwrap());
+    let worst = a
+        .tau
+        .iter()
+        .zip(&b.tau)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-9, "torques differ by {worst:e}");
+    // its weights are the estimate [m, I, d1, d2], unchanged
+    let w = &a.weights[a.weights.len() - 4..];
+    assert_eq!(w, &[1.3, 0.7, 0.2, 0.05]);
+}
+
+#[test]
+fn the_classical_baselines_buy_precision_over_the_law_without_adaptation() {
+    for k2 in [1.0, 0.1] {
+        let without = tail_rms(&circle("robust", k2, ""));
+        let regressor = tail_rms(&circle("regressor", k2, "gamma = 0.1"));
+        let integral = tail_rms(&circle("integral", k2, "ki = 25.0"));
+        eprintln!(
+            "k2 = {k2}: without {without:.2e}, regressor {regressor:.2e}, integral {integral:.2e}"
+        );
+        assert!(
+            regressor < 0.1 * without,
+            "k2 = {k2}: {regressor:e} vs {without:e}"
+        );
+        assert!(
+            integral < 0.1 * without,
+            "k2 = {k2}: {integral:e} vs {without:e}"
+        );
+    }
+}
+
+#[test]
+fn the_regressor_is_refused_in_the_path_chart_and_ki_is_checked() {
+    let e = Scenario::from_toml_str(
+        "[planner]\nchart = \"path\"\n[controller]\nkind = \"regressor\"\n",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.starts_with("planner.chart: the regressor"), "{e}");
+    let e = Scenario::from_toml_str("[controller]\nkind = \"integral\"\nki = 0.0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("controller.ki must be > 0"), "{e}");
+    // integral action works in any chart
+    assert!(Scenario::from_toml_str(
+        "[reference]\nkind = \"road\"\nsegments = [{kind = \"line\", length = 30.0}]\n\
+         [planner]\nchart = \"path\"\nr1 = 1.0\nr2 = 1.0\n[controller]\nkind = \"integral\"\n\
+         switching = \"boundary\"\nboundary = 0.2\n[initial]\nq = [0.0, 0.3, 0.0]\n\
+         [simulation]\nt_end = 10.0\n"
+    )
+    .unwrap()
+    .run()
+    .is_ok());
+}
