@@ -47,23 +47,31 @@ fn the_regressor_with_the_true_parameters_and_no_adaptation_is_computed_torque()
     assert_eq!(w, &[1.3, 0.7, 0.2, 0.05]);
 }
 
+/// What the README's ablation says of this plant (2x mass, 4x inertia, no disturbance): the
+/// regressor buys precision where the robust gain is small or the damping weak; integral action
+/// on u_e, with the paper's fast planner, makes the tail worse.
 #[test]
-fn the_classical_baselines_buy_precision_over_the_law_without_adaptation() {
+fn the_regressor_buys_precision_and_integral_action_does_not() {
+    let run = |kind: &str, k1: f64, k2: f64, extra: &str| {
+        tail_rms(&circle(kind, k2, &format!("k1 = {k1}\n{extra}")))
+    };
+    // (the ablation's medians over 16 plants: 2.97 and 4.76)
+    let without = run("robust", 10.0, 0.1, "");
+    let regressor = run("regressor", 10.0, 0.1, "gamma = 100.0");
+    eprintln!("k1 = 10, k2 = 0.1: without {without:.2e}, regressor {regressor:.2e}");
+    assert!(regressor < without / 2.0, "{regressor:e} vs {without:e}");
+    let without = run("robust", 3.0, 1.0, "");
+    let regressor = run("regressor", 3.0, 1.0, "gamma = 100.0");
+    eprintln!("k1 = 3, k2 = 1: without {without:.2e}, regressor {regressor:.2e}");
+    assert!(
+        regressor < without / 2.0,
+        "k1 = 3: {regressor:e} vs {without:e}"
+    );
     for k2 in [1.0, 0.1] {
-        let without = tail_rms(&circle("robust", k2, ""));
-        let regressor = tail_rms(&circle("regressor", k2, "gamma = 0.1"));
-        let integral = tail_rms(&circle("integral", k2, "ki = 25.0"));
-        eprintln!(
-            "k2 = {k2}: without {without:.2e}, regressor {regressor:.2e}, integral {integral:.2e}"
-        );
-        assert!(
-            regressor < 0.1 * without,
-            "k2 = {k2}: {regressor:e} vs {without:e}"
-        );
-        assert!(
-            integral < 0.1 * without,
-            "k2 = {k2}: {integral:e} vs {without:e}"
-        );
+        let without = run("robust", 10.0, k2, "");
+        let integral = run("integral", 10.0, k2, "ki = 5.0\nleakage = 0.1");
+        eprintln!("k2 = {k2}: without {without:.2e}, integral {integral:.2e}");
+        assert!(integral > without, "k2 = {k2}: {integral:e} vs {without:e}");
     }
 }
 

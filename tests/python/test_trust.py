@@ -206,3 +206,17 @@ def test_the_divergence_hint_fits_the_integrator():
     message = str(adaptive.value)
     assert "smaller simulation.rtol and simulation.atol may help" in message, message
     assert 'integrator = "rk45"' not in message
+
+
+def test_a_controller_kind_keeps_the_gains_a_reference_kind_starts_afresh():
+    tuned = nhtrack.Scenario.paper().with_values({"controller.switching": "boundary", "controller.k2": 0.1})
+    robust = tuned.with_values({"controller.kind": "robust"})
+    assert robust.get("controller.switching") == "boundary" and robust.get("controller.k2") == 0.1
+    # one call or two give the same scenario
+    assert robust == nhtrack.Scenario.paper().with_values(
+        {"controller.kind": "robust", "controller.switching": "boundary", "controller.k2": 0.1})
+    # a new reference kind drops the old kind's keys; the same kind keeps them
+    arc = nhtrack.Scenario.paper().with_values({"reference.kind": "arc", "reference.x0": 1.0})
+    assert arc.get("reference.kind") == "arc" and arc.get("reference.x0") == 1.0
+    wide = nhtrack.Scenario.paper().with_values({"reference.radius": 3.0})
+    assert wide.with_values({"reference.kind": "circle"}).get("reference.radius") == 3.0
