@@ -35,3 +35,29 @@ where
         })
     })
 }
+
+/// Deserialize `reference.segments` one element at a time, so that an error names the segment
+/// ("segments[2]: missing field `radius`"): inside a section selected by `kind`, serde's own
+/// message has no path.
+pub(crate) fn segments<'de, D>(d: D) -> Result<Vec<crate::reference::Segment>, D::Error>
+where
+    D: Deserializer<'de>,
+{
+    indexed("segments", d)
+}
+
+/// A list whose elements are deserialized one by one, errors prefixed with `name[i]`.
+fn indexed<'de, D, T>(name: &str, d: D) -> Result<Vec<T>, D::Error>
+where
+    D: Deserializer<'de>,
+    T: DeserializeOwned,
+{
+    Vec::<toml::Value>::deserialize(d)?
+        .into_iter()
+        .enumerate()
+        .map(|(i, v)| {
+            T::deserialize(v)
+                .map_err(|e| D::Error::custom(format!("{name}[{i}]: {}", e.message().trim_end())))
+        })
+        .collect()
+}

@@ -260,6 +260,7 @@ pub enum ReferenceSpec {
         #[serde(default)]
         speed: SinesSpec,
         /// the segments, in order
+        #[serde(deserialize_with = "crate::default_kind::segments")]
         segments: Vec<Segment>,
     },
     /// a planar path x(t), y(t) given at times t (a spline through them, flat outputs)

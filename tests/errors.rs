@@ -64,3 +64,26 @@ fn simulator_arguments() {
     cfg.r2 = 0.0;
     assert!(message(cfg.build()).starts_with("r2"));
 }
+
+/// Inside `[reference]` (a section selected by `kind`) serde's messages have no path: a road's
+/// segments are read one by one so the message names the one at fault.
+#[test]
+fn a_bad_road_segment_is_named_by_its_index() {
+    let text = |segments: &str| format!("[reference]\nkind = \"road\"\nsegments = [{segments}]\n");
+    for (segments, expected) in [
+        (
+            "{kind = \"line\", length = 2.0}, {kind = \"arc\", radius = 1.0}",
+            "segments[1]: missing field `angle`",
+        ),
+        ("{kind = \"line\"}", "segments[0]: missing field `length`"),
+        (
+            "{kind = \"line\", length = 2.0}, {kind = \"line\", length = 1.0, radius = 3.0}",
+            "segments[1]: unknown field `radius`",
+        ),
+    ] {
+        let e = nhtrack::scenario::Scenario::from_toml_str(&text(segments))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(expected), "{e}");
+    }
+}
