@@ -131,7 +131,11 @@ pub fn run_one(
             Err(e) => return Err(e),
         };
         return Ok(RunResult {
-            metrics,
+            metrics: if divergence.is_some() {
+                metrics.without_tail()
+            } else {
+                metrics
+            },
             diverged_at,
             divergence,
             log: None,
@@ -159,6 +163,9 @@ pub fn run_one(
         };
     }
     let mut metrics = Metrics::from_log(&log, thresholds)?;
+    if divergence.is_some() {
+        metrics = metrics.without_tail();
+    }
     metrics.traction = Some(Traction::from_log(
         &log,
         s.robot.mass,

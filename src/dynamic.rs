@@ -224,12 +224,10 @@ pub enum AnyController {
 }
 
 impl AnyController {
-    /// Number of RBF nodes (0 without a network).
+    /// Rows l of the weights as an (l, 2) matrix: the network's nodes; 2 for the regressor's
+    /// estimate [[m, I], [d1, d2]]; 1 for the integral [[z1, z2]]; 0 without weights.
     pub fn nodes(&self) -> usize {
-        match self {
-            AnyController::Neural(c) => c.network().nodes(),
-            _ => 0,
-        }
+        self.weight_len() / 2
     }
 }
 

@@ -89,27 +89,37 @@ impl Error {
     /// tolerances for the adaptive one. Any other error is returned as it is.
     pub(crate) fn with_hint(self, method: crate::integrate::Method) -> Self {
         use crate::integrate::Method;
+        self.hinted(match method {
+            Method::Rk45 => "smaller simulation.rtol and simulation.atol may help",
+            Method::Rk4 | Method::Euler => {
+                "a smaller step may help, or simulation.integrator = \"rk45\" with a boundary \
+                 layer"
+            }
+        })
+    }
+
+    /// As [`Error::with_hint`] for a sampled-data run, where the torque is held over a whole
+    /// control period: a shorter period is what may help.
+    pub(crate) fn with_sampled_hint(self) -> Self {
+        self.hinted(
+            "a shorter simulation.control_period may help (the law is held over a whole period; \
+             a fast adaptation, a small controller.gamma, needs a short one)",
+        )
+    }
+
+    fn hinted(self, hint: &str) -> Self {
         match self {
             Error::Divergence {
                 t,
                 step,
                 reason,
                 last_state,
-            } => {
-                let hint = match method {
-                    Method::Rk45 => "smaller simulation.rtol and simulation.atol may help",
-                    Method::Rk4 | Method::Euler => {
-                        "a smaller step may help, or simulation.integrator = \"rk45\" with a \
-                         boundary layer"
-                    }
-                };
-                Error::Divergence {
-                    t,
-                    step,
-                    reason: format!("{reason} (if the closed loop should be stable here, {hint})"),
-                    last_state,
-                }
-            }
+            } => Error::Divergence {
+                t,
+                step,
+                reason: format!("{reason} (if the closed loop should be stable here, {hint})"),
+                last_state,
+            },
             other => other,
         }
     }

@@ -20,6 +20,20 @@ pub struct ErrorIntegrals {
     pub max: f64,
 }
 
+impl ErrorIntegrals {
+    /// Every measure NaN: a signal that was not recorded.
+    pub fn unknown() -> Self {
+        Self {
+            iae: f64::NAN,
+            ise: f64::NAN,
+            itae: f64::NAN,
+            rms: f64::NAN,
+            last: f64::NAN,
+            max: f64::NAN,
+        }
+    }
+}
+
 /// Summary of a run. Position error is sqrt((x - x_d)^2 + (y - y_d)^2); heading error is
 /// theta - theta_d wrapped to (-pi, pi] (a full turn is no error); the tracking norm is
 /// sqrt(position^2 + heading^2).
@@ -49,7 +63,9 @@ pub struct Metrics {
     pub tail_heading: ErrorIntegrals,
     /// total variation of the applied torque over the records, sum over records and wheels of
     /// |tau_applied(k) - tau_applied(k - 1)| [N m]: how much the torque chatters (it depends
-    /// on the record spacing; compare runs logged alike)
+    /// on the record spacing; compare runs logged alike). The final record is left out: its
+    /// torque is the law at the final state, every other record's the torque applied over its
+    /// step (the RK4 mean of the stages in continuous mode)
     pub torque_variation: f64,
     /// the same over the last third of the run [N m]
     pub tail_torque_variation: f64,
@@ -154,8 +170,10 @@ impl Metrics {
         }
         let tail_start = t[0] + 2.0 / 3.0 * (t[n - 1] - t[0]);
         let k0 = t.partition_point(|&x| x < tail_start).min(n - 1);
+        // every record's torque but the final one is the torque applied over its step; the
+        // final one is the law at the final state, so the step into it is left out
         let variation = |from: usize| {
-            (from + 1..n).fold(0.0, |acc, k| {
+            (from + 1..n.saturating_sub(1)).fold(0.0, |acc, k| {
                 acc + torque_step(
                     &tau_applied[2 * k - 2..2 * k],
                     &tau_applied[2 * k..2 * k + 2],
@@ -185,14 +203,7 @@ impl Metrics {
     /// The metrics of a run that recorded nothing (it failed in its first step): every number
     /// NaN, no settling time.
     pub fn unknown(thresholds: &[f64]) -> Self {
-        let nan = ErrorIntegrals {
-            iae: f64::NAN,
-            ise: f64::NAN,
-            itae: f64::NAN,
-            rms: f64::NAN,
-            last: f64::NAN,
-            max: f64::NAN,
-        };
+        let nan = ErrorIntegrals::unknown();
         Self {
             duration: 0.0,
             position: nan,
@@ -208,6 +219,15 @@ impl Metrics {
             tail_torque_variation: f64::NAN,
             traction: None,
         }
+    }
+
+    /// The metrics of a run that diverged: the last third of a run that did not reach its end
+    /// is unknown (NaN), not the last third of what it recorded.
+    pub fn without_tail(mut self) -> Self {
+        self.tail = ErrorIntegrals::unknown();
+        self.tail_heading = ErrorIntegrals::unknown();
+        self.tail_torque_variation = f64::NAN;
+        self
     }
 
     /// From a log.
@@ -279,14 +299,14 @@ mod tests {
         }
         let zeros3 = vec![0.0; 3 * n];
         let m = Metrics::compute(&t, &q, &zeros3, &tau, &tau, &[]).unwrap();
-        // 30 steps of 2 + 0.1
+        // 29 steps of 2 + 0.1 (the step into the final record is left out)
         assert!(
-            (m.torque_variation - 30.0 * 2.1).abs() < 1e-9,
+            (m.torque_variation - 29.0 * 2.1).abs() < 1e-9,
             "{}",
             m.torque_variation
         );
-        // the last third starts at t = 2 (record 20): 10 steps within it
-        assert!((m.tail_torque_variation - 10.0 * 2.1).abs() < 1e-9);
+        // the last third starts at t = 2 (record 20): 9 steps within it
+        assert!((m.tail_torque_variation - 9.0 * 2.1).abs() < 1e-9);
         assert_eq!(m.tail_heading.max, 0.5);
         assert!((m.tail_heading.rms - 0.5).abs() < 1e-12);
         assert_eq!(m.heading.max, 3.0);

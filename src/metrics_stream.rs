@@ -79,6 +79,9 @@ pub struct MetricsStream {
     energy: f64,
     variation: f64,
     tail_variation: f64,
+    /// the latest step of the torque and whether it counts for the tail: added when the next
+    /// record arrives (the step into the final record is left out, as in `Metrics`)
+    pending: Option<(f64, bool)>,
     previous_applied: Option<(f64, [f64; 2])>,
     peak_torque: f64,
     max_activation: f64,
@@ -105,6 +108,7 @@ impl MetricsStream {
             energy: 0.0,
             variation: 0.0,
             tail_variation: 0.0,
+            pending: None,
             previous_applied: None,
             peak_torque: 0.0,
             max_activation: 0.0,
@@ -147,11 +151,13 @@ impl MetricsStream {
             let applied = [log.tau_applied[2 * k], log.tau_applied[2 * k + 1]];
             if let Some((tp, a)) = self.previous_applied {
                 self.energy += (t - tp) * (a[0].powi(2) + a[1].powi(2));
-                let step = torque_step(&a, &applied);
-                self.variation += step;
-                if tail_step {
-                    self.tail_variation += step;
+                if let Some((step, tail)) = self.pending {
+                    self.variation += step;
+                    if tail {
+                        self.tail_variation += step;
+                    }
                 }
+                self.pending = Some((torque_step(&a, &applied), tail_step));
             }
             self.previous_applied = Some((t, applied));
             for &x in &log.tau[2 * k..2 * k + 2] {

@@ -564,7 +564,8 @@ pub struct ControllerSpec {
     pub leakage: f64,
     /// computed torque: true | nominal
     pub model: ModelChoice,
-    /// integral gain of `kind = "integral"`
+    /// integral gain of `kind = "integral"` (default 5: with the paper's fast planner, 25 and
+    /// more destabilise the cascade)
     pub ki: f64,
     /// `[controller.network]`
     pub network: NetworkSpec,
@@ -581,7 +582,7 @@ impl Default for ControllerSpec {
             gamma: 10.0,
             leakage: 0.0,
             model: ModelChoice::True,
-            ki: 25.0,
+            ki: 5.0,
             network: NetworkSpec::default(),
         }
     }

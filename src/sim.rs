@@ -514,48 +514,36 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         steps: impl FnOnce(&mut ClosedLoop<P, R, K, C>, Run<'_, I>) -> Result<()>,
     ) -> Result<()> {
         let method = self.method();
-        self.run_unhinted(t_end, dt, log_every, log, check_every, interrupt, steps)
-            .map_err(|e| e.with_hint(method))
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn run_unhinted<I: FnMut() -> bool>(
-        &mut self,
-        t_end: f64,
-        dt: f64,
-        log_every: u64,
-        log: &mut Log,
-        check_every: u64,
-        interrupt: I,
-        steps: impl FnOnce(&mut ClosedLoop<P, R, K, C>, Run<'_, I>) -> Result<()>,
-    ) -> Result<()> {
-        let n = steps_between(self.t, t_end, dt)?;
-        let records = records_for(n, log_every)?;
-        self.check_horizon("t_end", t_end)?;
-        log.clear(self.weight_len());
-        if log.capacity() < records as usize {
-            log.reserve(records as usize);
-        }
-        let t_start = self.t;
-        let (system, stepper) = self.split();
-        let run = Run {
-            stepper,
-            log,
-            t_start,
-            t_end,
-            dt,
-            n,
-            log_every,
-            check_every: check_every.max(1),
-            interrupt,
+        let body = || -> Result<()> {
+            let n = steps_between(self.t, t_end, dt)?;
+            let records = records_for(n, log_every)?;
+            self.check_horizon("t_end", t_end)?;
+            log.clear(self.weight_len());
+            if log.capacity() < records as usize {
+                log.reserve(records as usize);
+            }
+            let t_start = self.t;
+            let (system, stepper) = self.split();
+            let run = Run {
+                stepper,
+                log,
+                t_start,
+                t_end,
+                dt,
+                n,
+                log_every,
+                check_every: check_every.max(1),
+                interrupt,
+            };
+            steps(system, run)?;
+            // the final state, whether or not log_every divides the step count
+            self.t = if n == 0 { t_start } else { t_end };
+            let e = self.evaluation()?;
+            let q_ref = self.system.tracker.reference.sample(self.t).q;
+            let applied = self.system.plant.applied_torque(&e.output.tau);
+            log.push(self.t, &self.y, &q_ref, &e, &applied)
         };
-        steps(system, run)?;
-        // the final state, whether or not log_every divides the step count
-        self.t = if n == 0 { t_start } else { t_end };
-        let e = self.evaluation()?;
-        let q_ref = self.system.tracker.reference.sample(self.t).q;
-        let applied = self.system.plant.applied_torque(&e.output.tau);
-        log.push(self.t, &self.y, &q_ref, &e, &applied)
+        body().map_err(|e| e.with_hint(method))
     }
 }
 

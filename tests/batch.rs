@@ -79,6 +79,15 @@ fn divergence_is_reported_not_fatal() {
         .enumerate()
         .all(|(i, x)| (i == 2) == x.diverged_at.is_some()));
     assert!(r[0].log.is_none());
+    // the last third of a run that did not reach its end is unknown, in both ways of running
+    for keep in [Keep::Metrics, Keep::Full] {
+        let m = run_one(&s[2], keep, &[0.1], &AtomicBool::new(false))
+            .unwrap()
+            .metrics;
+        assert!(m.tail.rms.is_nan() && m.tail_heading.max.is_nan());
+        assert!(m.tail_torque_variation.is_nan() && m.position.rms.is_finite());
+    }
+    assert!(r[0].metrics.tail.rms.is_finite());
 }
 
 #[test]

@@ -42,11 +42,27 @@ def _have_matplotlib() -> bool:
         return False
 
 
+def shipped_or_given(file: str) -> Path:
+    """The scenario file ``file`` names: the path itself when it exists, else the shipped
+    scenario of that name (``waypoints``, ``waypoints.toml`` or ``scenarios/waypoints.toml``, from
+    ``nhtrack.SCENARIOS``), so the README's commands work outside a checkout."""
+    from . import SCENARIOS
+
+    path = Path(file)
+    if path.exists():
+        return path
+    name = path.name if path.suffix == ".toml" else f"{path.name}.toml"
+    if path.parent in (Path("."), Path("scenarios")) and (SCENARIOS / name).is_file():
+        return SCENARIOS / name
+    shipped = ", ".join(sorted(p.stem for p in SCENARIOS.glob("*.toml")))
+    raise ValueError(f"{file}: no such file, and no shipped scenario of that name (shipped: {shipped})")
+
+
 def _run(args: argparse.Namespace) -> int:
     from .run import format_metrics, run_file
 
     figures = _have_matplotlib()
-    result = run_file(Path(args.file), Path(args.out), figures=figures)
+    result = run_file(shipped_or_given(args.file), Path(args.out), figures=figures)
     print(f"{args.file}: {result['wall_time_s'] * 1e3:.1f} ms")
     print(format_metrics(result["metrics"]))
     _warn_traction(result["metrics"])
@@ -87,6 +103,16 @@ def _ablation(args: argparse.Namespace) -> int:
     return 0
 
 
+def _scenarios(args: argparse.Namespace) -> int:
+    from . import SCENARIOS
+
+    for p in sorted(SCENARIOS.glob("*.toml")):
+        first = next((line[1:].strip() for line in p.read_text().splitlines() if line.startswith("#")), "")
+        print(f"{p.stem:<22} {first}")
+    print(f"(in {SCENARIOS}; `python -m nhtrack run NAME --out DIR` runs one)")
+    return 0
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m nhtrack", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -96,9 +122,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     rep.add_argument("--dt", type=float, default=1e-3, help="RK4 step [s] (default 1e-3)")
     rep.set_defaults(func=_reproduce)
     run = sub.add_parser("run", help="run a scenario file; write trajectory.npz, metrics.json, figures")
-    run.add_argument("file", help="scenario TOML file")
+    run.add_argument("file", help="scenario TOML file, or the name of a shipped one (see `scenarios`)")
     run.add_argument("--out", required=True, help="output directory")
     run.set_defaults(func=_run)
+    sc = sub.add_parser("scenarios", help="list the shipped scenario files")
+    sc.set_defaults(func=_scenarios)
     sw = sub.add_parser("sweep", help="run a sweep file; write results.csv, results.npz, sweep.png")
     sw.add_argument("file", help="sweep TOML file")
     sw.add_argument("--out", required=True, help="output directory")

@@ -67,6 +67,12 @@ def improvement_factor(without: float, with_: float, without_diverged: bool = Fa
     imprecise: the factor is 0 when only the adaptive run diverged, inf when only the other one
     did, nan when both did. The ablation and its tables compute every factor with this function.
     """
+    for name, x in (("without", without), ("with_", with_)):
+        if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.integer, np.floating)):
+            raise TypeError(f"improvement_factor: {name} must be a real number, got {type(x).__name__}")
+    for name, x in (("without_diverged", without_diverged), ("with_diverged", with_diverged)):
+        if not isinstance(x, (bool, np.bool_)):
+            raise TypeError(f"improvement_factor: {name} must be a bool, got {type(x).__name__}")
     if with_diverged or without_diverged:
         if with_diverged and without_diverged:
             return float("nan")

@@ -288,9 +288,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
         let (t, h) = (self.time(), self.period);
         let next = grid_time(t, 1, h);
         self.check_horizon("control_period", next)?;
-        let u = self
-            .advance(t, h, 0)
-            .map_err(|e| e.with_hint(self.method()))?;
+        let u = self.advance(t, h, 0).map_err(Error::with_sampled_hint)?;
         self.plant.set_time(next);
         Ok(u)
     }
@@ -345,9 +343,8 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
         check_every: u64,
         interrupt: impl FnMut() -> bool,
     ) -> Result<()> {
-        let method = self.method();
         self.run_unhinted(t_end, log_every_ticks, log, check_every, interrupt)
-            .map_err(|e| e.with_hint(method))
+            .map_err(Error::with_sampled_hint)
     }
 
     fn run_unhinted(

@@ -49,7 +49,7 @@ def test_the_numbers_are_single_runs_numbers(quick):
         assert m["last_third"]["torque_variation"] == rec["tail_torque_variation"]
         assert m["control_energy"] == rec["control_energy"]
         # the torque's total variation, independently
-        assert np.abs(np.diff(traj.tau_applied, axis=0)).sum() == pytest.approx(rec["torque_variation"], rel=1e-12)
+        assert np.abs(np.diff(traj.tau_applied[:-1], axis=0)).sum() == pytest.approx(rec["torque_variation"], rel=1e-12)
 
 
 def test_improvement_factors_are_the_pairs_ratio(quick):
@@ -80,6 +80,11 @@ def test_improvement_factor_rules():
     assert math.isnan(nhtrack.improvement_factor(1.0, 1.0, True, True))
     with pytest.raises(ValueError, match="^improvement_factor: the errors must be finite"):
         nhtrack.improvement_factor(float("nan"), 1.0)
+    for bad in ("1", True, None):
+        with pytest.raises(TypeError, match="^improvement_factor: without must be a real number"):
+            nhtrack.improvement_factor(bad, 1.0)
+    with pytest.raises(TypeError, match="^improvement_factor: with_diverged must be a bool"):
+        nhtrack.improvement_factor(1.0, 1.0, False, 0)
 
 
 def test_the_paper_network_is_inert_and_computed_torque_succeeds(quick):

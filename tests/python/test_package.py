@@ -61,3 +61,19 @@ def test_version_and_exception_type():
     assert nhtrack.__version__ == "0.1.0"
     assert issubclass(nhtrack.DivergenceError, RuntimeError)
     assert inspect.isclass(nhtrack.Simulator)
+
+
+def test_shipped_scenarios_run_by_name_outside_a_checkout(tmp_path):
+    import subprocess
+    import sys
+
+    def cli(*args):
+        return subprocess.run([sys.executable, "-m", "nhtrack", *args], cwd=tmp_path, capture_output=True, text=True)
+
+    listed = cli("scenarios")
+    assert listed.returncode == 0 and "waypoints" in listed.stdout and "paper" in listed.stdout
+    ran = cli("run", "scenarios/paper.toml", "--out", "out")
+    assert ran.returncode in (0, 2), ran.stderr  # 2: no matplotlib for the figures
+    assert (tmp_path / "out" / "metrics.json").is_file()
+    missing = cli("run", "nosuch", "--out", "out2")
+    assert missing.returncode == 2 and "no shipped scenario of that name (shipped: " in missing.stderr
