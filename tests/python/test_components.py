@@ -373,3 +373,27 @@ def test_friction_needed_of_a_non_finite_run_is_unknown_not_zero():
     assert math.isnan(f["peak"])
     with pytest.raises(TypeError, match="^scenario must be the run's Scenario"):
         nhtrack.friction_needed(traj, "paper")
+
+
+@pytest.mark.parametrize("kind, rows", [("regressor", 2), ("integral", 1)])
+def test_a_simulator_of_a_classical_baseline_has_state_pickles_and_resumes(kind, rows):
+    s = nhtrack.Scenario.paper().with_values({"controller.kind": kind, "controller.gamma": 100.0})
+    sim = nhtrack.Simulator(s)
+    assert sim.state.weights.shape == (rows, 2) == nhtrack.Controller(s).weights.shape
+    sim.run(t_end=0.5)
+    again = pickle.loads(pickle.dumps(sim))
+    np.testing.assert_array_equal(again.state.weights, sim.state.weights)
+    assert np.isfinite(sim.evaluate()["tau"]).all()
+    fresh = nhtrack.Simulator(s)
+    st = sim.state
+    fresh.set_state(st.q, st.v, weights=st.weights, time=sim.time)
+    sim.run(t_end=1.0)
+    fresh.run(t_end=1.0)
+    np.testing.assert_array_equal(fresh.state.q, sim.state.q)
+
+
+def test_a_sampled_divergence_points_to_the_control_period():
+    s = nhtrack.Scenario.paper().with_values({"controller.kind": "regressor", "simulation.mode": "sampled",
+                                              "controller.gamma": 1.0})
+    with pytest.raises(nhtrack.DivergenceError, match="a shorter simulation.control_period may help"):
+        nhtrack.run_scenario(s)
