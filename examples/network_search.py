@@ -1,0 +1,63 @@
+"""Is there a better network than the ablation's TUNED? A sweep over its adaptation gain,
+width and leakage, scored like the ablation (improvement factor over the same law without the
+network, same boundary layer), on the cases where TUNED is weakest and strongest: both
+references, disturbance off and on, k2 = 10 and 0.1, the paper's k1 and r, plants (1, 1) and
+(4, 4) x nominal. Score: the geometric mean of the factors (a diverged run counts as 1e-3).
+
+    python examples/network_search.py
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+
+import numpy as np
+
+import nhtrack
+from nhtrack.ablation import DISTURBANCE, TUNED, references
+
+WITHOUT = {"controller.kind": "robust", "controller.switching": "boundary", "controller.boundary": 0.05}
+PLANTS = ((1.0, 1.0), (4.0, 4.0))
+K2 = (10.0, 0.1)
+T_END = 10.0
+
+
+def cases():
+    for (name, ref), dist, k2, (mx, ix) in itertools.product(references().items(), (False, True), K2, PLANTS):
+        v = {"simulation.t_end": T_END, "robot.mass": 0.5 * mx, "robot.inertia": 0.5 * ix, "nominal.mass": 0.5,
+             "nominal.inertia": 0.5, "controller.k2": k2, **(DISTURBANCE if dist else {})}
+        yield (name, dist, k2, mx, ix), ref, v
+
+
+def main() -> None:
+    configs = [{**TUNED, "controller.gamma": g, "controller.network.width": w, "controller.leakage": s}
+               for g, w, s in itertools.product((0.003, 0.01, 0.03), (1.0, 2.0, 3.0), (0.001, 0.01))]
+    labels, scenarios = [], []
+    for key, ref, v in cases():
+        labels.append((key, "without"))
+        scenarios.append(ref.with_values({**WITHOUT, **v}))
+        for i, c in enumerate(configs):
+            labels.append((key, i))
+            scenarios.append(ref.with_values({**c, **v}))
+    start = time.perf_counter()
+    rows = nhtrack.run_batch(scenarios)
+    print(f"{len(scenarios)} runs in {time.perf_counter() - start:.1f} s")
+    without = {key: (rows["tail_position_rms"][j], rows["diverged"][j]) for j, (key, c) in enumerate(labels)
+               if c == "without"}
+    factors: dict[int, list[float]] = {i: [] for i in range(len(configs))}
+    for j, (key, c) in enumerate(labels):
+        if c != "without":
+            f = nhtrack.improvement_factor(float(without[key][0]), float(rows["tail_position_rms"][j]),
+                                           bool(without[key][1]), bool(rows["diverged"][j]))
+            factors[c].append(min(max(f, 1e-3), 1e3))
+    scores = {i: float(np.exp(np.mean(np.log(f)))) for i, f in factors.items()}
+    for i in sorted(scores, key=scores.get, reverse=True):
+        c = configs[i]
+        mark = " (TUNED)" if all(c[k] == TUNED[k] for k in c) else ""
+        print(f"gamma {c['controller.gamma']:<6g} width {c['controller.network.width']:<4g} "
+              f"leakage {c['controller.leakage']:<6g} score {scores[i]:7.2f}  worst {min(factors[i]):.3g}{mark}")
+
+
+if __name__ == "__main__":
+    main()
