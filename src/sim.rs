@@ -408,8 +408,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
     /// The evaluation at the current state, as it is (a run's final record logs it so). It
     /// leaves the chart's memory as it was, so the next step is the one an uncut run takes.
     fn evaluation(&mut self) -> Result<Evaluation> {
-        let reference = &self.system.tracker.reference;
-        let projection = reference.projection();
+        let projection = self.system.tracker.reference.projection();
         self.system.captured = None;
         let result = self.integrator.evaluate(&mut self.system, self.t, &self.y);
         self.system.tracker.reference.set_projection(projection);

@@ -154,8 +154,8 @@ def run_scenario(scenario: Scenario) -> Trajectory:
 
 def run_batch(
     scenarios: list[Scenario],
-    threads: Optional[int] = None,
-    keep: str = "metrics",
+    threads: Optional[int],
+    keep: str,
     stride: Optional[int] = None,
     thresholds: Sequence[float] = (0.1, 0.01),
     progress: Optional[Any] = None,

@@ -95,8 +95,6 @@ def run_batch(
     thread count. A bad scenario raises ValueError naming its index before any work starts;
     Ctrl-C stops the batch.
     """
-    if not isinstance(keep, str):
-        raise TypeError(f'keep must be "metrics", "decimated" or "full", got {type(keep).__name__}')
     items = list(scenarios)
     for i, s in enumerate(items):
         if not isinstance(s, Scenario):

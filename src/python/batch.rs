@@ -241,12 +241,12 @@ fn metric_columns(m: &Metrics) -> Vec<(String, f64)> {
 
 /// Run many scenarios on all cores (see `nhtrack.run_batch`).
 #[pyfunction]
-#[pyo3(signature = (scenarios, threads = None, keep = None, stride = None, thresholds = None, progress = None))]
+#[pyo3(signature = (scenarios, threads, keep, stride = None, thresholds = None, progress = None))]
 pub(crate) fn run_batch<'py>(
     py: Python<'py>,
     scenarios: Vec<PyRef<'py, PyScenario>>,
     threads: Option<Bound<'py, PyAny>>,
-    keep: Option<Bound<'py, PyAny>>,
+    keep: Bound<'py, PyAny>,
     stride: Option<Bound<'py, PyAny>>,
     thresholds: Option<Bound<'py, PyAny>>,
     progress: Option<Bound<'py, PyAny>>,
@@ -259,15 +259,12 @@ pub(crate) fn run_batch<'py>(
         None => vec![0.1, 0.01],
         Some(v) => real_vec("thresholds", &v)?,
     };
-    let keep_name: String = match keep {
-        None => "metrics".into(),
-        Some(v) => v.extract().map_err(|_| {
-            PyTypeError::new_err(format!(
-                "keep must be \"metrics\", \"decimated\" or \"full\", got {}",
-                type_name(&v)
-            ))
-        })?,
-    };
+    let keep_name: String = keep.extract().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "keep must be \"metrics\", \"decimated\" or \"full\", got {}",
+            type_name(&keep)
+        ))
+    })?;
     let stride = match stride {
         None => None,
         Some(v) => Some(positive_int("stride", &v)? as usize),

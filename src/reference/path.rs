@@ -206,7 +206,7 @@ impl fmt::Debug for PathSpline {
             .field("start", &self.times[0])
             .field("horizon", &self.horizon())
             .field("points", &self.times.len())
-            .field("spline", &self.spline.name())
+            .field("spline", &self.spline)
             .finish()
     }
 }

@@ -22,14 +22,6 @@ pub enum Spline {
 }
 
 impl Spline {
-    /// Its name in a scenario ("cubic", "quintic").
-    pub fn name(self) -> &'static str {
-        match self {
-            Spline::Cubic => "cubic",
-            Spline::Quintic => "quintic",
-        }
-    }
-
     /// Fit this spline through (t_i, v_i): n >= 4 strictly increasing finite t.
     pub(crate) fn fit(self, t: &[f64], v: &[f64]) -> Vec<Coefficients> {
         match self {
