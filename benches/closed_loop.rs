@@ -106,7 +106,7 @@ fn rbf_group(c: &mut Criterion, name: &str, diagonal: bool) {
             group.throughput(Throughput::Elements((nodes * dim) as u64));
             group.bench_function(BenchmarkId::new(format!("dim{dim}"), nodes), |b| {
                 b.iter(|| {
-                    net.activations_padded(black_box(&x), &mut psi);
+                    net.activations_padded(black_box(&x), &mut psi).unwrap();
                     let mut y = [0.0; 2];
                     net.output(&psi[..nodes], &w, &mut y).unwrap();
                     net.weight_rate(&psi[..nodes], &y, 0.1, 0.0, &w, &mut w_dot)

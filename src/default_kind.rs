@@ -23,8 +23,8 @@ where
     if assumed {
         table.insert("kind".into(), toml::Value::String(T::DEFAULT_KIND.into()));
     }
-    T::deserialize(toml::Value::Table(table)).map_err(|e| {
-        let message = e.message().trim_end();
+    T::deserialize(toml::Value::Table(table.clone())).map_err(|e| {
+        let message = with_key(e.message().trim_end(), &table);
         D::Error::custom(if assumed {
             format!(
                 "{message} (no kind given: kind = \"{}\" assumed)",
@@ -33,6 +33,49 @@ where
         } else {
             message.to_string()
         })
+    })
+}
+
+/// serde's message for a bad value inside a section selected by `kind` has no key ("invalid
+/// type: string \"x\", expected f64"): the key whose value is the one the message shows, when
+/// exactly one is, goes in front ("speed: invalid type ...").
+fn with_key(message: &str, table: &toml::Table) -> String {
+    let shown = ["invalid type: ", "invalid value: "]
+        .iter()
+        .find_map(|p| message.strip_prefix(p))
+        .and_then(|rest| rest.split_once(", expected"))
+        .map(|(shown, _)| shown);
+    let Some(shown) = shown else {
+        return message.to_string();
+    };
+    let mut keys = Vec::new();
+    for (key, value) in table.iter().filter(|(k, _)| *k != "kind") {
+        if unexpected(value).as_deref() == Some(shown) {
+            keys.push(key.clone());
+        }
+        for (i, item) in value.as_array().into_iter().flatten().enumerate() {
+            if unexpected(item).as_deref() == Some(shown) {
+                keys.push(format!("{key}[{i}]"));
+            }
+        }
+    }
+    match keys.as_slice() {
+        [key] => format!("{key}: {message}"),
+        _ => message.to_string(),
+    }
+}
+
+/// How serde shows `value` in an "invalid type" message.
+fn unexpected(value: &toml::Value) -> Option<String> {
+    use serde::de::Unexpected;
+    Some(match value {
+        toml::Value::String(s) => Unexpected::Str(s).to_string(),
+        toml::Value::Integer(i) => Unexpected::Signed(*i).to_string(),
+        toml::Value::Float(f) => Unexpected::Float(*f).to_string(),
+        toml::Value::Boolean(b) => Unexpected::Bool(*b).to_string(),
+        toml::Value::Array(_) => Unexpected::Seq.to_string(),
+        toml::Value::Table(_) => Unexpected::Map.to_string(),
+        toml::Value::Datetime(_) => return None,
     })
 }
 

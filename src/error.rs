@@ -55,7 +55,7 @@ pub enum Error {
     #[error("Riccati equation (18) could not be solved: {0}")]
     Riccati(String),
     /// The closed loop produced a non-finite state, or one beyond the configured bound.
-    #[error("simulation diverged at t = {t} (step {step}): {reason}")]
+    #[error("simulation diverged at t = {} (step {step}): {reason}", Short(*.t))]
     Divergence {
         /// Time of the last finite state.
         t: f64,
@@ -76,7 +76,7 @@ pub enum Error {
         reason: String,
     },
     /// A run was stopped by its interrupt callback (e.g. Ctrl-C from Python).
-    #[error("interrupted at t = {t}")]
+    #[error("interrupted at t = {}", Short(*.t))]
     Interrupted {
         /// Time at which the run stopped.
         t: f64,
@@ -150,5 +150,49 @@ impl Error {
     }
 }
 
+/// A number as a message shows it: rounded to 12 significant digits, so a time that is a sum of
+/// steps reads `0.036`, not `0.036000000000000004`, and 1e300 is not 301 digits.
+pub(crate) struct Short(pub f64);
+
+impl std::fmt::Display for Short {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match format!("{:.11e}", self.0).parse::<f64>() {
+            // Debug: exponents for the very large and small, 1e300 rather than 301 digits
+            Ok(x) if self.0.is_finite() => write!(f, "{x:?}"),
+            _ => write!(f, "{:?}", self.0),
+        }
+    }
+}
+
 /// Short alias used throughout the crate.
 pub type Result<T> = std::result::Result<T, Error>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn short_numbers_drop_the_rounding_noise_of_a_sum_of_steps() {
+        let t = (0..36).fold(0.0, |t, _| t + 1e-3);
+        assert_ne!(format!("{t}"), "0.036");
+        assert_eq!(Short(t).to_string(), "0.036");
+        assert_eq!(Short(1.5e-13).to_string(), "1.5e-13");
+        assert_eq!(Short(1e300).to_string(), "1e300");
+        assert_eq!(Short(2.0).to_string(), "2.0");
+        assert_eq!(Short(f64::NAN).to_string(), "NaN");
+        let e = Error::Divergence {
+            t,
+            step: 36,
+            reason: "x".into(),
+            last_state: vec![],
+        };
+        assert_eq!(
+            e.to_string(),
+            "simulation diverged at t = 0.036 (step 36): x"
+        );
+        assert_eq!(
+            Error::Interrupted { t }.to_string(),
+            "interrupted at t = 0.036"
+        );
+    }
+}

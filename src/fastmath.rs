@@ -55,41 +55,6 @@ pub fn exp(x: f64) -> f64 {
     }
 }
 
-/// sum_i f(x_i) with four independent accumulators: a dependency chain of about n/4 + 2
-/// additions instead of n (the control evaluation is latency-bound, not flop-bound).
-#[inline(always)]
-pub fn sum4(xs: &[f64], f: impl Fn(f64) -> f64) -> f64 {
-    let mut acc = [0.0; 4];
-    let mut chunks = xs.chunks_exact(4);
-    for c in &mut chunks {
-        acc[0] += f(c[0]);
-        acc[1] += f(c[1]);
-        acc[2] += f(c[2]);
-        acc[3] += f(c[3]);
-    }
-    for (a, &x) in acc.iter_mut().zip(chunks.remainder()) {
-        *a += f(x);
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3])
-}
-
-/// max(0, max_i x_i) lane-wise over blocks of four, then across lanes (NaN entries are
-/// skipped). The length need not be a multiple of four.
-#[inline(always)]
-pub fn max4(xs: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 4];
-    let mut chunks = xs.chunks_exact(4);
-    for c in &mut chunks {
-        for k in 0..4 {
-            acc[k] = if c[k] > acc[k] { c[k] } else { acc[k] };
-        }
-    }
-    for (a, &x) in acc.iter_mut().zip(chunks.remainder()) {
-        *a = if x > *a { x } else { *a };
-    }
-    max_of_lanes(acc)
-}
-
 /// The largest of four lane maxima (pairwise, so a NaN lane loses every comparison).
 #[inline(always)]
 pub(crate) fn max_of_lanes(max: [f64; 4]) -> f64 {
@@ -121,21 +86,6 @@ mod tests {
             worst = worst.max(((a - b) / b).abs());
         }
         assert!(worst < 4.5e-16, "max relative error {worst:e}");
-    }
-
-    #[test]
-    fn four_accumulator_sum_and_max() {
-        for n in 0..13 {
-            let xs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
-            let direct: f64 = xs.iter().map(|x| x * x).sum();
-            assert!(
-                (super::sum4(&xs, |x| x * x) - direct).abs() < 1e-15,
-                "n = {n}"
-            );
-            let m = xs.iter().cloned().fold(0.0, f64::max);
-            assert_eq!(super::max4(&xs), m, "n = {n}");
-        }
-        assert_eq!(super::max4(&[-1.0, f64::NAN, -2.0]), 0.0);
     }
 
     /// Accurate up to the top of the range; above it +inf, as documented.

@@ -59,15 +59,6 @@ impl Method {
             }),
         }
     }
-
-    /// The lower-case name.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Method::Rk4 => "rk4",
-            Method::Euler => "euler",
-            Method::Rk45 => "rk45",
-        }
-    }
 }
 
 /// A fixed-step integrator with preallocated stage buffers.

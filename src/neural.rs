@@ -110,10 +110,11 @@ impl AdaptiveController for NeuralAdaptiveController {
         let psi_max = match self.input.identity_values(s) {
             // the paper's input stays a local value on its way into the network (no store and
             // reload of z on the critical path of the step)
-            Some(z) => self.network.activations_padded(&z, &mut self.psi),
+            Some(z) => self.network.activations_padded_unchecked(&z, &mut self.psi),
             None => {
                 self.input.fill(s, &mut self.z);
-                self.network.activations_padded(&self.z, &mut self.psi)
+                self.network
+                    .activations_padded_unchecked(&self.z, &mut self.psi)
             }
         };
         let mut nn = [0.0; 2];

@@ -225,10 +225,23 @@ impl RbfNetwork {
 
     /// [`RbfNetwork::activations`] into a buffer of [`RbfNetwork::padded_nodes`] entries (the
     /// entries past l are set to 0), processed in fixed blocks of [`LANES`] so the exp loop
-    /// vectorises. Returns max_i psi_i. A buffer of another length gives wrong numbers (never a
-    /// panic); the controller sizes it at construction.
+    /// vectorises, without the copy into a buffer of l. Returns max_i psi_i.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Length`] naming `x` or `psi`.
+    #[inline]
+    pub fn activations_padded(&self, x: &[f64], psi: &mut [f64]) -> Result<f64> {
+        self.check("x", x.len(), self.dim)?;
+        self.check("psi", psi.len(), self.padded_nodes())?;
+        Ok(self.activations_padded_unchecked(x, psi))
+    }
+
+    /// [`RbfNetwork::activations_padded`] for lengths the caller has checked (`x` of the
+    /// network's dimension, `psi` of [`RbfNetwork::padded_nodes`]; the controller sizes them at
+    /// construction): other lengths give wrong numbers, never a panic.
     #[inline(always)]
-    pub fn activations_padded(&self, x: &[f64], psi: &mut [f64]) -> f64 {
+    pub(crate) fn activations_padded_unchecked(&self, x: &[f64], psi: &mut [f64]) -> f64 {
         #[cfg(target_arch = "x86_64")]
         if self.wide && psi.len() == self.padded_nodes() {
             if let Some(values) = &self.diagonal {
@@ -254,12 +267,12 @@ impl RbfNetwork {
         let mut padded = [0.0; 64];
         if self.padded_nodes() <= padded.len() {
             let buf = &mut padded[..self.padded_nodes()];
-            let m = self.activations_padded(x, buf);
+            let m = self.activations_padded_unchecked(x, buf);
             psi.copy_from_slice(&buf[..self.nodes]);
             m
         } else {
             let mut buf = vec![0.0; self.padded_nodes()];
-            let m = self.activations_padded(x, &mut buf);
+            let m = self.activations_padded_unchecked(x, &mut buf);
             psi.copy_from_slice(&buf[..self.nodes]);
             m
         }
@@ -522,7 +535,7 @@ mod tests {
                             (0..dim).map(|_| scale * (2.0 * uniform() - 1.0)).collect();
                         let mut a = vec![0.0; net.padded_nodes()];
                         let mut b = vec![0.0; net.padded_nodes()];
-                        let ma = net.activations_padded(&x, &mut a);
+                        let ma = net.activations_padded(&x, &mut a).unwrap();
                         let mb = net.activations_portable(&x, &mut b);
                         assert_eq!(ma.to_bits(), mb.to_bits(), "max, l = {nodes}, dim = {dim}");
                         for (p, q) in a.iter().zip(&b) {

@@ -5,7 +5,7 @@ use nalgebra::Vector2;
 
 use crate::chained::HeadingTrig;
 use crate::controller::AdaptiveController;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Short};
 use crate::integrate::{Integrator, Method, OdeSystem};
 use crate::log::Log;
 use crate::planner::KinematicPlanner;
@@ -180,7 +180,11 @@ pub(crate) fn within_horizon(field: &str, t_end: f64, horizon: f64) -> Result<()
     if t_end > horizon {
         return Err(Error::Invalid {
             field: field.into(),
-            reason: format!("{t_end:?} is beyond the reference's horizon t = {horizon:?}"),
+            reason: format!(
+                "{} is beyond the reference's horizon t = {}",
+                Short(t_end),
+                Short(horizon)
+            ),
         });
     }
     Ok(())
@@ -198,7 +202,11 @@ pub fn steps_between(t_start: f64, t_end: f64, dt: f64) -> Result<u64> {
     if t_end < t_start {
         return Err(Error::Invalid {
             field: "t_end".into(),
-            reason: format!("must be >= the current time {t_start:?}, got {t_end:?}"),
+            reason: format!(
+                "must be >= the current time {}, got {}",
+                Short(t_start),
+                Short(t_end)
+            ),
         });
     }
     // a span shorter than dt by rounding only (0.0009999999999999992 for 1e-3) is one step
@@ -206,8 +214,10 @@ pub fn steps_between(t_start: f64, t_end: f64, dt: f64) -> Result<u64> {
         return Err(Error::Invalid {
             field: "dt".into(),
             reason: format!(
-                "{dt:?} is longer than the run ({:?} s from t = {t_start:?} to t_end = {t_end:?})",
-                t_end - t_start
+                "{dt:?} is longer than the run ({} s from t = {} to t_end = {})",
+                Short(t_end - t_start),
+                Short(t_start),
+                Short(t_end)
             ),
         });
     }
@@ -215,7 +225,11 @@ pub fn steps_between(t_start: f64, t_end: f64, dt: f64) -> Result<u64> {
     if r > 1e13 {
         return Err(Error::Invalid {
             field: "dt".into(),
-            reason: format!("{r:e} steps from t = {t_start:?} to t_end = {t_end:?} is too many"),
+            reason: format!(
+                "{r:e} steps from t = {} to t_end = {} is too many",
+                Short(t_start),
+                Short(t_end)
+            ),
         });
     }
     let n = if (r - r.round()).abs() <= 1e-9 * r.max(1.0) {

@@ -74,8 +74,8 @@ fn a_far_start_runs_with_the_adaptive_step() {
         s.simulation.t_end = 6.0;
         s.simulation.log_every = 1_000_000;
         if integrator == "rk45" {
-            s.simulation.rtol = 1e-8;
-            s.simulation.atol = 1e-10;
+            s.simulation.rtol = Some(1e-8);
+            s.simulation.atol = Some(1e-10);
         }
         s.run()
     };
@@ -89,7 +89,7 @@ fn a_far_start_runs_with_the_adaptive_step() {
     let adaptive = far("rk45", 1e-3).unwrap();
     // tolerances are the adaptive integrator's: set with a fixed step they are refused
     let mut fixed_with_rtol = Scenario::paper();
-    fixed_with_rtol.simulation.rtol = 1e-8;
+    fixed_with_rtol.simulation.rtol = Some(1e-8);
     let refused = fixed_with_rtol.validate().unwrap_err().to_string();
     assert!(
         refused.starts_with("simulation.rtol: ") && refused.contains("only integrator = \"rk45\""),
@@ -121,7 +121,7 @@ fn rk45_refuses_sign_switching_and_bad_tolerances() {
     );
     s.controller.switching = nhtrack::scenario::SwitchingSpec::Boundary;
     assert!(s.build().is_ok());
-    s.simulation.rtol = 0.0;
+    s.simulation.rtol = Some(0.0);
     assert!(s
         .build()
         .unwrap_err()

@@ -62,7 +62,7 @@ seed = 42
     assert_eq!(s.robot.inertia, 0.5);
     assert_eq!(s.nominal.mass, Some(0.5));
     assert_eq!(s.controller.kind, ControllerKind::ComputedTorque);
-    assert_eq!(s.controller.model, ModelChoice::Nominal);
+    assert_eq!(s.controller.model, Some(ModelChoice::Nominal));
     assert_eq!(s.controller.switching, SwitchingSpec::Boundary);
     assert!(matches!(s.planner, PlannerSpec::Kanayama { ky, kx, .. } if ky == 30.0 && kx == 10.0));
     let again = Scenario::from_toml_str(&s.to_toml().unwrap()).unwrap();
@@ -172,7 +172,7 @@ fn computed_torque_converges_on_a_four_times_heavier_plant() {
     s.nominal.mass = Some(0.5);
     s.nominal.inertia = Some(0.5);
     s.controller.kind = ControllerKind::ComputedTorque;
-    s.controller.model = ModelChoice::True;
+    s.controller.model = Some(ModelChoice::True);
     let e = final_error(&s, 10.0);
     assert!(e < 1e-3, "computed torque, 4x plant: {e:e}");
 }
@@ -401,4 +401,40 @@ fn path_chart_runs_cut_anywhere_equal_one_run() {
     }
     assert_eq!(cut.state(), one.state());
     assert_eq!(cut.weights(), one.weights());
+}
+
+#[test]
+fn a_bad_value_inside_a_section_selected_by_kind_names_its_key() {
+    // serde's own message inside an internally tagged section has no key
+    let e = Scenario::from_toml_str("[reference]\nkind = \"arc\"\nspeed = \"x\"\n").unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("\nspeed: invalid type: string \"x\""),
+        "{e}"
+    );
+    let e =
+        Scenario::from_toml_str("[reference]\nkind = \"path\"\nt = [0.0, \"b\"]\n").unwrap_err();
+    assert!(
+        e.to_string().contains("\nt[1]: invalid type: string \"b\""),
+        "{e}"
+    );
+    let e = Scenario::from_toml_str("[planner]\nr1 = \"a\"\n").unwrap_err();
+    assert!(e.to_string().contains("\nr1: invalid type"), "{e}");
+    // from a table (a Python dict), the key is the dotted one
+    let value: toml::Value =
+        toml::from_str("[reference]\nkind = \"arc\"\nspeed = \"x\"\n").unwrap();
+    match Scenario::from_toml_value(value).unwrap_err() {
+        nhtrack::Error::Invalid { field, reason } => {
+            assert_eq!(field, "reference.speed");
+            assert!(reason.starts_with("invalid type: string \"x\""), "{reason}");
+        }
+        other => panic!("{other}"),
+    }
+    // two keys with the value the message shows: no guess
+    let e = Scenario::from_toml_str("[reference]\nkind = \"arc\"\nspeed = true\nrate = true\n")
+        .unwrap_err();
+    assert!(
+        e.to_string().contains("\ninvalid type: boolean `true`"),
+        "{e}"
+    );
 }

@@ -10,7 +10,7 @@
 //! estimate never falls and the substep shrinks towards the floor: use a boundary layer.
 
 use super::OdeSystem;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Short};
 
 const C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
 const A: [[f64; 6]; 7] = [
@@ -207,11 +207,14 @@ impl Dopri {
         Err(Error::Invalid {
             field: "simulation.integrator".into(),
             reason: format!(
-                "rk45 could not meet its tolerance (rtol {}, atol {}) between t = {t} and {end}: \
+                "rk45 could not meet its tolerance (rtol {}, atol {}) between t = {} and {}: \
                  the step fell below 1e-14 of the interval (a right-hand side that jumps, as sgn \
                  switching does, defeats step control: use a boundary layer; a state that blows \
                  up does too)",
-                self.tolerance.rtol, self.tolerance.atol
+                self.tolerance.rtol,
+                self.tolerance.atol,
+                Short(t),
+                Short(end)
             ),
         })
     }

@@ -23,77 +23,9 @@ pub(crate) fn scenario_from_value(v: toml::Value) -> PyResult<Scenario> {
     Scenario::from_toml_value(v).map_err(to_py)
 }
 
-/// A copy of `s` with the dotted keys set. Setting `reference.kind` or `planner.kind` to a
-/// new kind starts that section afresh, so the other keys given for it are the new kind's;
-/// `controller.kind` is one value of its section (the gains and switching stay).
-pub(crate) fn set_values(
-    s: &Scenario,
-    mut items: Vec<(String, toml::Value)>,
-) -> PyResult<Scenario> {
-    let mut v = scenario_value(s)?;
-    // a section whose keys depend on its kind starts afresh with a new kind (an arc has no
-    // radius of its own, Kanayama's law no r1); so its kind goes first, its keys after it
-    let fresh_section = |key: &str| {
-        key.strip_suffix(".kind")
-            .filter(|section| KIND_SECTIONS.contains(section))
-            .map(str::to_owned)
-    };
-    items.sort_by_key(|(k, _)| fresh_section(k).is_none());
-    for (key, value) in items {
-        match fresh_section(&key) {
-            Some(section) => {
-                let old = v.get(section.as_str()).and_then(|t| t.get("kind")).cloned();
-                if old.as_ref() != Some(&value) {
-                    let mut fresh = toml::map::Map::new();
-                    fresh.insert("kind".into(), value);
-                    set_dotted(&mut v, &section, toml::Value::Table(fresh))?;
-                }
-            }
-            None => set_dotted(&mut v, &key, value)?,
-        }
-    }
-    scenario_from_value(v)
-}
-
-/// The sections whose keys depend on their `kind` (the other kinds, `controller.kind` say,
-/// are one value among the section's).
-const KIND_SECTIONS: [&str; 2] = ["reference", "planner"];
-
-/// Set `value` at the dotted `key` of a scenario table, creating the last level if needed.
-pub(crate) fn set_dotted(root: &mut toml::Value, key: &str, value: toml::Value) -> PyResult<()> {
-    let parts: Vec<&str> = key.split('.').collect();
-    let mut node = root;
-    for (i, part) in parts.iter().enumerate() {
-        let table = node.as_table_mut().ok_or_else(|| {
-            PyValueError::new_err(format!("{key}: {} is not a section", parts[..i].join(".")))
-        })?;
-        if i + 1 == parts.len() {
-            let value = match (table.get(*part), value) {
-                // a whole number where the scenario holds an integer (a numpy float from a
-                // sweep, say) is that integer
-                (Some(toml::Value::Integer(_)), toml::Value::Float(f))
-                    if f.fract() == 0.0 && f.abs() < 9.0e15 =>
-                {
-                    toml::Value::Integer(f as i64)
-                }
-                // a section given without its kind keeps the kind it has (it is not the
-                // default kind's, as in a document)
-                (Some(toml::Value::Table(old)), toml::Value::Table(mut new))
-                    if old.contains_key("kind") && !new.contains_key("kind") =>
-                {
-                    new.insert("kind".into(), old["kind"].clone());
-                    toml::Value::Table(new)
-                }
-                (_, value) => value,
-            };
-            table.insert((*part).to_string(), value);
-            return Ok(());
-        }
-        node = table
-            .entry((*part).to_string())
-            .or_insert_with(|| toml::Value::Table(Default::default()));
-    }
-    Ok(())
+/// A copy of `s` with the dotted keys set ([`Scenario::with_values`]).
+pub(crate) fn set_values(s: &Scenario, items: Vec<(String, toml::Value)>) -> PyResult<Scenario> {
+    s.with_values(items).map_err(to_py)
 }
 
 #[pymethods]

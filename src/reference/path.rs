@@ -9,7 +9,7 @@ use nalgebra::{Vector2, Vector3};
 use super::polynomial::Poly;
 use super::spline::{derivatives, Coefficients, Spline};
 use super::{RefSample, Reference, Requirement};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Short};
 use crate::validate;
 
 /// Sign-check and unwrapping grid: this many steps per segment.
@@ -169,10 +169,11 @@ impl PathSpline {
                 return Err(Error::Invalid {
                     field: "path".into(),
                     reason: format!(
-                        "the heading turns by {:.3} rad between t = {t0} s and t = {} s, more \
+                        "the heading turns by {:.3} rad between t = {} s and t = {} s, more \
                          than {MAX_TURN:.3} rad within one segment: add points",
                         (end - heading).abs(),
-                        t[i + 1],
+                        Short(t0),
+                        Short(t[i + 1]),
                     ),
                 });
             }

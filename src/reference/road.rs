@@ -86,7 +86,7 @@ pub struct Road {
 
 impl Road {
     /// A road from the start pose (x0, y0, theta0), its `segments` and the speed profile
-    /// `speed` [m/s], which must stay >= [`MIN_SPEED`] (its offset larger than the sum of its
+    /// `speed` [m/s], which must stay >= 0.01 m/s (its offset larger than the sum of its
     /// amplitudes by that much).
     ///
     /// With [`Requirement::TurnRate`] (the world chart) every segment must turn one way, never

@@ -65,7 +65,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
     SampledSimulator<P, R, K, C>
 {
     /// Compose a sampled-data simulator starting at `t0` from the plant state `initial`, with
-    /// the controller as it is (weights, last update). The controller runs every `period` [s];
+    /// the controller as it is (weights, last update). The controller runs every `period` \[s\];
     /// `substeps` >= 1 plant integration steps per period.
     ///
     /// # Errors

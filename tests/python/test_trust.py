@@ -220,3 +220,57 @@ def test_a_controller_kind_keeps_the_gains_a_reference_kind_starts_afresh():
     assert arc.get("reference.kind") == "arc" and arc.get("reference.x0") == 1.0
     wide = nhtrack.Scenario.paper().with_values({"reference.radius": 3.0})
     assert wide.with_values({"reference.kind": "circle"}).get("reference.radius") == 3.0
+
+
+def test_a_key_only_another_kind_uses_is_refused_and_a_new_kind_drops_it():
+    for key, value, user in (("controller.ki", 3.0, 'kind = "integral"'),
+                             ("controller.boundary", 0.1, 'switching = "boundary"'),
+                             ("controller.model", "nominal", 'kind = "computed_torque"')):
+        with pytest.raises(ValueError, match=f"^{key}: is set but only {user} uses it"):
+            nhtrack.Scenario.paper().with_values({key: value})
+    with pytest.raises(ValueError, match="^controller.ki: is set but only"):
+        nhtrack.Simulator(ki=3.0)
+    integral = nhtrack.Scenario.paper().with_values({"controller.kind": "integral", "controller.ki": 3.0})
+    assert integral.get("controller.ki") == 3.0
+    neural = integral.with_values({"controller.kind": "neural"})
+    with pytest.raises(ValueError, match="controller.ki: no such key"):
+        neural.get("controller.ki")
+    # the run without the integral keys is the paper's, bit for bit
+    a = nhtrack.Simulator(neural).run(t_end=0.2)
+    b = nhtrack.Simulator().run(t_end=0.2)
+    assert np.array_equal(a.q, b.q)
+
+
+def test_a_scenario_tuned_for_rk45_switches_to_rk4_by_keyword():
+    rk45 = nhtrack.Scenario.paper().with_values({
+        "simulation.integrator": "rk45", "simulation.rtol": 1e-9, "controller.switching": "boundary"})
+    with pytest.raises(ValueError, match="^simulation.rtol: .* only integrator = \"rk45\""):
+        rk45.with_values({"simulation.integrator": "rk4", "simulation.rtol": 1e-9})
+    fixed = nhtrack.Simulator(rk45, integrator="rk4").run(t_end=0.2)
+    plain = nhtrack.Simulator(nhtrack.Scenario.paper().with_values({"controller.switching": "boundary"})).run(t_end=0.2)
+    assert np.array_equal(fixed.q, plain.q)
+
+
+def test_a_bad_value_in_a_section_selected_by_kind_names_its_dotted_key():
+    with pytest.raises(ValueError, match="^reference.speed: invalid type: string \"x\", expected f64"):
+        nhtrack.Scenario.from_dict({"reference": {"kind": "arc", "speed": "x"}})
+    with pytest.raises(ValueError, match="^reference.t\\[1\\]: invalid type"):
+        nhtrack.Scenario.from_dict({"reference": {"kind": "path", "t": [0.0, "b"]}})
+    with pytest.raises(ValueError, match="^reference.segments\\[1\\]: missing field `angle`"):
+        nhtrack.Scenario.from_dict({"reference": {"kind": "road", "segments": [
+            {"kind": "line", "length": 1.0}, {"kind": "arc", "radius": 2.0}]}})
+
+
+def test_times_in_messages_are_short():
+    sim = nhtrack.Simulator(k1=1e6)
+    with pytest.raises(nhtrack.DivergenceError) as e:
+        sim.run(t_end=5.0, dt=1e-2)
+    t = str(e.value).split("t = ")[1].split(" ")[0]
+    assert len(t) <= 14 and float(t) == pytest.approx(e.value.time, rel=1e-11), str(e.value)
+
+
+def test_the_classes_have_signatures():
+    import inspect
+    for cls in (nhtrack.Simulator, nhtrack.Plant, nhtrack.Controller, nhtrack.Reference):
+        assert list(inspect.signature(cls).parameters) == ["scenario", "overrides"], cls
+    assert list(inspect.signature(nhtrack.Simulator.run).parameters) == ["self", "t_end", "dt", "log_every"]

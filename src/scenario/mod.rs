@@ -15,6 +15,8 @@
 //! t_end = 10.0
 //! ```
 
+mod values;
+
 use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -556,19 +558,31 @@ pub struct ControllerSpec {
     pub k2: f64,
     /// sign | boundary
     pub switching: SwitchingSpec,
-    /// boundary-layer width (acts only with `switching = "boundary"`)
-    pub boundary: f64,
+    /// boundary-layer width of `switching = "boundary"` (unset: 0.05; set with sgn switching,
+    /// it is refused)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub boundary: Option<f64>,
     /// Gamma = gamma I
     pub gamma: f64,
     /// sigma-modification
     pub leakage: f64,
-    /// computed torque: true | nominal
-    pub model: ModelChoice,
-    /// integral gain of `kind = "integral"` (default 5: with the paper's fast planner, 25 and
-    /// more destabilise the cascade)
-    pub ki: f64,
+    /// the model of `kind = "computed_torque"`: true | nominal (unset: true; set with another
+    /// kind, it is refused)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model: Option<ModelChoice>,
+    /// integral gain of `kind = "integral"` (unset: 5: with the paper's fast planner, 25 and
+    /// more destabilise the cascade; set with another kind, it is refused)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ki: Option<f64>,
     /// `[controller.network]`
     pub network: NetworkSpec,
+}
+
+impl ControllerSpec {
+    /// The boundary layer when `switching = "boundary"` leaves `boundary` unset.
+    pub const BOUNDARY: f64 = 0.05;
+    /// The integral gain when `kind = "integral"` leaves `ki` unset.
+    pub const KI: f64 = 5.0;
 }
 
 impl Default for ControllerSpec {
@@ -578,11 +592,11 @@ impl Default for ControllerSpec {
             k1: 10.0,
             k2: 10.0,
             switching: SwitchingSpec::Sign,
-            boundary: 0.05,
+            boundary: None,
             gamma: 10.0,
             leakage: 0.0,
-            model: ModelChoice::True,
-            ki: 5.0,
+            model: None,
+            ki: None,
             network: NetworkSpec::default(),
         }
     }
@@ -671,10 +685,13 @@ pub struct Simulation {
     pub mode: ModeSpec,
     /// control period \[s\] in sampled mode
     pub control_period: f64,
-    /// relative tolerance of `integrator = "rk45"`
-    pub rtol: f64,
-    /// absolute tolerance of `integrator = "rk45"`
-    pub atol: f64,
+    /// relative tolerance of `integrator = "rk45"` (unset: [`Tolerance::default`]); set with
+    /// a fixed-step integrator, it is refused
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rtol: Option<f64>,
+    /// absolute tolerance of `integrator = "rk45"`, as `rtol`
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub atol: Option<f64>,
 }
 
 impl Default for Simulation {
@@ -687,8 +704,8 @@ impl Default for Simulation {
             seed: 0,
             mode: ModeSpec::Continuous,
             control_period: 1e-3,
-            rtol: Tolerance::default().rtol,
-            atol: Tolerance::default().atol,
+            rtol: None,
+            atol: None,
         }
     }
 }
@@ -804,10 +821,19 @@ impl Scenario {
             let text = e.to_string();
             let text = text.trim_end();
             // the deserializer's "message\nin `key`" as "key: message"
-            let (field, reason) = match text.rsplit_once("\nin `") {
+            let (mut field, mut reason) = match text.rsplit_once("\nin `") {
                 Some((message, key)) => (key.trim_end_matches('`').to_string(), message.trim_end()),
                 None => ("scenario".to_string(), text),
             };
+            // a section selected by kind names the key inside it first ("speed: invalid ..."):
+            // that is the end of the dotted key
+            if let Some((key, rest)) = reason.split_once(": ") {
+                let is_key = |c: char| c.is_ascii_alphanumeric() || "_[]".contains(c);
+                if field != "scenario" && !key.is_empty() && key.chars().all(is_key) {
+                    field = format!("{field}.{key}");
+                    reason = rest;
+                }
+            }
             Error::Invalid {
                 field,
                 reason: crate::suggest::with_suggestion(reason),
@@ -1013,14 +1039,46 @@ impl Scenario {
         })
     }
 
+    /// A key of `[controller]` that only another kind or switching uses is refused (it would
+    /// change nothing, silently).
+    fn unused_controller_keys(&self) -> Result<()> {
+        let c = &self.controller;
+        let unused = [
+            (
+                "ki",
+                c.ki.is_some() && c.kind != ControllerKind::Integral,
+                "kind = \"integral\"",
+            ),
+            (
+                "model",
+                c.model.is_some() && c.kind != ControllerKind::ComputedTorque,
+                "kind = \"computed_torque\"",
+            ),
+            (
+                "boundary",
+                c.boundary.is_some() && c.switching != SwitchingSpec::Boundary,
+                "switching = \"boundary\"",
+            ),
+        ];
+        match unused.into_iter().find(|(_, unused, _)| *unused) {
+            Some((key, _, user)) => Err(Error::Invalid {
+                field: format!("controller.{key}"),
+                reason: format!("is set but only {user} uses it; remove it"),
+            }),
+            None => Ok(()),
+        }
+    }
+
     /// The controller's gains.
     pub fn gains(&self) -> Result<NeuralGains> {
         let c = &self.controller;
+        self.unused_controller_keys()?;
         let switching = match c.switching {
             SwitchingSpec::Sign => Switching::Sign,
             SwitchingSpec::Boundary => {
-                crate::validate::positive("controller.boundary", c.boundary)?;
-                Switching::boundary_layer(c.boundary).map_err(|e| within("controller", e))?
+                let boundary = c.boundary.unwrap_or(ControllerSpec::BOUNDARY);
+                crate::validate::positive("controller.boundary", boundary)?;
+                Switching::boundary_layer(boundary).map_err(|e| within("controller", e))?
             }
         };
         let g = NeuralGains {
@@ -1074,7 +1132,7 @@ impl Scenario {
                 RobustNoNN::new(geometry, gains).map_err(|e| within("controller", e))?,
             ),
             ControllerKind::ComputedTorque => {
-                let (inertia, friction) = match self.controller.model {
+                let (inertia, friction) = match self.controller.model.unwrap_or_default() {
                     ModelChoice::Nominal => (inertia, friction),
                     ModelChoice::True => (
                         Inertia::new(self.robot.mass, self.robot.inertia)
@@ -1096,8 +1154,12 @@ impl Scenario {
                 .map_err(|e| within("controller", e))?,
             ),
             ControllerKind::Integral => AnyController::Integral(
-                IntegralAction::new(geometry, gains, self.controller.ki)
-                    .map_err(|e| within("controller", e))?,
+                IntegralAction::new(
+                    geometry,
+                    gains,
+                    self.controller.ki.unwrap_or(ControllerSpec::KI),
+                )
+                .map_err(|e| within("controller", e))?,
             ),
         })
     }
@@ -1131,12 +1193,11 @@ impl Scenario {
             });
         }
         if m != Method::Rk45 {
-            let default = Tolerance::default();
-            for (field, value, d) in [
-                ("simulation.rtol", self.simulation.rtol, default.rtol),
-                ("simulation.atol", self.simulation.atol, default.atol),
+            for (field, value) in [
+                ("simulation.rtol", self.simulation.rtol),
+                ("simulation.atol", self.simulation.atol),
             ] {
-                if value.to_bits() != d.to_bits() {
+                if let Some(value) = value {
                     return Err(Error::Invalid {
                         field: field.into(),
                         reason: format!(
@@ -1158,10 +1219,10 @@ impl Scenario {
     ///
     /// [`Error::NonPositive`] or [`Error::NonFinite`] naming them.
     pub fn tolerance(&self) -> Result<Tolerance> {
-        let s = &self.simulation;
+        let (s, default) = (&self.simulation, Tolerance::default());
         Ok(Tolerance {
-            rtol: crate::validate::positive("simulation.rtol", s.rtol)?,
-            atol: crate::validate::positive("simulation.atol", s.atol)?,
+            rtol: crate::validate::positive("simulation.rtol", s.rtol.unwrap_or(default.rtol))?,
+            atol: crate::validate::positive("simulation.atol", s.atol.unwrap_or(default.atol))?,
         })
     }
 
