@@ -61,7 +61,7 @@ fn scenario_run(c: &mut Criterion) {
     group.bench_function("10s_dispatched", |b| {
         b.iter(|| {
             sim.reset();
-            nhtrack::dynamic::run_into_dispatched(
+            nhtrack::sim::dispatch::run_into_dispatched(
                 &mut sim,
                 10.0,
                 1e-3,
@@ -109,8 +109,15 @@ fn rbf_group(c: &mut Criterion, name: &str, diagonal: bool) {
                     net.activations_padded(black_box(&x), &mut psi).unwrap();
                     let mut y = [0.0; 2];
                     net.output(&psi[..nodes], &w, &mut y).unwrap();
-                    net.weight_rate(&psi[..nodes], &y, 0.1, 0.0, &w, &mut w_dot)
-                        .unwrap();
+                    nhtrack::control::neural::weight_rate(
+                        &psi[..nodes],
+                        &y,
+                        0.1,
+                        0.0,
+                        &w,
+                        &mut w_dot,
+                    )
+                    .unwrap();
                     black_box(y)
                 })
             });

@@ -66,7 +66,7 @@ pub enum Error {
         /// The last finite joint state [q, v, W].
         last_state: Vec<f64>,
     },
-    /// A run would need more memory than the budget ([`crate::memory`]), or the allocator
+    /// A run would need more memory than the budget ([`crate::sim::memory`]), or the allocator
     /// refused it.
     #[error("{field}: {reason}")]
     Memory {
@@ -87,8 +87,8 @@ impl Error {
     /// A divergence with what may help appended to its reason, for a run integrated with
     /// `method`: a smaller step or the adaptive integrator for a fixed step, tighter
     /// tolerances for the adaptive one. Any other error is returned as it is.
-    pub(crate) fn with_hint(self, method: crate::integrate::Method) -> Self {
-        use crate::integrate::Method;
+    pub(crate) fn with_hint(self, method: crate::sim::integrate::Method) -> Self {
+        use crate::sim::integrate::Method;
         self.hinted(match method {
             Method::Rk45 => "smaller simulation.rtol and simulation.atol may help",
             Method::Rk4 | Method::Euler => {

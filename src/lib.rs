@@ -25,70 +25,43 @@
 //! assert!(err < 1e-3);
 //! ```
 
-pub mod batch;
-pub mod chained;
 pub mod chart;
-pub mod computed_torque;
-pub mod config;
-pub mod controller;
-mod default_kind;
-pub mod dynamic;
+pub mod control;
 pub mod error;
-mod exact_array;
 pub mod fastmath;
-pub mod input_map;
-pub mod integral;
-pub mod integrate;
-pub mod kanayama;
-pub mod log;
-pub mod memory;
 pub mod metrics;
-pub mod metrics_stream;
-pub mod model;
-pub mod neural;
-pub mod noise;
 pub mod planner;
 pub mod plant;
-pub mod pool;
-pub mod rbf;
 pub mod reference;
-pub mod regressor;
-pub mod riccati;
-pub mod robust;
-pub mod sampled;
 pub mod scenario;
-pub mod signals;
 pub mod sim;
-#[cfg(target_arch = "x86_64")]
-mod simd;
 mod suggest;
-pub mod tracker;
-pub mod traction;
+pub mod system;
 mod validate;
 
 #[cfg(feature = "python")]
 mod python;
 
-pub use config::{PaperSimulator, SimConfig};
-pub use controller::{
+pub use control::input_map::InputMap;
+pub use control::rbf::RbfNetwork;
+pub use control::signals::Signals;
+pub use control::tracker::{Evaluation, Tracker};
+pub use control::{
     AdaptiveController, ComputedTorque, ControlOutput, IntegralAction, NeuralAdaptiveController,
     NeuralGains, RegressorAdaptive, RobustNoNN, Switching,
 };
 pub use error::{Error, Result};
-pub use input_map::InputMap;
-pub use integrate::Method;
-pub use kanayama::KanayamaPlanner;
-pub use log::Log;
-pub use model::{Geometry, Inertia};
+pub use planner::kanayama::KanayamaPlanner;
 pub use planner::{KinematicPlanner, Plan, RiccatiPlanner, RiccatiWeights};
+pub use plant::traction::{Traction, WheelTraction};
 pub use plant::{Measurement, Plant, PlantState, SinusoidalDisturbance, UnicycleDynamics};
-pub use rbf::RbfNetwork;
 pub use reference::{ChainedRef, Circle, RefSample, Reference};
-pub use sampled::{HeadingLift, PlantSimulator, SampledController, SampledSimulator, Update};
-pub use signals::Signals;
+pub use sim::config::{PaperSimulator, SimConfig};
+pub use sim::integrate::Method;
+pub use sim::log::Log;
+pub use sim::sampled::{HeadingLift, PlantSimulator, SampledController, SampledSimulator, Update};
 pub use sim::Simulator;
-pub use tracker::{Evaluation, Tracker};
-pub use traction::{Traction, WheelTraction};
+pub use system::model::{Geometry, Inertia};
 
 /// The README's Rust example, compiled and run by `cargo test`.
 #[cfg(doctest)]

@@ -1,8 +1,8 @@
 //! The adaptive integrator (Dormand-Prince 5(4)): accuracy against known solutions, the runs a
 //! fixed step cannot do, and its refusal of sgn switching.
 
-use nhtrack::integrate::{Integrator, Method, OdeSystem, Tolerance};
 use nhtrack::scenario::Scenario;
+use nhtrack::sim::integrate::{Integrator, Method, OdeSystem, Tolerance};
 use nhtrack::Result;
 
 /// y'' = -y as y = [x, x'], counting evaluations.

@@ -3,8 +3,8 @@
 
 use std::sync::atomic::{AtomicBool, AtomicUsize};
 
-use nhtrack::batch::{run_batch, run_one, Keep};
 use nhtrack::scenario::Scenario;
+use nhtrack::sim::batch::{run_batch, run_one, Keep};
 
 fn scenarios() -> Vec<Scenario> {
     (0..8)

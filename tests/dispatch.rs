@@ -3,8 +3,8 @@
 //! combination (monomorphic loop over borrowed parts) and on every other (the fallback), through
 //! divergence and interruption, and it leaves the simulator in the same state.
 
-use nhtrack::dynamic::run_into_dispatched;
 use nhtrack::scenario::{ControllerKind, Scenario};
+use nhtrack::sim::dispatch::run_into_dispatched;
 use nhtrack::Error;
 
 fn scenarios() -> Vec<(&'static str, Scenario)> {

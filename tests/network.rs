@@ -3,7 +3,7 @@
 mod common;
 
 use common::{max_abs_diff, Rng};
-use nhtrack::rbf::PAPER_CENTERS;
+use nhtrack::control::rbf::PAPER_CENTERS;
 use nhtrack::{AdaptiveController, PaperSimulator, RbfNetwork};
 
 #[test]
@@ -35,7 +35,7 @@ fn activations_output_and_rate_match_the_formulas() {
     }
     let ue = [0.3, -0.7];
     let mut wd = vec![0.0; 2 * nodes];
-    net.weight_rate(&psi, &ue, 0.1, 0.0, &w, &mut wd).unwrap();
+    nhtrack::control::neural::weight_rate(&psi, &ue, 0.1, 0.0, &w, &mut wd).unwrap();
     for i in 0..nodes {
         for j in 0..2 {
             assert!((wd[2 * i + j] + 0.1 * psi[i] * ue[j]).abs() < 1e-15);

@@ -251,7 +251,7 @@ boundary = 0.05
     // the planner's (18) holds along the run, with u1d(t) varying
     let mut sim = s.build().unwrap();
     let planner = match s.planner().unwrap() {
-        nhtrack::dynamic::AnyPlanner::Riccati(p) => p,
+        nhtrack::sim::dispatch::AnyPlanner::Riccati(p) => p,
         _ => unreachable!(),
     };
     let reference = s.reference().unwrap();
@@ -356,7 +356,7 @@ fn a_run_logs_its_final_state_whatever_log_every_is() {
         let mut sim = Scenario::paper().build().unwrap();
         let mut log = sim.new_log(1.0, dt, log_every).unwrap();
         sim.run_into(1.0, dt, log_every, &mut log).unwrap();
-        let n = nhtrack::sim::steps_between(0.0, 1.0, dt).unwrap();
+        let n = nhtrack::sim::continuous::steps_between(0.0, 1.0, dt).unwrap();
         assert_eq!(
             log.len() as u64,
             n.div_ceil(log_every) + 1,

@@ -5,6 +5,8 @@
 
 mod disturbance;
 mod noise;
+pub mod random;
+pub mod traction;
 mod unicycle;
 
 pub use disturbance::SinusoidalDisturbance;
@@ -13,7 +15,7 @@ pub use unicycle::UnicycleDynamics;
 
 use nalgebra::{Vector2, Vector3};
 
-use crate::chained::HeadingTrig;
+use crate::system::unicycle::HeadingTrig;
 
 /// The mechanical state of a unicycle-type robot: configuration q = [x, y, theta] and the
 /// reduced velocities v = [v1, v2] (linear speed along the heading, yaw rate), (4) and (29).

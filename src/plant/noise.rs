@@ -4,7 +4,7 @@ use nalgebra::{Vector2, Vector3};
 
 use super::{Measurement, PlantState};
 use crate::error::Result;
-use crate::noise;
+use crate::plant::random;
 use crate::validate;
 
 /// Number of sinusoids per channel in [`BandLimitedNoise`].
@@ -31,14 +31,14 @@ impl BandLimitedNoise {
         let terms = std::array::from_fn(|ch| {
             let stream = 100 + ch as u64;
             let w: Vec<f64> = (0..NOISE_TERMS as u64)
-                .map(|k| 0.5 + noise::uniform(seed, stream, 3 * k))
+                .map(|k| 0.5 + random::uniform(seed, stream, 3 * k))
                 .collect();
             let total: f64 = w.iter().sum();
             (0..NOISE_TERMS)
                 .map(|k| {
                     let kk = k as u64;
-                    let f = 1.0 - noise::uniform(seed, stream, 3 * kk + 1); // (0, 1]
-                    let phase = std::f64::consts::TAU * noise::uniform(seed, stream, 3 * kk + 2);
+                    let f = 1.0 - random::uniform(seed, stream, 3 * kk + 1); // (0, 1]
+                    let phase = std::f64::consts::TAU * random::uniform(seed, stream, 3 * kk + 2);
                     (
                         amplitude[ch] * w[k] / total,
                         std::f64::consts::TAU * bandwidth * f,
@@ -111,7 +111,7 @@ impl SensorNoise {
             return Measurement { q: x.q, v: x.v };
         }
         let k = (t * self.rate).floor().max(0.0) as u64;
-        let n = |stream: u64| noise::normal(self.seed, 200 + stream, k);
+        let n = |stream: u64| random::normal(self.seed, 200 + stream, k);
         Measurement {
             q: x.q
                 + Vector3::new(

@@ -10,10 +10,10 @@ use super::convert::{positive_int, real_vec, type_name};
 use super::errors::{divergence_with_trajectory, to_py};
 use super::scenario::PyScenario;
 use super::trajectory::Trajectory;
-use crate::batch::{self, Keep};
 use crate::metrics::Metrics;
+use crate::plant::traction::Traction;
 use crate::scenario::Scenario;
-use crate::traction::Traction;
+use crate::sim::batch::{self, Keep};
 
 /// Steps between two checks for Ctrl-C during a long run.
 pub(crate) const SIGNAL_CHECK_EVERY: u64 = 20_000;

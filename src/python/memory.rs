@@ -1,4 +1,4 @@
-//! The memory budget from Python (see [`crate::memory`]).
+//! The memory budget from Python (see [`crate::sim::memory`]).
 
 use pyo3::prelude::*;
 
@@ -26,12 +26,12 @@ pub(crate) fn set_memory_budget(bytes: Option<&Bound<'_, PyAny>>) -> PyResult<()
             }
         }
     };
-    crate::memory::set_budget(value);
+    crate::sim::memory::set_budget(value);
     Ok(())
 }
 
 /// The memory budget in bytes.
 #[pyfunction]
 pub(crate) fn memory_budget() -> u64 {
-    crate::memory::budget()
+    crate::sim::memory::budget()
 }

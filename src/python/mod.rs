@@ -16,7 +16,7 @@ mod trajectory;
 
 use pyo3::prelude::*;
 
-use crate::rbf::PAPER_CENTERS;
+use crate::control::rbf::PAPER_CENTERS;
 use batch::{friction_needed, metrics, run_batch, run_scenario};
 use controller::{_restore_controller, Controller};
 use errors::DivergenceError;

@@ -11,8 +11,8 @@ use super::keywords::{name_keyword, scenario_arg};
 use super::scenario::PyScenario;
 use crate::error::Error;
 use crate::plant::{PlantState, UnicycleDynamics};
-use crate::sampled::PlantSimulator;
 use crate::scenario::Scenario;
+use crate::sim::sampled::PlantSimulator;
 
 /// The true robot of a scenario (default: the paper's): mass, inertia, geometry, friction,
 /// disturbance, torque limit and sensor model, at the scenario's initial state at t = 0.

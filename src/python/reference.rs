@@ -10,9 +10,9 @@ use super::convert::{array, real, real_vec};
 use super::errors::to_py;
 use super::keywords::{name_keyword, scenario_arg};
 use super::scenario::PyScenario;
-use crate::dynamic::AnyReference;
 use crate::reference::Reference as _;
 use crate::scenario::Scenario;
+use crate::sim::dispatch::AnyReference;
 use crate::validate;
 
 /// The reference of a scenario (default: the paper's circle): q_d(t) = [x_d, y_d, theta_d],

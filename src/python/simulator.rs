@@ -11,12 +11,12 @@ use super::errors::{divergence_with_trajectory, to_py};
 use super::keywords::{name_keyword, scenario_arg};
 use super::scenario::PyScenario;
 use super::trajectory::{State, Trajectory};
-use crate::controller::AdaptiveController;
-use crate::dynamic::ScenarioSimulator;
+use crate::control::AdaptiveController;
 use crate::error::Error;
 use crate::plant::PlantState;
 use crate::reference::Reference;
 use crate::scenario::Scenario;
+use crate::sim::dispatch::ScenarioSimulator;
 
 /// The closed loop of a scenario (default: the paper's Section 4); keyword arguments override
 /// single numbers of it.
@@ -102,7 +102,7 @@ impl Simulator {
         let mut pending: Option<PyErr> = None;
         let inner = &mut self.inner;
         let result = py.detach(|| {
-            crate::dynamic::run_into_dispatched(
+            crate::sim::dispatch::run_into_dispatched(
                 inner,
                 t_end,
                 dt,

@@ -4,7 +4,7 @@ use numpy::ndarray::ArrayViewMut;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 
-use crate::log::Log;
+use crate::sim::log::Log;
 
 /// A recorded run; every field is a numpy array with one row per record.
 #[pyclass(module = "nhtrack._core", frozen)]
@@ -44,7 +44,7 @@ pub struct Trajectory {
 }
 
 /// Owns a trajectory's log while numpy arrays view its columns; when the last array is gone
-/// the log is dropped and its memory goes back to [`crate::pool`] for the next run. (A view
+/// the log is dropped and its memory goes back to [`crate::sim::pool`] for the next run. (A view
 /// of any column keeps the whole log alive.)
 #[pyclass(module = "nhtrack._core", frozen)]
 struct LogMemory {

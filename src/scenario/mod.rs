@@ -15,40 +15,42 @@
 //! t_end = 10.0
 //! ```
 
+mod default_kind;
+mod exact_array;
 mod values;
 
 use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::chart::{Frame, PathChart};
-use crate::computed_torque::ComputedTorque;
-use crate::controller::{NeuralGains, Switching};
-use crate::dynamic::{
-    AnyChart, AnyController, AnyPlanner, AnyReference, ScenarioReference, ScenarioSimulator,
-};
+use crate::control::computed_torque::ComputedTorque;
+use crate::control::input_map::{InputMap, NetworkInput};
+use crate::control::integral::IntegralAction;
+use crate::control::neural::NeuralAdaptiveController;
+use crate::control::rbf::{RbfNetwork, PAPER_CENTERS};
+use crate::control::regressor::RegressorAdaptive;
+use crate::control::robust::RobustNoNN;
+use crate::control::tracker::Tracker;
+use crate::control::{NeuralGains, Switching};
 use crate::error::{Error, Result};
-use crate::input_map::{InputMap, NetworkInput};
-use crate::integral::IntegralAction;
-use crate::integrate::{Method, Tolerance};
-use crate::kanayama::KanayamaPlanner;
-use crate::log::Log;
+use crate::metrics::stream::MetricsStream;
 use crate::metrics::Metrics;
-use crate::metrics_stream::MetricsStream;
-use crate::model::{Geometry, Inertia};
-use crate::neural::NeuralAdaptiveController;
+use crate::planner::kanayama::KanayamaPlanner;
 use crate::planner::{RiccatiPlanner, RiccatiWeights};
 use crate::plant::{
     BandLimitedNoise, PlantState, SensorNoise, SinusoidalDisturbance, UnicycleDynamics,
 };
-use crate::rbf::{RbfNetwork, PAPER_CENTERS};
 use crate::reference::{
     Arc, Circle, PathSpline, Reference, Requirement, Road, Segment, Sines, SpeedProfile, Spline,
 };
-use crate::regressor::RegressorAdaptive;
-use crate::robust::RobustNoNN;
-use crate::sampled::{PlantSimulator, SampledController, SampledSimulator};
-use crate::sim::Simulator;
-use crate::tracker::Tracker;
+use crate::sim::continuous::Simulator;
+use crate::sim::dispatch::{
+    AnyChart, AnyController, AnyPlanner, AnyReference, ScenarioReference, ScenarioSimulator,
+};
+use crate::sim::integrate::{Method, Tolerance};
+use crate::sim::log::Log;
+use crate::sim::sampled::{PlantSimulator, SampledController, SampledSimulator};
+use crate::system::model::{Geometry, Inertia};
 
 /// The sampled-data simulator a scenario builds.
 pub type SampledScenarioSimulator =
@@ -66,12 +68,12 @@ pub struct Scenario {
     /// What the controller believes about the plant.
     pub nominal: Nominal,
     /// The desired trajectory.
-    #[serde(deserialize_with = "crate::default_kind::or_default_kind")]
+    #[serde(deserialize_with = "crate::scenario::default_kind::or_default_kind")]
     pub reference: ReferenceSpec,
     /// Initial state.
     pub initial: Initial,
     /// The kinematic planner.
-    #[serde(deserialize_with = "crate::default_kind::or_default_kind")]
+    #[serde(deserialize_with = "crate::scenario::default_kind::or_default_kind")]
     pub planner: PlannerSpec,
     /// The torque-level controller.
     pub controller: ControllerSpec,
@@ -92,7 +94,7 @@ pub struct Robot {
     /// L \[m\]
     pub half_axle: f64,
     /// viscous friction on v1 [N s/m] and v2 [N m s/rad]
-    #[serde(deserialize_with = "crate::exact_array::exact")]
+    #[serde(deserialize_with = "crate::scenario::exact_array::exact")]
     pub friction: [f64; 2],
     /// symmetric limit on each wheel torque [N m]; absent: none
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -124,16 +126,16 @@ impl Default for Robot {
 #[serde(deny_unknown_fields, default)]
 pub struct DisturbanceSpec {
     /// sinusoid amplitudes
-    #[serde(deserialize_with = "crate::exact_array::exact")]
+    #[serde(deserialize_with = "crate::scenario::exact_array::exact")]
     pub amplitude: [f64; 2],
     /// sinusoid angular frequencies [rad/s]
-    #[serde(deserialize_with = "crate::exact_array::exact")]
+    #[serde(deserialize_with = "crate::scenario::exact_array::exact")]
     pub frequency: [f64; 2],
     /// sinusoid phases \[rad\]
-    #[serde(deserialize_with = "crate::exact_array::exact")]
+    #[serde(deserialize_with = "crate::scenario::exact_array::exact")]
     pub phase: [f64; 2],
     /// bound of the band-limited noise per channel (0: none)
-    #[serde(deserialize_with = "crate::exact_array::exact")]
+    #[serde(deserialize_with = "crate::scenario::exact_array::exact")]
     pub noise_amplitude: [f64; 2],
     /// bandwidth of the noise \[Hz\]
     pub noise_bandwidth: f64,
@@ -156,10 +158,10 @@ impl Default for DisturbanceSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct SensorSpec {
     /// standard deviations of x, y \[m\], theta \[rad\]
-    #[serde(deserialize_with = "crate::exact_array::exact")]
+    #[serde(deserialize_with = "crate::scenario::exact_array::exact")]
     pub q_std: [f64; 3],
     /// standard deviations of v1 [m/s], v2 [rad/s]
-    #[serde(deserialize_with = "crate::exact_array::exact")]
+    #[serde(deserialize_with = "crate::scenario::exact_array::exact")]
     pub v_std: [f64; 2],
     /// sample rate \[Hz\]
     pub rate: f64,
@@ -193,7 +195,7 @@ pub struct Nominal {
     pub half_axle: Option<f64>,
     /// friction the controller believes
     #[serde(skip_serializing_if = "Option::is_none")]
-    #[serde(default, deserialize_with = "crate::exact_array::optional")]
+    #[serde(default, deserialize_with = "crate::scenario::exact_array::optional")]
     pub friction: Option<[f64; 2]>,
 }
 
@@ -262,7 +264,7 @@ pub enum ReferenceSpec {
         #[serde(default)]
         speed: SinesSpec,
         /// the segments, in order
-        #[serde(deserialize_with = "crate::default_kind::segments")]
+        #[serde(deserialize_with = "crate::scenario::default_kind::segments")]
         segments: Vec<Segment>,
     },
     /// a planar path x(t), y(t) given at times t (a spline through them, flat outputs)
@@ -328,7 +330,7 @@ fn two() -> f64 {
     2.0
 }
 
-impl crate::default_kind::DefaultKind for ReferenceSpec {
+impl crate::scenario::default_kind::DefaultKind for ReferenceSpec {
     const DEFAULT_KIND: &'static str = "circle";
 }
 
@@ -346,10 +348,10 @@ impl Default for ReferenceSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct Initial {
     /// q(0) = [x, y, theta]
-    #[serde(deserialize_with = "crate::exact_array::exact")]
+    #[serde(deserialize_with = "crate::scenario::exact_array::exact")]
     pub q: [f64; 3],
     /// v(0) = [v1, v2]
-    #[serde(deserialize_with = "crate::exact_array::exact")]
+    #[serde(deserialize_with = "crate::scenario::exact_array::exact")]
     pub v: [f64; 2],
 }
 
@@ -372,7 +374,10 @@ pub enum PlannerSpec {
         #[serde(default = "ten")]
         q1: f64,
         /// diag(Q2)
-        #[serde(default = "ten_ten", deserialize_with = "crate::exact_array::exact")]
+        #[serde(
+            default = "ten_ten",
+            deserialize_with = "crate::scenario::exact_array::exact"
+        )]
         q2: [f64; 2],
         /// r1
         #[serde(default = "hundredth")]
@@ -490,7 +495,7 @@ impl PlannerSpec {
     }
 }
 
-impl crate::default_kind::DefaultKind for PlannerSpec {
+impl crate::scenario::default_kind::DefaultKind for PlannerSpec {
     const DEFAULT_KIND: &'static str = "riccati";
 }
 
@@ -1290,10 +1295,10 @@ impl Scenario {
             ModeSpec::Continuous => s.dt,
             ModeSpec::Sampled => s.control_period,
         };
-        let steps =
-            crate::sim::steps_between(0.0, s.t_end, step).map_err(|e| within("simulation", e))?;
-        let records =
-            crate::sim::records_for(steps, s.log_every).map_err(|e| within("simulation", e))?;
+        let steps = crate::sim::continuous::steps_between(0.0, s.t_end, step)
+            .map_err(|e| within("simulation", e))?;
+        let records = crate::sim::continuous::records_for(steps, s.log_every)
+            .map_err(|e| within("simulation", e))?;
         let weights = match self.controller.kind {
             ControllerKind::Neural => self.network()?.0.weight_len(),
             _ => 0,
@@ -1359,7 +1364,7 @@ impl Scenario {
             ModeSpec::Continuous => {
                 let mut sim = self.build()?;
                 let mut log = sim.new_log(s.t_end, s.dt, s.log_every).map_err(named)?;
-                let outcome = crate::dynamic::run_into_dispatched(
+                let outcome = crate::sim::dispatch::run_into_dispatched(
                     &mut sim,
                     s.t_end,
                     s.dt,
@@ -1403,7 +1408,7 @@ impl Scenario {
             ModeSpec::Sampled => s.control_period,
         };
         let named = |e| within("simulation", e);
-        let total = crate::sim::steps_between(0.0, s.t_end, step).map_err(named)?;
+        let total = crate::sim::continuous::steps_between(0.0, s.t_end, step).map_err(named)?;
         let per = (chunk_steps / s.log_every)
             .max(1)
             .saturating_mul(s.log_every);
@@ -1422,9 +1427,9 @@ impl Scenario {
             ModeSpec::Sampled => Some(self.build_sampled()?),
             ModeSpec::Continuous => None,
         };
-        let weights = crate::controller::AdaptiveController::weight_len(&self.controller()?);
+        let weights = crate::control::AdaptiveController::weight_len(&self.controller()?);
         let mut log = Log::for_run(
-            crate::sim::records_for(per.min(total), s.log_every)?,
+            crate::sim::continuous::records_for(per.min(total), s.log_every)?,
             weights,
         )
         .map_err(named)?;
@@ -1434,10 +1439,10 @@ impl Scenario {
             let t_chunk = if last {
                 s.t_end
             } else {
-                crate::sim::grid_time(0.0, done + per, step)
+                crate::sim::continuous::grid_time(0.0, done + per, step)
             };
             let outcome = match (&mut continuous, &mut sampled) {
-                (Some(sim), _) => crate::dynamic::run_into_dispatched(
+                (Some(sim), _) => crate::sim::dispatch::run_into_dispatched(
                     sim,
                     t_chunk,
                     step,

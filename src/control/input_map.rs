@@ -1,7 +1,7 @@
 //! Which signals feed the RBF network, (20), and how they are scaled.
 
+use crate::control::signals::Signals;
 use crate::error::{Error, Result};
-use crate::signals::Signals;
 use crate::validate;
 
 /// The source of the network's input vector.

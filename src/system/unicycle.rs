@@ -8,7 +8,7 @@
 use nalgebra::{Matrix2, SVector, Vector2, Vector3};
 
 use crate::fastmath;
-use crate::model::{Geometry, Inertia};
+use crate::system::model::{Geometry, Inertia};
 
 /// sin and cos of the heading, computed once per evaluation and shared by every user.
 #[derive(Debug, Clone, Copy, PartialEq)]

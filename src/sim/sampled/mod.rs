@@ -28,17 +28,17 @@ pub use controller::{SampledController, Update};
 pub use heading::HeadingLift;
 pub use plant::PlantSimulator;
 
-use crate::controller::AdaptiveController;
+use crate::control::AdaptiveController;
 use crate::error::{Error, Result};
-use crate::integrate::Method;
-use crate::log::Log;
 use crate::planner::KinematicPlanner;
 use crate::plant::{Plant, PlantState};
 use crate::reference::Reference;
-use crate::sim::{
+use crate::sim::continuous::{
     divergence, divides, grid_time, out_of_bounds, records_for, steps_between, within_horizon,
     Simulator,
 };
+use crate::sim::integrate::Method;
+use crate::sim::log::Log;
 use crate::validate;
 
 /// A plant controlled by a [`SampledController`] through a zero-order hold.
@@ -140,7 +140,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
     /// # Errors
     ///
     /// [`Error::NonPositive`] or [`Error::NonFinite`] naming `rtol` or `atol`.
-    pub fn set_tolerance(&mut self, tolerance: crate::integrate::Tolerance) -> Result<()> {
+    pub fn set_tolerance(&mut self, tolerance: crate::sim::integrate::Tolerance) -> Result<()> {
         self.plant.set_tolerance(tolerance)
     }
 

@@ -2,13 +2,13 @@
 //! planner (17) -> controller (22)-(23). The simulator calls it inside every integration stage;
 //! a sampled-data controller calls it once per tick. Same code in both modes.
 
-use crate::chained::HeadingTrig;
-use crate::controller::{AdaptiveController, ControlOutput};
+use crate::control::signals::Signals;
+use crate::control::{AdaptiveController, ControlOutput};
 use crate::error::Result;
 use crate::planner::KinematicPlanner;
 use crate::plant::Measurement;
 use crate::reference::Reference;
-use crate::signals::Signals;
+use crate::system::unicycle::HeadingTrig;
 
 /// One evaluation of the control law.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -4,6 +4,9 @@
 //! +inf (its power-of-two scale would overflow; the true value is above 1.27e308 there, and
 //! overflows past 709.78); NaN propagates. The RBF activations only take arguments <= 0.
 
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod simd;
+
 pub(crate) const LOG2E: f64 = std::f64::consts::LOG2_E;
 #[allow(clippy::excessive_precision)]
 /// ln 2 split so that n * LN2_HI is exact for |n| < 2^11 (Cody-Waite).

@@ -3,17 +3,17 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use crate::controller::{NeuralAdaptiveController, NeuralGains, Switching};
+use crate::control::input_map::InputMap;
+use crate::control::rbf::{RbfNetwork, PAPER_CENTERS};
+use crate::control::tracker::Tracker;
+use crate::control::{NeuralAdaptiveController, NeuralGains, Switching};
 use crate::error::Result;
-use crate::input_map::InputMap;
-use crate::integrate::Method;
-use crate::model::{Geometry, Inertia};
 use crate::planner::{RiccatiPlanner, RiccatiWeights};
 use crate::plant::{PlantState, SinusoidalDisturbance, UnicycleDynamics};
-use crate::rbf::{RbfNetwork, PAPER_CENTERS};
 use crate::reference::Circle;
-use crate::sim::Simulator;
-use crate::tracker::Tracker;
+use crate::sim::continuous::Simulator;
+use crate::sim::integrate::Method;
+use crate::system::model::{Geometry, Inertia};
 use crate::validate;
 
 /// The simulator type of the paper's setup: unicycle (29), circle, planner (17)-(18),

@@ -5,17 +5,27 @@
 //! adaptive baselines [`RegressorAdaptive`] (estimates mass, inertia and friction) and
 //! [`IntegralAction`] (integrates u_e).
 
+pub mod computed_torque;
+pub mod input_map;
+pub mod integral;
+pub mod neural;
+pub mod rbf;
+pub mod regressor;
+pub mod robust;
+pub mod signals;
+pub mod tracker;
+
 use nalgebra::Vector2;
 
+use crate::control::signals::Signals;
 use crate::error::{Error, Result};
-use crate::signals::Signals;
 use crate::validate;
 
-pub use crate::computed_torque::ComputedTorque;
-pub use crate::integral::IntegralAction;
-pub use crate::neural::NeuralAdaptiveController;
-pub use crate::regressor::RegressorAdaptive;
-pub use crate::robust::RobustNoNN;
+pub use crate::control::computed_torque::ComputedTorque;
+pub use crate::control::integral::IntegralAction;
+pub use crate::control::neural::NeuralAdaptiveController;
+pub use crate::control::regressor::RegressorAdaptive;
+pub use crate::control::robust::RobustNoNN;
 
 /// What a controller returns at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]

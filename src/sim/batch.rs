@@ -7,10 +7,10 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::log::Log;
 use crate::metrics::Metrics;
+use crate::plant::traction::Traction;
 use crate::scenario::{within, Scenario};
-use crate::traction::Traction;
+use crate::sim::log::Log;
 
 /// What to keep of each run besides its metrics.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -69,7 +69,7 @@ fn decimate(log: &Log, stride: usize) -> Log {
     out
 }
 
-/// What a batch will hold, against the memory budget ([`crate::memory`]): every kept log
+/// What a batch will hold, against the memory budget ([`crate::sim::memory`]): every kept log
 /// (`keep`: all of them, or one in `stride` of their records), and one running log per thread.
 ///
 /// # Errors
@@ -83,7 +83,7 @@ pub fn check_memory(scenarios: &[Scenario], threads: Option<usize>, keep: Keep) 
         let b = s.log_bytes()?;
         // a metrics-only run holds one piece of its log at a time
         let held = match keep {
-            Keep::Metrics => b.min(crate::log::Log::bytes_for(STREAM_CHUNK + 1, 2 * 729)),
+            Keep::Metrics => b.min(crate::sim::log::Log::bytes_for(STREAM_CHUNK + 1, 2 * 729)),
             _ => b,
         };
         largest = largest.max(held);
@@ -102,8 +102,8 @@ pub fn check_memory(scenarios: &[Scenario], threads: Option<usize>, keep: Keep) 
     } else {
         format!("{at_once} runs at a time")
     };
-    crate::memory::check("simulation.log_every", running, &what)?;
-    crate::memory::check(
+    crate::sim::memory::check("simulation.log_every", running, &what)?;
+    crate::sim::memory::check(
         "keep",
         kept + running,
         &format!("keeping {} trajectories", scenarios.len()),

@@ -4,11 +4,11 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use crate::chained::HeadingTrig;
 use crate::error::{Error, Result};
-use crate::integrate::{Integrator, Method, OdeSystem};
 use crate::plant::{Measurement, Plant, PlantState};
-use crate::sim::{divergence, grid_time, out_of_bounds, DEFAULT_DIVERGENCE_BOUND};
+use crate::sim::continuous::{divergence, grid_time, out_of_bounds, DEFAULT_DIVERGENCE_BOUND};
+use crate::sim::integrate::{Integrator, Method, OdeSystem};
+use crate::system::unicycle::HeadingTrig;
 use crate::validate;
 
 /// The plant under a torque held constant over a step: y = [x, y, theta, v1, v2]; `tau` is what
@@ -41,7 +41,7 @@ impl<P: Plant> OdeSystem for HeldTorque<P> {
 ///
 /// [`PlantSimulator::step`] applies the plant's torque limit to the command, holds it and
 /// integrates one step of the chosen [`Method`] (or `substeps` equal ones). The clock keeps
-/// to the grid of its step ([`crate::sim::grid_time`]): from a time j dt a step of `dt` ends at
+/// to the grid of its step ([`crate::sim::continuous::grid_time`]): from a time j dt a step of `dt` ends at
 /// exactly (j + 1) dt, not at a sum of rounded increments, so a loop that computes its tick
 /// times as k dt, as the simulators do, sees the same times bit for bit.
 ///
@@ -178,7 +178,7 @@ impl<P: Plant> PlantSimulator<P> {
     /// # Errors
     ///
     /// [`Error::NonPositive`] or [`Error::NonFinite`] naming `rtol` or `atol`.
-    pub fn set_tolerance(&mut self, tolerance: crate::integrate::Tolerance) -> Result<()> {
+    pub fn set_tolerance(&mut self, tolerance: crate::sim::integrate::Tolerance) -> Result<()> {
         self.integrator.set_tolerance(tolerance)
     }
 

@@ -4,9 +4,9 @@
 //! order).
 
 use crate::error::Result;
-use crate::log::Log;
 use crate::metrics::{torque_step, wrap_angle, ErrorIntegrals, Metrics};
-use crate::traction::{Traction, WheelTraction, GRAVITY};
+use crate::plant::traction::{Traction, WheelTraction, GRAVITY};
+use crate::sim::log::Log;
 
 /// Trapezoidal integrals of one error signal, fed one record at a time.
 #[derive(Debug, Clone, Copy)]

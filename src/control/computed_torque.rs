@@ -2,13 +2,11 @@
 
 use nalgebra::{Matrix2, Vector2};
 
-use crate::chained::{b2_pinv_mul, c2, m2};
-use crate::controller::{
-    no_weights, robust_feedback, AdaptiveController, ControlOutput, NeuralGains,
-};
+use crate::control::signals::Signals;
+use crate::control::{no_weights, robust_feedback, AdaptiveController, ControlOutput, NeuralGains};
 use crate::error::Result;
-use crate::model::{Geometry, Inertia};
-use crate::signals::Signals;
+use crate::system::model::{Geometry, Inertia};
+use crate::system::unicycle::{b2_pinv_mul, c2, m2};
 use crate::validate;
 
 /// tau = B2^+ [M2 u*' + C2 u* + D2 u - k1 u_e - k2 sgn(u_e) - 2 (H + G)^T P x_e]

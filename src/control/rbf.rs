@@ -252,7 +252,9 @@ impl RbfNetwork {
                 let (d, widths) = (self.dim as f64, &self.inv_width_sq_padded);
                 // SAFETY: `wide` is set only when the CPU reports AVX2.
                 let max = unsafe {
-                    crate::simd::diagonal_activations(mean, spread, d, values, widths, psi)
+                    crate::fastmath::simd::diagonal_activations(
+                        mean, spread, d, values, widths, psi,
+                    )
                 };
                 return fastmath::max_of_lanes(max);
             }
@@ -284,7 +286,10 @@ impl RbfNetwork {
     #[inline]
     unsafe fn general_activations_avx2(&self, x: &[f64], psi: &mut [f64]) -> f64 {
         self.general_distances(x, psi);
-        fastmath::max_of_lanes(crate::simd::exp_neg_scaled(psi, &self.inv_width_sq_padded))
+        fastmath::max_of_lanes(crate::fastmath::simd::exp_neg_scaled(
+            psi,
+            &self.inv_width_sq_padded,
+        ))
     }
 
     #[inline(always)]
@@ -381,69 +386,6 @@ impl RbfNetwork {
         for (p, row) in psi.iter().zip(w.chunks_exact(self.outputs)) {
             for (yj, wij) in y.iter_mut().zip(row) {
                 *yj += wij * p;
-            }
-        }
-    }
-
-    /// Adaptation law (23) with Gamma = gamma I: W_i' = -gamma^-1 psi u_e,i, i.e.
-    /// w_dot[k, j] = -gain * psi\[k\] * u_e\[j\] with gain = 1 / gamma; minus `leakage * W` when a
-    /// sigma-modification is wanted (0 gives the paper's law).
-    #[inline]
-    pub fn weight_rate(
-        &self,
-        psi: &[f64],
-        u_e: &[f64],
-        gain: f64,
-        leakage: f64,
-        w: &[f64],
-        w_dot: &mut [f64],
-    ) -> Result<()> {
-        self.check("psi", psi.len(), self.nodes)?;
-        self.check("u_e", u_e.len(), self.outputs)?;
-        self.check("weights", w.len(), self.weight_len())?;
-        self.check("weight_rate", w_dot.len(), self.weight_len())?;
-        self.weight_rate_unchecked(psi, u_e, gain, leakage, w, w_dot);
-        Ok(())
-    }
-
-    #[inline(always)]
-    pub(crate) fn weight_rate_unchecked(
-        &self,
-        psi: &[f64],
-        u_e: &[f64],
-        gain: f64,
-        leakage: f64,
-        w: &[f64],
-        w_dot: &mut [f64],
-    ) {
-        if self.outputs == 2 && u_e.len() == 2 {
-            let (e0, e1) = (gain * u_e[0], gain * u_e[1]);
-            if leakage == 0.0 {
-                // the paper's law, which does not involve W (the leakage term would add zeros
-                // for finite weights; a non-finite state is caught by the divergence check)
-                for (p, row) in psi.iter().zip(w_dot.chunks_exact_mut(2)) {
-                    row[0] = -p * e0;
-                    row[1] = -p * e1;
-                }
-                return;
-            }
-            for ((p, row), wrow) in psi
-                .iter()
-                .zip(w_dot.chunks_exact_mut(2))
-                .zip(w.chunks_exact(2))
-            {
-                row[0] = -p * e0 - leakage * wrow[0];
-                row[1] = -p * e1 - leakage * wrow[1];
-            }
-            return;
-        }
-        for ((p, row), wrow) in psi
-            .iter()
-            .zip(w_dot.chunks_exact_mut(self.outputs))
-            .zip(w.chunks_exact(self.outputs))
-        {
-            for ((d, e), wk) in row.iter_mut().zip(u_e).zip(wrow) {
-                *d = -gain * p * e - leakage * wk;
             }
         }
     }

@@ -1,7 +1,7 @@
 //! A bounded, process-wide pool of `f64` buffers for trajectory logs.
 //!
 //! A fresh 10 s log at dt = 1e-3 is about 2.9 MB: writing it into newly mapped memory costs
-//! about 700 page faults. [`crate::log::Log`] draws its columns from this pool and gives them
+//! about 700 page faults. [`crate::sim::log::Log`] draws its columns from this pool and gives them
 //! back when it is dropped (in Python: when the last numpy array of a trajectory goes away), so
 //! repeated runs reuse memory that is already mapped. Only buffers of at least [`MIN_BYTES`]
 //! are kept, at most [`MAX_BYTES`] in all; the rest are freed as usual.
@@ -86,7 +86,7 @@ pub(crate) fn try_take(capacity: usize) -> crate::error::Result<Vec<f64>> {
             return Ok(v);
         }
     }
-    crate::memory::try_vec("log_every", capacity)
+    crate::sim::memory::try_vec("log_every", capacity)
 }
 
 /// Hand a buffer back for reuse.

@@ -4,11 +4,11 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use crate::chained::chained_rate;
 use crate::chart::{ChartPoint, InputMatrix};
 use crate::planner::{KinematicPlanner, Plan};
 use crate::plant::Measurement;
 use crate::reference::ChainedRef;
+use crate::system::unicycle::chained_rate;
 
 /// Everything a dynamic controller may use at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]

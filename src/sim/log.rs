@@ -3,9 +3,9 @@
 
 use nalgebra::{Vector2, Vector3};
 
+use crate::control::tracker::Evaluation;
 use crate::error::{Error, Result};
-use crate::pool;
-use crate::tracker::Evaluation;
+use crate::sim::pool;
 
 /// Recorded trajectory. Column `k` of a field with width `w` lives in `field[k * w..(k + 1) * w]`.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -43,9 +43,9 @@ impl Log {
     }
 
     /// A log for a run of `records` records, refused (naming `log_every`) when it would take
-    /// more than the memory budget ([`crate::memory`]) or the allocator refuses it.
+    /// more than the memory budget ([`crate::sim::memory`]) or the allocator refuses it.
     pub(crate) fn for_run(records: u64, n_weights: usize) -> Result<Self> {
-        crate::memory::check(
+        crate::sim::memory::check(
             "log_every",
             Self::bytes_for(records, n_weights),
             &format!("the log of {records} records"),
@@ -76,7 +76,7 @@ impl Log {
     }
 
     /// An empty log with room for `records` records of `n_weights` weights each. Large
-    /// columns come from [`crate::pool`] and go back to it when the log is dropped.
+    /// columns come from [`crate::sim::pool`] and go back to it when the log is dropped.
     pub fn with_capacity(records: usize, n_weights: usize) -> Self {
         let col = |width: usize| pool::take(width.saturating_mul(records));
         Self {

@@ -92,7 +92,7 @@ impl Traction {
     /// # Errors
     ///
     /// As [`Traction::compute`].
-    pub fn from_log(log: &crate::log::Log, mass: f64, wheel_radius: f64) -> Result<Self> {
+    pub fn from_log(log: &crate::sim::log::Log, mass: f64, wheel_radius: f64) -> Result<Self> {
         Self::compute(&log.t, &log.v, &log.tau_applied, mass, wheel_radius)
     }
 

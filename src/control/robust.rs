@@ -1,11 +1,9 @@
 //! The baseline "no network": (22) with W^T psi removed.
 
-use crate::controller::{
-    no_weights, robust_feedback, AdaptiveController, ControlOutput, NeuralGains,
-};
+use crate::control::signals::Signals;
+use crate::control::{no_weights, robust_feedback, AdaptiveController, ControlOutput, NeuralGains};
 use crate::error::Result;
-use crate::model::Geometry;
-use crate::signals::Signals;
+use crate::system::model::Geometry;
 
 /// tau = B2^+ [-k1 u_e - k2 sgn(u_e) - 2 (H + G)^T P x_e]: the paper's law with the network
 /// switched off. It has no weights.

@@ -2,26 +2,26 @@
 //! that implement the same traits by dispatching to the concrete types (one `match` per
 //! evaluation; the concrete types stay available for Rust users who want monomorphic code).
 
-use crate::computed_torque::ComputedTorque;
-use crate::controller::{AdaptiveController, ControlOutput, IntegralAction, RegressorAdaptive};
+use crate::control::computed_torque::ComputedTorque;
+use crate::control::neural::NeuralAdaptiveController;
+use crate::control::robust::RobustNoNN;
+use crate::control::signals::Signals;
+use crate::control::tracker::Tracker;
+use crate::control::{AdaptiveController, ControlOutput, IntegralAction, RegressorAdaptive};
 use crate::error::Result;
-use crate::kanayama::KanayamaPlanner;
-use crate::log::Log;
-use crate::neural::NeuralAdaptiveController;
+use crate::planner::kanayama::KanayamaPlanner;
 use crate::planner::{KinematicPlanner, Plan, RiccatiPlanner};
 use crate::plant::UnicycleDynamics;
 use crate::reference::{
     Arc, ChainedRef, Circle, PathSpline, RefSample, Reference, Road, SpeedProfile,
 };
-use crate::robust::RobustNoNN;
-use crate::signals::Signals;
-use crate::sim::{ClosedLoop, Run, Simulator};
-use crate::tracker::Tracker;
+use crate::sim::continuous::{ClosedLoop, Run, Simulator};
+use crate::sim::log::Log;
 use nalgebra::Vector3;
 
-use crate::chained::HeadingTrig;
 use crate::chart::{path_reference, world_point, ChartPoint, Frame, PathChart};
 use crate::plant::Measurement;
+use crate::system::unicycle::HeadingTrig;
 
 /// The simulator a [`crate::scenario::Scenario`] builds.
 pub type ScenarioSimulator =

@@ -1,15 +1,15 @@
-//! The adaptive neural controller of Section 3.2, (22)-(23).
+//! The adaptive neural controller of Section 3.2: the control law (22) and its weight law (23).
 
 use nalgebra::Vector2;
 
-use crate::controller::{
+use crate::control::input_map::{InputMap, NetworkInput};
+use crate::control::rbf::RbfNetwork;
+use crate::control::signals::Signals;
+use crate::control::{
     check_weight_len, robust_feedback, AdaptiveController, ControlOutput, NeuralGains,
 };
 use crate::error::{Error, Result};
-use crate::input_map::{InputMap, NetworkInput};
-use crate::model::Geometry;
-use crate::rbf::RbfNetwork;
-use crate::signals::Signals;
+use crate::system::model::Geometry;
 use crate::validate;
 
 /// (22)-(23): tau = B2^+ [W^T psi - k1 u_e - k2 sgn(u_e) - 2 (H + G)^T P x_e],
@@ -120,8 +120,8 @@ impl AdaptiveController for NeuralAdaptiveController {
         let mut nn = [0.0; 2];
         self.network.output_unchecked(&self.psi, w, &mut nn);
         let u_e = s.u_e();
-        self.network.weight_rate_unchecked(
-            &self.psi,
+        weight_rate_unchecked(
+            &self.psi[..self.network.nodes()],
             u_e.as_slice(),
             self.adapt_gain,
             self.gains.leakage,
@@ -133,5 +133,69 @@ impl AdaptiveController for NeuralAdaptiveController {
             tau: s.input.b2_pinv_mul(&self.geometry, &f),
             psi_max,
         })
+    }
+}
+
+/// Adaptation law (23) with Gamma = gamma I: W_i' = -gamma^-1 psi u_e,i, i.e.
+/// w_dot[k, j] = -gain * psi\[k\] * u_e\[j\] with gain = 1 / gamma; minus `leakage * W` when a
+/// sigma-modification is wanted (0 gives the paper's law). The weights are node-major (l rows
+/// of m = `u_e.len()`).
+///
+/// # Errors
+///
+/// [`Error::Length`] naming `weights` or `weight_rate` when they are not l * m long.
+#[inline]
+pub fn weight_rate(
+    psi: &[f64],
+    u_e: &[f64],
+    gain: f64,
+    leakage: f64,
+    w: &[f64],
+    w_dot: &mut [f64],
+) -> Result<()> {
+    validate::length("weights", w.len(), psi.len() * u_e.len())?;
+    validate::length("weight_rate", w_dot.len(), psi.len() * u_e.len())?;
+    weight_rate_unchecked(psi, u_e, gain, leakage, w, w_dot);
+    Ok(())
+}
+
+#[inline(always)]
+pub(crate) fn weight_rate_unchecked(
+    psi: &[f64],
+    u_e: &[f64],
+    gain: f64,
+    leakage: f64,
+    w: &[f64],
+    w_dot: &mut [f64],
+) {
+    if u_e.len() == 2 {
+        let (e0, e1) = (gain * u_e[0], gain * u_e[1]);
+        if leakage == 0.0 {
+            // the paper's law, which does not involve W (the leakage term would add zeros
+            // for finite weights; a non-finite state is caught by the divergence check)
+            for (p, row) in psi.iter().zip(w_dot.chunks_exact_mut(2)) {
+                row[0] = -p * e0;
+                row[1] = -p * e1;
+            }
+            return;
+        }
+        for ((p, row), wrow) in psi
+            .iter()
+            .zip(w_dot.chunks_exact_mut(2))
+            .zip(w.chunks_exact(2))
+        {
+            row[0] = -p * e0 - leakage * wrow[0];
+            row[1] = -p * e1 - leakage * wrow[1];
+        }
+        return;
+    }
+    for ((p, row), wrow) in psi
+        .iter()
+        .zip(w_dot.chunks_exact_mut(u_e.len()))
+        .zip(w.chunks_exact(u_e.len()))
+    {
+        for ((d, e), wk) in row.iter_mut().zip(u_e).zip(wrow) {
+            *d = -gain * p * e - leakage * wk;
+        }
     }
 }

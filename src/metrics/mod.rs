@@ -1,6 +1,8 @@
 //! Numbers that summarise a run: integral error measures, settling times, peak torque and
 //! control energy, computed from a log's columns.
 
+pub mod stream;
+
 use crate::error::{Error, Result};
 
 /// Integral measures of one error signal e(t) >= 0.
@@ -71,7 +73,7 @@ pub struct Metrics {
     pub tail_torque_variation: f64,
     /// the tyre friction each wheel needs ([`crate::Traction`]); set by runs that know their
     /// robot (scenarios, batches), `None` from columns alone
-    pub traction: Option<crate::traction::Traction>,
+    pub traction: Option<crate::plant::traction::Traction>,
 }
 
 /// theta wrapped to (-pi, pi].
@@ -231,7 +233,7 @@ impl Metrics {
     }
 
     /// From a log.
-    pub fn from_log(log: &crate::log::Log, thresholds: &[f64]) -> Result<Self> {
+    pub fn from_log(log: &crate::sim::log::Log, thresholds: &[f64]) -> Result<Self> {
         let mut m = Self::compute(
             &log.t,
             &log.q,

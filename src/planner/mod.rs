@@ -1,11 +1,14 @@
 //! The kinematic planner of Theorem 1: the near-optimal control (17) with P2 from the Riccati
 //! equation (18), for a single chain of length `N` (N = 3 for the unicycle).
 
+pub mod care;
+pub mod kanayama;
+
 use nalgebra::{DMatrix, SMatrix, SVector, Vector2};
 
 use crate::error::{Error, Result};
+use crate::planner::care::{care_residual, solve_care};
 use crate::reference::ChainedRef;
-use crate::riccati::{care_residual, solve_care};
 use crate::validate;
 
 /// What the planner hands to the dynamic controller at one instant.

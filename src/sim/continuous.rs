@@ -3,15 +3,15 @@
 
 use nalgebra::Vector2;
 
-use crate::chained::HeadingTrig;
-use crate::controller::AdaptiveController;
+use crate::control::tracker::{Evaluation, Tracker};
+use crate::control::AdaptiveController;
 use crate::error::{Error, Result, Short};
-use crate::integrate::{Integrator, Method, OdeSystem};
-use crate::log::Log;
 use crate::planner::KinematicPlanner;
 use crate::plant::{Plant, PlantState};
 use crate::reference::Reference;
-use crate::tracker::{Evaluation, Tracker};
+use crate::sim::integrate::{Integrator, Method, OdeSystem};
+use crate::sim::log::Log;
+use crate::system::unicycle::HeadingTrig;
 use crate::validate;
 
 /// The plant and the control pipeline as one ODE over y = [x, y, theta, v1, v2, W...].
@@ -407,7 +407,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
     /// # Errors
     ///
     /// [`Error::NonPositive`] or [`Error::NonFinite`] naming `rtol` or `atol`.
-    pub fn set_tolerance(&mut self, tolerance: crate::integrate::Tolerance) -> Result<()> {
+    pub fn set_tolerance(&mut self, tolerance: crate::sim::integrate::Tolerance) -> Result<()> {
         self.integrator.set_tolerance(tolerance)
     }
 
@@ -476,7 +476,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
     }
 
     /// A log with (at least) the capacity that `run_into(t_end, dt, log_every, ..)` needs from
-    /// the current time; its columns may be recycled memory (see [`crate::pool`]).
+    /// the current time; its columns may be recycled memory (see [`crate::sim::pool`]).
     pub fn new_log(&self, t_end: f64, dt: f64, log_every: u64) -> Result<Log> {
         let n = steps_between(self.t, t_end, dt)?;
         Log::for_run(records_for(n, log_every)?, self.weight_len())
@@ -514,7 +514,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
 
     /// [`Simulator::run_into_with`] with the stepping loop handed to `steps`, which runs `Run`
     /// over the closed loop or over a view of its parts (see
-    /// [`crate::dynamic::run_into_dispatched`]); checks and the final record are shared.
+    /// [`crate::sim::dispatch::run_into_dispatched`]); checks and the final record are shared.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn run_into_via<I: FnMut() -> bool>(
         &mut self,
