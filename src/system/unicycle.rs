@@ -7,6 +7,8 @@
 
 use nalgebra::{Matrix2, SVector, Vector2, Vector3};
 
+use super::ChainedSystem;
+use crate::error::Result;
 use crate::fastmath;
 use crate::system::model::{Geometry, Inertia};
 
@@ -120,4 +122,93 @@ pub fn b2_pinv_mul(geometry: &Geometry, x2: f64, f: &Vector2<f64>) -> Vector2<f6
     let l = geometry.half_axle;
     let s = geometry.wheel_radius / (2.0 * l);
     Vector2::new(s * (f[0] - (x2 - l) * f[1]), s * (-f[0] + (x2 + l) * f[1]))
+}
+
+/// The unicycle (29) as a [`ChainedSystem`] in the world chart of Section 4 (the functions
+/// above, in the world frame): q = [x, y, theta], v = [v1, v2] (speed along the heading, yaw
+/// rate), M1 = diag(m0, I0), C1 = 0, B1 = 1/R [[1, 1], [L, -L]].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Unicycle {
+    /// Wheel radius and half axle, what B1 needs.
+    pub geometry: Geometry,
+}
+
+impl ChainedSystem<3> for Unicycle {
+    type Inertia = Inertia;
+
+    fn kinematics(&self, q: &Vector3<f64>, v: &Vector2<f64>) -> Vector3<f64> {
+        let HeadingTrig { sin, cos } = HeadingTrig::of(q[2]);
+        Vector3::new(v[0] * cos, v[0] * sin, v[1])
+    }
+
+    fn t1(&self, q: &Vector3<f64>) -> Result<Vector3<f64>> {
+        Ok(t1(q))
+    }
+
+    fn t1_inverse(&self, x: &Vector3<f64>) -> Result<Vector3<f64>> {
+        Ok(t1_inverse(x))
+    }
+
+    fn t2(&self, q: &Vector3<f64>) -> Matrix2<f64> {
+        t2(t1(q)[1])
+    }
+
+    fn t2_inverse(&self, q: &Vector3<f64>) -> Matrix2<f64> {
+        t2_inverse(t1(q)[1])
+    }
+
+    /// T2' = [[x2', 0], [0, 0]] with x2' = x3 u1 = x3 v2.
+    fn t2_dot(&self, q: &Vector3<f64>, v: &Vector2<f64>) -> Matrix2<f64> {
+        Matrix2::new(t1(q)[2] * v[1], 0.0, 0.0, 0.0)
+    }
+
+    fn m1(&self, inertia: &Inertia, _q: &Vector3<f64>) -> Matrix2<f64> {
+        inertia.m1()
+    }
+
+    fn c1(&self, _inertia: &Inertia, _q: &Vector3<f64>, _v: &Vector2<f64>) -> Matrix2<f64> {
+        Matrix2::zeros()
+    }
+
+    fn b1(&self, _q: &Vector3<f64>) -> Matrix2<f64> {
+        self.geometry.b1()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::system::check_system;
+
+    #[test]
+    fn the_unicycle_as_a_chained_system_is_the_paper_s_m2_c2_b2_and_passes_every_check() {
+        let unicycle = Unicycle {
+            geometry: Geometry::new(0.1, 0.2).unwrap(),
+        };
+        let inertia = Inertia::new(0.7, 0.3).unwrap();
+        for (i, (q, v)) in [
+            ([0.3, -1.2, 0.4], [0.8, 1.1]),
+            ([2.0, 0.5, -2.9], [-0.4, 0.2]),
+            ([-1.5, 3.0, 7.0], [1.5, -2.0]),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let (q, v) = (Vector3::from(q), Vector2::from(v));
+            let x = t1(&q);
+            let x2_dot = x[2] * v[1];
+            let cases = [
+                (unicycle.m2(&inertia, &q), m2(&inertia, x[1])),
+                (unicycle.c2(&inertia, &q, &v), c2(&inertia, x[1], x2_dot)),
+                (unicycle.b2(&q), b2(&unicycle.geometry, x[1])),
+            ];
+            for (from_trait, paper) in cases {
+                assert!(
+                    (from_trait - paper).norm() < 1e-12,
+                    "case {i}: {from_trait} vs {paper}"
+                );
+            }
+            check_system(&unicycle, &inertia, q, v, 1e-6);
+        }
+    }
 }
