@@ -13,77 +13,79 @@ pub use disturbance::SinusoidalDisturbance;
 pub use noise::{BandLimitedNoise, SensorNoise, NOISE_TERMS};
 pub use unicycle::UnicycleDynamics;
 
-use nalgebra::{Vector2, Vector3};
+use nalgebra::{SVector, Vector2};
 
 use crate::system::unicycle::HeadingTrig;
 
-/// The mechanical state of a unicycle-type robot: configuration q = [x, y, theta] and the
-/// reduced velocities v = [v1, v2] (linear speed along the heading, yaw rate), (4) and (29).
+/// The mechanical state of a robot with `N` configuration coordinates and two reduced
+/// velocities, (4): for the unicycle (N = 3, the default) q = [x, y, theta] and v = [v1, v2]
+/// (linear speed along the heading, yaw rate), (29). Every robot here has its heading at q\[2\].
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlantState {
-    /// q = [x, y, theta] [m, m, rad]
-    pub q: Vector3<f64>,
-    /// v = [v1, v2] [m/s, rad/s]
+pub struct PlantState<const N: usize = 3> {
+    /// q, the configuration (the unicycle's [x, y, theta] [m, m, rad])
+    pub q: SVector<f64, N>,
+    /// v, the reduced velocities (the unicycle's [v1, v2] [m/s, rad/s])
     pub v: Vector2<f64>,
 }
 
-impl PlantState {
-    /// Number of scalars in the state.
-    pub const DIM: usize = 5;
+impl<const N: usize> PlantState<N> {
+    /// Number of scalars in the state: N + 2.
+    pub const DIM: usize = N + 2;
 
     /// A state from q and v.
-    pub fn new(q: Vector3<f64>, v: Vector2<f64>) -> Self {
+    pub fn new(q: SVector<f64, N>, v: Vector2<f64>) -> Self {
         Self { q, v }
     }
 
-    /// Read a state from the first five entries of a flat slice [x, y, theta, v1, v2].
-    /// Returns `None` if the slice is shorter than five.
+    /// Read a state from the first N + 2 entries of a flat slice [q, v]. Returns `None` if the
+    /// slice is shorter.
     #[inline(always)]
     pub fn from_slice(y: &[f64]) -> Option<Self> {
         if y.len() < Self::DIM {
             return None;
         }
         Some(Self {
-            q: Vector3::new(y[0], y[1], y[2]),
-            v: Vector2::new(y[3], y[4]),
+            q: SVector::from_fn(|i, _| y[i]),
+            v: Vector2::new(y[N], y[N + 1]),
         })
     }
 
-    /// Write the state into the first five entries of `y` (no-op if `y` is too short).
+    /// Write the state into the first N + 2 entries of `y` (no-op if `y` is too short).
     #[inline(always)]
     pub fn write_to(&self, y: &mut [f64]) {
         if let Some(dst) = y.get_mut(..Self::DIM) {
-            dst[..3].copy_from_slice(self.q.as_slice());
-            dst[3..].copy_from_slice(self.v.as_slice());
+            dst[..N].copy_from_slice(self.q.as_slice());
+            dst[N..].copy_from_slice(self.v.as_slice());
         }
     }
 }
 
 /// What a controller may read from the robot.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Measurement {
+pub struct Measurement<const N: usize = 3> {
     /// Measured configuration q.
-    pub q: Vector3<f64>,
+    pub q: SVector<f64, N>,
     /// Measured velocities v.
     pub v: Vector2<f64>,
 }
 
-/// The true, uncertain system: (1)-(5), for the unicycle (29).
-pub trait Plant {
+/// The true, uncertain system: (1)-(5), for a robot with `N` configuration coordinates (the
+/// unicycle (29) by default).
+pub trait Plant<const N: usize = 3> {
     /// Write the derivative of `x` at time `t` under wheel torques `tau` into `dx`. `tau` is
     /// what the wheels apply: the simulators pass [`Plant::applied_torque`] of the command.
     /// `trig` holds sin/cos of `x.q[2]`, already computed by the caller.
     fn derivative(
         &self,
         t: f64,
-        x: &PlantState,
+        x: &PlantState<N>,
         trig: HeadingTrig,
         tau: &Vector2<f64>,
-        dx: &mut PlantState,
+        dx: &mut PlantState<N>,
     );
 
     /// What a sensor reports for the true state `x` at time `t` (default: the exact state).
-    fn measure(&self, _t: f64, x: &PlantState) -> Measurement {
+    fn measure(&self, _t: f64, x: &PlantState<N>) -> Measurement<N> {
         Measurement { q: x.q, v: x.v }
     }
 
@@ -96,21 +98,21 @@ pub trait Plant {
 }
 
 /// A borrowed plant is a plant (so a simulator can run over borrowed parts).
-impl<T: Plant + ?Sized> Plant for &T {
+impl<const N: usize, T: Plant<N> + ?Sized> Plant<N> for &T {
     #[inline(always)]
     fn derivative(
         &self,
         t: f64,
-        x: &PlantState,
+        x: &PlantState<N>,
         trig: HeadingTrig,
         tau: &Vector2<f64>,
-        dx: &mut PlantState,
+        dx: &mut PlantState<N>,
     ) {
         (**self).derivative(t, x, trig, tau, dx)
     }
 
     #[inline(always)]
-    fn measure(&self, t: f64, x: &PlantState) -> Measurement {
+    fn measure(&self, t: f64, x: &PlantState<N>) -> Measurement<N> {
         (**self).measure(t, x)
     }
 

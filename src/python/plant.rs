@@ -173,7 +173,7 @@ impl Plant {
     /// Pickle as (scenario, state, time, held torque): the copy continues bit for bit.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, PlantPickle)> {
         let restore = py.import("nhtrack._core")?.getattr("_restore_plant")?;
-        let mut x = vec![0.0; PlantState::DIM];
+        let mut x = vec![0.0; PlantState::<3>::DIM];
         self.inner.state().write_to(&mut x);
         Ok((
             restore,
@@ -217,7 +217,7 @@ pub(crate) fn _restore_plant(
     let x = PlantState::from_slice(&state).ok_or_else(|| {
         to_py(Error::Length {
             field: "state".into(),
-            expected: PlantState::DIM,
+            expected: PlantState::<3>::DIM,
             got: state.len(),
         })
     })?;

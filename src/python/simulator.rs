@@ -244,10 +244,10 @@ impl Simulator {
         d.set_item("q_ref", vec(q_ref.as_slice()))?;
         let nodes = self.nodes();
         let deriv = self.inner.last_derivative();
-        d.set_item("state_rate", vec(&deriv[..PlantState::DIM]))?;
+        d.set_item("state_rate", vec(&deriv[..PlantState::<3>::DIM]))?;
         d.set_item(
             "weight_rate",
-            rows(py, deriv[PlantState::DIM..].to_vec(), nodes, 2)?,
+            rows(py, deriv[PlantState::<3>::DIM..].to_vec(), nodes, 2)?,
         )?;
         d.set_item(
             "psi",
@@ -299,7 +299,7 @@ pub(crate) fn _restore_simulator(
         PyValueError::new_err("state: a pickled simulator needs at least 5 numbers")
     })?;
     sim.inner
-        .set_state(x, &state[PlantState::DIM..], time)
+        .set_state(x, &state[PlantState::<3>::DIM..], time)
         .map_err(to_py)?;
     sim.inner
         .system()

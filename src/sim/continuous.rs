@@ -88,7 +88,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Clos
     ) -> Result<Vector2<f64>> {
         let x = PlantState::from_slice(y).ok_or_else(|| Error::Length {
             field: "state".into(),
-            expected: PlantState::DIM,
+            expected: PlantState::<3>::DIM,
             got: y.len(),
         })?;
         let trig = HeadingTrig::of(x.q[2]);
@@ -98,10 +98,10 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Clos
         } else {
             HeadingTrig::of(m.q[2])
         };
-        let (dx_slot, w_dot) = dy.split_at_mut(PlantState::DIM);
+        let (dx_slot, w_dot) = dy.split_at_mut(PlantState::<3>::DIM);
         let e = self
             .tracker
-            .evaluate(t, &m, mtrig, &y[PlantState::DIM..], w_dot)?;
+            .evaluate(t, &m, mtrig, &y[PlantState::<3>::DIM..], w_dot)?;
         let mut dx = x;
         let applied = self.plant.applied_torque(&e.output.tau);
         self.plant.derivative(t, &x, trig, &applied, &mut dx);
@@ -304,12 +304,12 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         validate::all_finite("v0", initial.v.as_slice())?;
         validate::finite("t0", t0)?;
         let nw = tracker.controller.weight_len();
-        let mut y0 = vec![0.0; PlantState::DIM + nw];
+        let mut y0 = vec![0.0; PlantState::<3>::DIM + nw];
         initial.write_to(&mut y0);
         tracker
             .controller
-            .initial_weights(&mut y0[PlantState::DIM..]);
-        validate::all_finite("initial_weights", &y0[PlantState::DIM..])?;
+            .initial_weights(&mut y0[PlantState::<3>::DIM..]);
+        validate::all_finite("initial_weights", &y0[PlantState::<3>::DIM..])?;
         let integrator = Integrator::new(method, y0.len());
         Ok(Self {
             system: ClosedLoop::new(plant, tracker),
@@ -347,7 +347,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
 
     /// Current weights W, l x m row-major.
     pub fn weights(&self) -> &[f64] {
-        &self.y[PlantState::DIM..]
+        &self.y[PlantState::<3>::DIM..]
     }
 
     /// The joint state [q, v, W].
@@ -357,7 +357,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
 
     /// Number of weights.
     pub fn weight_len(&self) -> usize {
-        self.y.len() - PlantState::DIM
+        self.y.len() - PlantState::<3>::DIM
     }
 
     /// The integration method.
@@ -389,7 +389,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
             });
         }
         state.write_to(&mut self.y);
-        self.y[PlantState::DIM..].copy_from_slice(weights);
+        self.y[PlantState::<3>::DIM..].copy_from_slice(weights);
         self.t = t;
         Ok(())
     }

@@ -1,7 +1,9 @@
 //! The robot as a chained system: its physical parameters ([`model`]), the trait that a
 //! nonholonomic system reducible to the chained form (11) implements ([`ChainedSystem`]), and
-//! the systems themselves: the unicycle of Section 4 ([`unicycle`]).
+//! the systems themselves: the unicycle of Section 4 ([`unicycle`]) and the car-like robot
+//! ([`car`]).
 
+pub mod car;
 pub mod model;
 pub mod unicycle;
 
@@ -9,6 +11,7 @@ use nalgebra::{Matrix2, SVector, Vector2};
 
 use crate::error::Result;
 
+pub use car::{Car, CarInertia};
 pub use unicycle::Unicycle;
 
 /// A nonholonomic mechanical system with `N` configuration coordinates q, two reduced

@@ -88,7 +88,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
                 reason: "must be >= 1, got 0".into(),
             });
         }
-        let joint = vec![0.0; PlantState::DIM + controller.weight_len()];
+        let joint = vec![0.0; PlantState::<3>::DIM + controller.weight_len()];
         Ok(Self {
             plant: PlantSimulator::new(plant, initial, t0, method)?,
             controller,
@@ -215,7 +215,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
     #[inline]
     fn save_joint(&mut self) {
         self.plant.state().write_to(&mut self.joint);
-        self.joint[PlantState::DIM..].copy_from_slice(self.controller.weights());
+        self.joint[PlantState::<3>::DIM..].copy_from_slice(self.controller.weights());
     }
 
     /// One tick at `t` held for `h`: measure, update the controller, save [q, v, W] into
@@ -233,7 +233,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
             return Err(divergence(
                 t,
                 step,
-                PlantState::DIM + i,
+                PlantState::<3>::DIM + i,
                 value,
                 self.plant.bound,
                 self.joint.clone(),

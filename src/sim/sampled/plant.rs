@@ -26,7 +26,7 @@ impl<P: Plant> OdeSystem for HeldTorque<P> {
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
         let x = PlantState::from_slice(y).ok_or_else(|| Error::Length {
             field: "state".into(),
-            expected: PlantState::DIM,
+            expected: PlantState::<3>::DIM,
             got: y.len(),
         })?;
         let mut dx = x;
@@ -50,8 +50,8 @@ impl<P: Plant> OdeSystem for HeldTorque<P> {
 pub struct PlantSimulator<P> {
     system: HeldTorque<P>,
     integrator: Integrator,
-    x: [f64; PlantState::DIM],
-    x0: [f64; PlantState::DIM],
+    x: [f64; PlantState::<3>::DIM],
+    x0: [f64; PlantState::<3>::DIM],
     t: f64,
     t0: f64,
     pub(super) bound: f64,
@@ -67,14 +67,14 @@ impl<P: Plant> PlantSimulator<P> {
         validate::all_finite("q0", initial.q.as_slice())?;
         validate::all_finite("v0", initial.v.as_slice())?;
         validate::finite("t0", t0)?;
-        let mut x0 = [0.0; PlantState::DIM];
+        let mut x0 = [0.0; PlantState::<3>::DIM];
         initial.write_to(&mut x0);
         Ok(Self {
             system: HeldTorque {
                 plant,
                 tau: Vector2::zeros(),
             },
-            integrator: Integrator::new(method, PlantState::DIM),
+            integrator: Integrator::new(method, PlantState::<3>::DIM),
             x: x0,
             x0,
             t: t0,
@@ -249,6 +249,6 @@ impl<P: Plant> PlantSimulator<P> {
 }
 
 #[inline]
-pub(crate) fn state_of(x: &[f64; PlantState::DIM]) -> PlantState {
+pub(crate) fn state_of(x: &[f64; PlantState::<3>::DIM]) -> PlantState {
     PlantState::new(Vector3::new(x[0], x[1], x[2]), Vector2::new(x[3], x[4]))
 }
