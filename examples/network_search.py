@@ -5,12 +5,14 @@ without the network, same boundary layer), on the cases where TUNED is weakest a
 both references, disturbance off and on, k2 = 10 and 0.1, the paper's k1 and r, plants (1, 1)
 and (4, 4) x nominal. Score: the geometric mean of the factors (a diverged run counts as 1e-3).
 
-    python examples/network_search.py
+    python examples/network_search.py             # the search (832 runs)
+    python examples/network_search.py --validate  # the best against TUNED on 16 plants, 3 k2
 """
 
 from __future__ import annotations
 
 import itertools
+import sys
 import time
 
 import numpy as np
@@ -24,8 +26,8 @@ K2 = (10.0, 0.1)
 T_END = 10.0
 
 
-def cases():
-    for (name, ref), dist, k2, (mx, ix) in itertools.product(references().items(), (False, True), K2, PLANTS):
+def cases(plants=PLANTS, k2s=K2):
+    for (name, ref), dist, k2, (mx, ix) in itertools.product(references().items(), (False, True), k2s, plants):
         v = {"simulation.t_end": T_END, "robot.mass": 0.5 * mx, "robot.inertia": 0.5 * ix, "nominal.mass": 0.5,
              "nominal.inertia": 0.5, "controller.k2": k2, **(DISTURBANCE if dist else {})}
         yield (name, dist, k2, mx, ix), ref, v
@@ -62,13 +64,23 @@ def label(c: dict) -> str:
 
 
 def main() -> None:
+    if "--validate" in sys.argv:
+        # the best of the search and the smallest as good as TUNED, against TUNED on cases the
+        # search did not score: all 16 plants (mass and inertia 1, 2, 4, 8 x nominal), k2 = 1 too
+        configs = [TUNED, network("raw x2", 4, 1.0), network("u*, u*'", 3, 1.0)]
+        score(configs, cases(list(itertools.product((1.0, 2.0, 4.0, 8.0), repeat=2)), (10.0, 1.0, 0.1)))
+        return
     configs = [{**TUNED, "controller.gamma": g, "controller.network.width": w, "controller.leakage": s}
                for g, w, s in itertools.product((0.003, 0.01, 0.03), (1.0, 2.0, 3.0), (0.001, 0.01))]
     configs += [network(i, p, span) for i, p, span in itertools.product(INPUTS, (2, 3, 4), (1.0, 2.0))
                 if (i, p, span) != ("tuned", 3, 1.0) and (p < 4 or len(INPUTS[i][1]) <= 5)]
     configs += [network("u* only", p, 1.0) for p in (5, 7)]
+    score(configs, cases())
+
+
+def score(configs: list[dict], cases) -> None:
     labels, scenarios = [], []
-    for key, ref, v in cases():
+    for key, ref, v in cases:
         labels.append((key, "without"))
         scenarios.append(ref.with_values({**WITHOUT, **v}))
         for i, c in enumerate(configs):

@@ -19,7 +19,7 @@ mod path;
 pub use frame::Frame;
 pub use path::{configuration, path_reference, PathChart};
 
-use nalgebra::{Matrix2, Vector2, Vector3};
+use nalgebra::{Matrix2, SVector, Vector2};
 
 use crate::plant::Measurement;
 use crate::system::model::Geometry;
@@ -72,11 +72,12 @@ impl InputMatrix {
     }
 }
 
-/// The measured configuration in a chart: X = T1(q), u = T2^-1(q) v and T2.
+/// The measured configuration in a chart: X = T1(q), u = T2^-1(q) v and T2, for a chain of
+/// length `N` (3 for the unicycle).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ChartPoint {
+pub struct ChartPoint<const N: usize = 3> {
     /// X
-    pub x: Vector3<f64>,
+    pub x: SVector<f64, N>,
     /// u
     pub u: Vector2<f64>,
     /// v = T2 u

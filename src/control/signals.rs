@@ -2,7 +2,7 @@
 //! and the planner's output. Computed in one place and shared by the continuous simulation and
 //! the sampled-data controller, so (17) is evaluated by the same code in both.
 
-use nalgebra::{Vector2, Vector3};
+use nalgebra::{SVector, Vector2};
 
 use crate::chart::{ChartPoint, InputMatrix};
 use crate::planner::{KinematicPlanner, Plan};
@@ -10,35 +10,36 @@ use crate::plant::Measurement;
 use crate::reference::ChainedRef;
 use crate::system::unicycle::chained_rate;
 
-/// Everything a dynamic controller may use at one instant.
+/// Everything a dynamic controller may use at one instant, for a chain of length `N` (3 for the
+/// unicycle).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Signals {
+pub struct Signals<const N: usize = 3> {
     /// Measured configuration q.
-    pub q: Vector3<f64>,
+    pub q: SVector<f64, N>,
     /// Measured velocities v.
     pub v: Vector2<f64>,
     /// X = T1(q)
-    pub x: Vector3<f64>,
+    pub x: SVector<f64, N>,
     /// X' from the chained kinematics (11) under the measured u
-    pub x_dot: Vector3<f64>,
+    pub x_dot: SVector<f64, N>,
     /// u = T2^-1(q) v
     pub u: Vector2<f64>,
     /// The input map v = T2 u of the chart, for B2^+
     pub input: InputMatrix,
     /// The reference in chained form at this instant.
-    pub reference: ChainedRef,
+    pub reference: ChainedRef<N>,
     /// The planner's output.
-    pub plan: Plan<3>,
+    pub plan: Plan<N>,
 }
 
-impl Signals {
+impl<const N: usize> Signals<N> {
     /// The measurement `m` in its chart (`point`, from [`crate::Reference::chart_point`]),
     /// the reference in the same chart, and the planner's output.
     #[inline(always)]
-    pub fn compute<K: KinematicPlanner<3> + ?Sized>(
-        m: &Measurement,
-        point: ChartPoint,
-        reference: ChainedRef,
+    pub fn compute<K: KinematicPlanner<N> + ?Sized>(
+        m: &Measurement<N>,
+        point: ChartPoint<N>,
+        reference: ChainedRef<N>,
         planner: &K,
     ) -> Self {
         let ChartPoint { x, u, input } = point;

@@ -16,7 +16,7 @@ pub use spline::Spline;
 
 pub use circle::Circle;
 
-use nalgebra::{SVector, Vector2, Vector3};
+use nalgebra::{SVector, Vector2};
 
 use crate::chart::{world_point, ChartPoint};
 use crate::error::Result;
@@ -35,11 +35,12 @@ pub enum Requirement {
     ForwardSpeed,
 }
 
-/// The reference in the robot's own coordinates at one instant.
+/// The reference in the robot's own coordinates at one instant, for a robot with `N`
+/// configuration coordinates (3 for the unicycle).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RefSample {
-    /// q_d = [x_d, y_d, theta_d]
-    pub q: Vector3<f64>,
+pub struct RefSample<const N: usize = 3> {
+    /// q_d (the unicycle's [x_d, y_d, theta_d])
+    pub q: SVector<f64, N>,
     /// v_d = [v1d, v2d] with q_d' = S(q_d) v_d, (8)
     pub v: Vector2<f64>,
     /// v_d'
@@ -151,5 +152,65 @@ impl<T: Reference + ?Sized> Reference for &T {
 
     fn set_projection(&self, sigma: Option<f64>) {
         (**self).set_projection(sigma)
+    }
+}
+
+/// A reference as the control pipeline reads it, for a chain of length `N`: q_d(t) and its
+/// chained form, the chart the measurement is read in, the horizon and the chart's memory
+/// ([`Reference`] has each method's meaning). Every unicycle [`Reference`] is one with N = 3;
+/// a robot with another chain length implements it directly.
+pub trait ChainedReference<const N: usize> {
+    /// q_d(t), v_d(t), v_d'(t).
+    fn sample(&self, t: f64) -> RefSample<N>;
+
+    /// The last time at which the reference is defined.
+    fn horizon(&self) -> f64;
+
+    /// The chained form X_d, X_d', u_d, u_d' at `t`.
+    fn chained(&self, t: f64) -> ChainedRef<N>;
+
+    /// The measurement `m` at time `t` in this reference's chart (`trig`: sin/cos of the
+    /// measured heading q\[2\]).
+    ///
+    /// # Errors
+    ///
+    /// A chart that does not cover the configuration says so.
+    fn chart_point(&self, t: f64, m: &Measurement<N>, trig: HeadingTrig)
+        -> Result<ChartPoint<N>>;
+
+    /// The chart's memory between evaluations (the path chart's last projection).
+    fn projection(&self) -> Option<f64>;
+
+    /// Start the chart's next projection from `sigma`.
+    fn set_projection(&self, sigma: Option<f64>);
+}
+
+impl<R: Reference + ?Sized> ChainedReference<3> for R {
+    #[inline(always)]
+    fn sample(&self, t: f64) -> RefSample {
+        Reference::sample(self, t)
+    }
+
+    #[inline(always)]
+    fn horizon(&self) -> f64 {
+        Reference::horizon(self)
+    }
+
+    #[inline(always)]
+    fn chained(&self, t: f64) -> ChainedRef {
+        Reference::chained(self, t)
+    }
+
+    #[inline(always)]
+    fn chart_point(&self, t: f64, m: &Measurement, trig: HeadingTrig) -> Result<ChartPoint> {
+        Reference::chart_point(self, t, m, trig)
+    }
+
+    fn projection(&self) -> Option<f64> {
+        Reference::projection(self)
+    }
+
+    fn set_projection(&self, sigma: Option<f64>) {
+        Reference::set_projection(self, sigma)
     }
 }
