@@ -37,7 +37,7 @@ pub struct ControlOutput {
 }
 
 /// A torque-level controller with adaptive weights W that are integrated with the plant.
-pub trait AdaptiveController {
+pub trait AdaptiveController<const N: usize = 3> {
     /// Number of adaptive weights (l * m for a network, 0 for none).
     fn weight_len(&self) -> usize;
 
@@ -48,7 +48,8 @@ pub trait AdaptiveController {
 
     /// Torque for the signals `s` and current weights `w`; the weight rate W' goes into `w_dot`.
     /// Both slices have length [`AdaptiveController::weight_len`], or an error is returned.
-    fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput>;
+    fn control(&mut self, s: &Signals<N>, w: &[f64], w_dot: &mut [f64])
+        -> Result<ControlOutput>;
 
     /// The RBF activations psi of the last call to [`AdaptiveController::control`] (default:
     /// none, for controllers without a network).
@@ -58,7 +59,7 @@ pub trait AdaptiveController {
 }
 
 /// A mutably borrowed controller is a controller (so a simulator can run over borrowed parts).
-impl<T: AdaptiveController + ?Sized> AdaptiveController for &mut T {
+impl<const N: usize, T: AdaptiveController<N> + ?Sized> AdaptiveController<N> for &mut T {
     #[inline(always)]
     fn weight_len(&self) -> usize {
         (**self).weight_len()
@@ -70,7 +71,7 @@ impl<T: AdaptiveController + ?Sized> AdaptiveController for &mut T {
     }
 
     #[inline(always)]
-    fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
+    fn control(&mut self, s: &Signals<N>, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
         (**self).control(s, w, w_dot)
     }
 

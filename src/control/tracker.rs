@@ -2,41 +2,51 @@
 //! planner (17) -> controller (22)-(23). The simulator calls it inside every integration stage;
 //! a sampled-data controller calls it once per tick. Same code in both modes.
 
+use std::marker::PhantomData;
+
 use crate::control::signals::Signals;
 use crate::control::{AdaptiveController, ControlOutput};
 use crate::error::Result;
 use crate::planner::KinematicPlanner;
 use crate::plant::Measurement;
-use crate::reference::Reference;
+use crate::reference::ChainedReference;
 use crate::system::unicycle::HeadingTrig;
 
 /// One evaluation of the control law.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Evaluation {
+pub struct Evaluation<const N: usize = 3> {
     /// The signals the controller saw.
-    pub signals: Signals,
+    pub signals: Signals<N>,
     /// What it returned.
     pub output: ControlOutput,
 }
 
-/// Reference, planner and controller composed into one measurement-to-torque map.
+/// Reference, planner and controller composed into one measurement-to-torque map, for a chain of
+/// length `N` (3 for the unicycle).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Tracker<R, K, C> {
+pub struct Tracker<R, K, C, const N: usize = 3> {
     /// The desired trajectory.
     pub reference: R,
     /// The kinematic planner (17)-(18).
     pub planner: K,
     /// The dynamic controller (22)-(23).
     pub controller: C,
+    chain: PhantomData<[(); N]>,
 }
 
-impl<R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Tracker<R, K, C> {
+impl<const N: usize, R, K, C> Tracker<R, K, C, N>
+where
+    R: ChainedReference<N>,
+    K: KinematicPlanner<N>,
+    C: AdaptiveController<N>,
+{
     /// Compose the three parts.
     pub fn new(reference: R, planner: K, controller: C) -> Self {
         Self {
             reference,
             planner,
             controller,
+            chain: PhantomData,
         }
     }
 
@@ -46,11 +56,11 @@ impl<R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Tracker<R, K, 
     pub fn evaluate(
         &mut self,
         t: f64,
-        m: &Measurement,
+        m: &Measurement<N>,
         trig: HeadingTrig,
         w: &[f64],
         w_dot: &mut [f64],
-    ) -> Result<Evaluation> {
+    ) -> Result<Evaluation<N>> {
         let point = self.reference.chart_point(t, m, trig)?;
         let reference = self.reference.chained(t);
         let signals = Signals::compute(m, point, reference, &self.planner);
