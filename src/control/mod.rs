@@ -48,8 +48,7 @@ pub trait AdaptiveController<const N: usize = 3> {
 
     /// Torque for the signals `s` and current weights `w`; the weight rate W' goes into `w_dot`.
     /// Both slices have length [`AdaptiveController::weight_len`], or an error is returned.
-    fn control(&mut self, s: &Signals<N>, w: &[f64], w_dot: &mut [f64])
-        -> Result<ControlOutput>;
+    fn control(&mut self, s: &Signals<N>, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput>;
 
     /// The RBF activations psi of the last call to [`AdaptiveController::control`] (default:
     /// none, for controllers without a network).

@@ -3,12 +3,14 @@
 //! A [`Plant`] owns its parameters and writes its state derivative in place. A controller never
 //! sees a plant's parameters: the simulator hands it only the measured `q` and `v`.
 
+pub mod car;
 mod disturbance;
 mod noise;
 pub mod random;
 pub mod traction;
 mod unicycle;
 
+pub use car::CarDynamics;
 pub use disturbance::SinusoidalDisturbance;
 pub use noise::{BandLimitedNoise, SensorNoise, NOISE_TERMS};
 pub use unicycle::UnicycleDynamics;

@@ -2,6 +2,7 @@
 //! image in chained form: X_d = T1(q_d), u_d = T2^-1(q_d) v_d, (8) and (12).
 
 mod arc;
+pub mod car;
 mod circle;
 mod path;
 mod polynomial;
@@ -175,8 +176,7 @@ pub trait ChainedReference<const N: usize> {
     /// # Errors
     ///
     /// A chart that does not cover the configuration says so.
-    fn chart_point(&self, t: f64, m: &Measurement<N>, trig: HeadingTrig)
-        -> Result<ChartPoint<N>>;
+    fn chart_point(&self, t: f64, m: &Measurement<N>, trig: HeadingTrig) -> Result<ChartPoint<N>>;
 
     /// The chart's memory between evaluations (the path chart's last projection).
     fn projection(&self) -> Option<f64>;

@@ -1430,6 +1430,7 @@ impl Scenario {
         let weights = crate::control::AdaptiveController::weight_len(&self.controller()?);
         let mut log = Log::for_run(
             crate::sim::continuous::records_for(per.min(total), s.log_every)?,
+            3,
             weights,
         )
         .map_err(named)?;

@@ -1,14 +1,14 @@
 //! The closed-loop simulator: plant (29) + reference + planner (17)-(18) + controller
 //! (22)-(23), integrated jointly over the state [q, v, W] (continuous mode, as in the paper).
 
-use nalgebra::Vector2;
+use nalgebra::{SVector, Vector2};
 
 use crate::control::tracker::{Evaluation, Tracker};
 use crate::control::AdaptiveController;
 use crate::error::{Error, Result, Short};
 use crate::planner::KinematicPlanner;
 use crate::plant::{Plant, PlantState};
-use crate::reference::Reference;
+use crate::reference::ChainedReference;
 use crate::sim::integrate::{Integrator, Method, OdeSystem};
 use crate::sim::log::Log;
 use crate::system::unicycle::HeadingTrig;
@@ -16,23 +16,23 @@ use crate::validate;
 
 /// The plant and the control pipeline as one ODE over y = [x, y, theta, v1, v2, W...].
 #[derive(Debug, Clone, PartialEq)]
-pub struct ClosedLoop<P, R, K, C> {
+pub struct ClosedLoop<P, R, K, C, const N: usize = 3> {
     /// The true system.
     pub plant: P,
     /// Reference, planner and controller.
-    pub tracker: Tracker<R, K, C>,
+    pub tracker: Tracker<R, K, C, N>,
     /// The torque applied over the last step: sum_i b_i tau_i over the integrator's stages of
     /// what the plant applied ([`Plant::applied_torque`]: after its torque limit, if any). For
     /// RK4 with sgn switching this differs from the torque at the step's start.
     pub applied_tau: Vector2<f64>,
     /// The full evaluation of the last `first_stage` call (the first stage of a step); the
     /// other stages hand only their torque to the integrator, which saves copying the signals.
-    captured: Option<Evaluation>,
+    captured: Option<Evaluation<N>>,
 }
 
-impl<P, R, K, C> ClosedLoop<P, R, K, C> {
+impl<P, R, K, C, const N: usize> ClosedLoop<P, R, K, C, N> {
     /// Compose a plant and a tracker.
-    pub fn new(plant: P, tracker: Tracker<R, K, C>) -> Self {
+    pub fn new(plant: P, tracker: Tracker<R, K, C, N>) -> Self {
         Self {
             plant,
             tracker,
@@ -43,7 +43,7 @@ impl<P, R, K, C> ClosedLoop<P, R, K, C> {
 
     /// The evaluation kept by the last `evaluate` or step (borrowed: the run loop logs it
     /// without copying it).
-    fn captured(&self) -> Result<&Evaluation> {
+    fn captured(&self) -> Result<&Evaluation<N>> {
         self.captured.as_ref().ok_or_else(|| Error::Invalid {
             field: "state".into(),
             reason: "the evaluation was not recorded".into(),
@@ -54,8 +54,8 @@ impl<P, R, K, C> ClosedLoop<P, R, K, C> {
     /// by-products (applied torque, kept evaluation; see [`ClosedLoop::carried`]).
     pub(crate) fn resume(
         plant: P,
-        tracker: Tracker<R, K, C>,
-        carried: (Vector2<f64>, Option<Evaluation>),
+        tracker: Tracker<R, K, C, N>,
+        carried: (Vector2<f64>, Option<Evaluation<N>>),
     ) -> Self {
         Self {
             plant,
@@ -66,17 +66,24 @@ impl<P, R, K, C> ClosedLoop<P, R, K, C> {
     }
 
     /// The by-products a loop carries from step to step.
-    pub(crate) fn carried(&self) -> (Vector2<f64>, Option<Evaluation>) {
+    pub(crate) fn carried(&self) -> (Vector2<f64>, Option<Evaluation<N>>) {
         (self.applied_tau, self.captured)
     }
 
     /// Take back what a loop over borrowed parts carried out.
-    pub(crate) fn restore(&mut self, carried: (Vector2<f64>, Option<Evaluation>)) {
+    pub(crate) fn restore(&mut self, carried: (Vector2<f64>, Option<Evaluation<N>>)) {
         (self.applied_tau, self.captured) = carried;
     }
 }
 
-impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> ClosedLoop<P, R, K, C> {
+impl<
+        const N: usize,
+        P: Plant<N>,
+        R: ChainedReference<N>,
+        K: KinematicPlanner<N>,
+        C: AdaptiveController<N>,
+    > ClosedLoop<P, R, K, C, N>
+{
     /// One evaluation of the closed loop at (t, y); with `KEEP`, the evaluation is kept (a
     /// compile-time switch: the other stages carry no such code).
     #[inline(always)]
@@ -86,9 +93,9 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Clos
         y: &[f64],
         dy: &mut [f64],
     ) -> Result<Vector2<f64>> {
-        let x = PlantState::from_slice(y).ok_or_else(|| Error::Length {
+        let x = PlantState::<N>::from_slice(y).ok_or_else(|| Error::Length {
             field: "state".into(),
-            expected: PlantState::<3>::DIM,
+            expected: PlantState::<N>::DIM,
             got: y.len(),
         })?;
         let trig = HeadingTrig::of(x.q[2]);
@@ -98,10 +105,10 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Clos
         } else {
             HeadingTrig::of(m.q[2])
         };
-        let (dx_slot, w_dot) = dy.split_at_mut(PlantState::<3>::DIM);
+        let (dx_slot, w_dot) = dy.split_at_mut(PlantState::<N>::DIM);
         let e = self
             .tracker
-            .evaluate(t, &m, mtrig, &y[PlantState::<3>::DIM..], w_dot)?;
+            .evaluate(t, &m, mtrig, &y[PlantState::<N>::DIM..], w_dot)?;
         let mut dx = x;
         let applied = self.plant.applied_torque(&e.output.tau);
         self.plant.derivative(t, &x, trig, &applied, &mut dx);
@@ -113,8 +120,13 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Clos
     }
 }
 
-impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> OdeSystem
-    for ClosedLoop<P, R, K, C>
+impl<
+        const N: usize,
+        P: Plant<N>,
+        R: ChainedReference<N>,
+        K: KinematicPlanner<N>,
+        C: AdaptiveController<N>,
+    > OdeSystem for ClosedLoop<P, R, K, C, N>
 {
     type Output = Vector2<f64>;
 
@@ -279,8 +291,8 @@ pub fn records_for(steps: u64, log_every: u64) -> Result<u64> {
 /// After construction, [`Simulator::step`] and [`Simulator::run_into`] (with a log whose
 /// capacity suffices, see [`Simulator::new_log`]) never allocate.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Simulator<P, R, K, C> {
-    system: ClosedLoop<P, R, K, C>,
+pub struct Simulator<P, R, K, C, const N: usize = 3> {
+    system: ClosedLoop<P, R, K, C, N>,
     integrator: Integrator,
     y: Vec<f64>,
     y_prev: Vec<f64>,
@@ -290,13 +302,20 @@ pub struct Simulator<P, R, K, C> {
     bound: f64,
 }
 
-impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simulator<P, R, K, C> {
+impl<
+        const N: usize,
+        P: Plant<N>,
+        R: ChainedReference<N>,
+        K: KinematicPlanner<N>,
+        C: AdaptiveController<N>,
+    > Simulator<P, R, K, C, N>
+{
     /// Compose a simulator starting at `t0` from the plant state `initial` with the controller's
     /// initial weights.
     pub fn new(
         plant: P,
-        tracker: Tracker<R, K, C>,
-        initial: PlantState,
+        tracker: Tracker<R, K, C, N>,
+        initial: PlantState<N>,
         t0: f64,
         method: Method,
     ) -> Result<Self> {
@@ -304,12 +323,12 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         validate::all_finite("v0", initial.v.as_slice())?;
         validate::finite("t0", t0)?;
         let nw = tracker.controller.weight_len();
-        let mut y0 = vec![0.0; PlantState::<3>::DIM + nw];
+        let mut y0 = vec![0.0; PlantState::<N>::DIM + nw];
         initial.write_to(&mut y0);
         tracker
             .controller
-            .initial_weights(&mut y0[PlantState::<3>::DIM..]);
-        validate::all_finite("initial_weights", &y0[PlantState::<3>::DIM..])?;
+            .initial_weights(&mut y0[PlantState::<N>::DIM..]);
+        validate::all_finite("initial_weights", &y0[PlantState::<N>::DIM..])?;
         let integrator = Integrator::new(method, y0.len());
         Ok(Self {
             system: ClosedLoop::new(plant, tracker),
@@ -340,14 +359,14 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
     }
 
     /// Current plant state q, v.
-    pub fn state(&self) -> PlantState {
-        PlantState::from_slice(&self.y)
-            .unwrap_or_else(|| PlantState::new(Default::default(), Default::default()))
+    pub fn state(&self) -> PlantState<N> {
+        PlantState::<N>::from_slice(&self.y)
+            .unwrap_or_else(|| PlantState::new(SVector::zeros(), Vector2::zeros()))
     }
 
     /// Current weights W, l x m row-major.
     pub fn weights(&self) -> &[f64] {
-        &self.y[PlantState::<3>::DIM..]
+        &self.y[PlantState::<N>::DIM..]
     }
 
     /// The joint state [q, v, W].
@@ -357,7 +376,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
 
     /// Number of weights.
     pub fn weight_len(&self) -> usize {
-        self.y.len() - PlantState::<3>::DIM
+        self.y.len() - PlantState::<N>::DIM
     }
 
     /// The integration method.
@@ -366,13 +385,13 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
     }
 
     /// The closed loop (plant and tracker), read-only.
-    pub fn system(&self) -> &ClosedLoop<P, R, K, C> {
+    pub fn system(&self) -> &ClosedLoop<P, R, K, C, N> {
         &self.system
     }
 
     /// Overwrite the plant state, the weights and the time (e.g. to evaluate the control law at a
     /// chosen point). `weights` must have [`Simulator::weight_len`] entries.
-    pub fn set_state(&mut self, state: PlantState, weights: &[f64], t: f64) -> Result<()> {
+    pub fn set_state(&mut self, state: PlantState<N>, weights: &[f64], t: f64) -> Result<()> {
         validate::all_finite("q", state.q.as_slice())?;
         validate::all_finite("v", state.v.as_slice())?;
         validate::length("weights", weights.len(), self.weight_len())?;
@@ -389,7 +408,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
             });
         }
         state.write_to(&mut self.y);
-        self.y[PlantState::<3>::DIM..].copy_from_slice(weights);
+        self.y[PlantState::<N>::DIM..].copy_from_slice(weights);
         self.t = t;
         Ok(())
     }
@@ -413,7 +432,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
 
     /// Evaluate the control law at the current state without stepping. A non-finite torque
     /// (from a state far outside where the law is meaningful) is an error naming `tau[i]`.
-    pub fn evaluate(&mut self) -> Result<Evaluation> {
+    pub fn evaluate(&mut self) -> Result<Evaluation<N>> {
         let e = self.evaluation()?;
         validate::all_finite("tau", e.output.tau.as_slice())?;
         Ok(e)
@@ -421,7 +440,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
 
     /// The evaluation at the current state, as it is (a run's final record logs it so). It
     /// leaves the chart's memory as it was, so the next step is the one an uncut run takes.
-    fn evaluation(&mut self) -> Result<Evaluation> {
+    fn evaluation(&mut self) -> Result<Evaluation<N>> {
         let projection = self.system.tracker.reference.projection();
         self.system.captured = None;
         let result = self.integrator.evaluate(&mut self.system, self.t, &self.y);
@@ -437,7 +456,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
 
     /// The simulator split into its closed loop and the stepping state around it.
     #[inline(always)]
-    fn split(&mut self) -> (&mut ClosedLoop<P, R, K, C>, Stepper<'_>) {
+    fn split(&mut self) -> (&mut ClosedLoop<P, R, K, C, N>, Stepper<'_>) {
         (
             &mut self.system,
             Stepper {
@@ -455,12 +474,12 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
     }
 
     /// One step of size `dt`; returns the evaluation at the state before the step.
-    pub fn step(&mut self, dt: f64) -> Result<Evaluation> {
+    pub fn step(&mut self, dt: f64) -> Result<Evaluation<N>> {
         let method = self.method();
         self.step_unhinted(dt).map_err(|e| e.with_hint(method))
     }
 
-    fn step_unhinted(&mut self, dt: f64) -> Result<Evaluation> {
+    fn step_unhinted(&mut self, dt: f64) -> Result<Evaluation<N>> {
         validate::positive("dt", dt)?;
         let t = self.t;
         let next = grid_time(t, 1, dt);
@@ -479,7 +498,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
     /// the current time; its columns may be recycled memory (see [`crate::sim::pool`]).
     pub fn new_log(&self, t_end: f64, dt: f64, log_every: u64) -> Result<Log> {
         let n = steps_between(self.t, t_end, dt)?;
-        Log::for_run(records_for(n, log_every)?, self.weight_len())
+        Log::for_run(records_for(n, log_every)?, N, self.weight_len())
     }
 
     /// Simulate from the current time to `t_end` with step `dt`, recording the state before
@@ -524,7 +543,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> Simu
         log: &mut Log,
         check_every: u64,
         interrupt: I,
-        steps: impl FnOnce(&mut ClosedLoop<P, R, K, C>, Run<'_, I>) -> Result<()>,
+        steps: impl FnOnce(&mut ClosedLoop<P, R, K, C, N>, Run<'_, I>) -> Result<()>,
     ) -> Result<()> {
         let method = self.method();
         let body = || -> Result<()> {
@@ -573,9 +592,15 @@ pub(crate) struct Stepper<'a> {
 impl Stepper<'_> {
     /// One integrator step from (t, y); the evaluation at (t, y) is kept in the closed loop.
     #[inline(always)]
-    fn advance<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>(
+    fn advance<
+        const N: usize,
+        P: Plant<N>,
+        R: ChainedReference<N>,
+        K: KinematicPlanner<N>,
+        C: AdaptiveController<N>,
+    >(
         &mut self,
-        system: &mut ClosedLoop<P, R, K, C>,
+        system: &mut ClosedLoop<P, R, K, C, N>,
         t: f64,
         h: f64,
     ) -> Result<()> {
@@ -628,9 +653,15 @@ pub(crate) struct Run<'a, I> {
 
 impl<I: FnMut() -> bool> Run<'_, I> {
     /// Step `system` through the whole run.
-    pub(crate) fn over<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>(
+    pub(crate) fn over<
+        const N: usize,
+        P: Plant<N>,
+        R: ChainedReference<N>,
+        K: KinematicPlanner<N>,
+        C: AdaptiveController<N>,
+    >(
         mut self,
-        system: &mut ClosedLoop<P, R, K, C>,
+        system: &mut ClosedLoop<P, R, K, C, N>,
     ) -> Result<()> {
         let (n, dt) = (self.n, self.dt);
         let whole = divides(self.t_start, self.t_end, dt, n);

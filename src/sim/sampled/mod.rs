@@ -308,6 +308,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
     pub fn new_log(&self, t_end: f64, log_every_ticks: u64) -> Result<Log> {
         Log::for_run(
             self.records(t_end, log_every_ticks)?,
+            3,
             self.controller.weight_len(),
         )
     }
