@@ -161,7 +161,7 @@ impl NeuralGains {
 /// The robust part of (22) shared by every controller:
 /// -k1 u_e - k2 sgn(u_e) - 2 (H + G)^T P x_e.
 #[inline(always)]
-pub fn robust_feedback(gains: &NeuralGains, s: &Signals) -> Vector2<f64> {
+pub fn robust_feedback<const N: usize>(gains: &NeuralGains, s: &Signals<N>) -> Vector2<f64> {
     let u_e = s.u_e();
     let sw = Vector2::new(gains.switching.apply(u_e[0]), gains.switching.apply(u_e[1]));
     -u_e * gains.k1 - sw * gains.k2 - s.plan.cross * 2.0

@@ -4,18 +4,20 @@ use crate::control::signals::Signals;
 use crate::control::{no_weights, robust_feedback, AdaptiveController, ControlOutput, NeuralGains};
 use crate::error::Result;
 use crate::system::model::Geometry;
+use crate::system::Actuation;
 
 /// tau = B2^+ [-k1 u_e - k2 sgn(u_e) - 2 (H + G)^T P x_e]: the paper's law with the network
-/// switched off. It has no weights.
+/// switched off. It has no weights. `A` is what it knows of the robot's actuation (the
+/// unicycle's [`Geometry`] by default, or the car); it runs on any chain length.
 #[derive(Debug, Clone, PartialEq)]
-pub struct RobustNoNN {
-    geometry: Geometry,
+pub struct RobustNoNN<A = Geometry> {
+    geometry: A,
     gains: NeuralGains,
 }
 
-impl RobustNoNN {
+impl<A: Actuation> RobustNoNN<A> {
     /// Validated constructor (the adaptation gain and leakage are ignored).
-    pub fn new(geometry: Geometry, gains: NeuralGains) -> Result<Self> {
+    pub fn new(geometry: A, gains: NeuralGains) -> Result<Self> {
         gains.validate()?;
         Ok(Self { geometry, gains })
     }
@@ -26,18 +28,18 @@ impl RobustNoNN {
     }
 }
 
-impl AdaptiveController for RobustNoNN {
+impl<const N: usize, A: Actuation> AdaptiveController<N> for RobustNoNN<A> {
     fn weight_len(&self) -> usize {
         0
     }
 
     #[inline(always)]
-    fn control(&mut self, s: &Signals, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
+    fn control(&mut self, s: &Signals<N>, w: &[f64], w_dot: &mut [f64]) -> Result<ControlOutput> {
         no_weights(w, w_dot)?;
         Ok(ControlOutput {
-            tau: s
-                .input
-                .b2_pinv_mul(&self.geometry, &robust_feedback(&self.gains, s)),
+            tau: self
+                .geometry
+                .b2_pinv_mul(&s.input, &robust_feedback(&self.gains, s)),
             psi_max: 0.0,
         })
     }

@@ -235,7 +235,7 @@ impl AdaptiveController for AnyController {
     fn weight_len(&self) -> usize {
         match self {
             AnyController::Neural(c) => c.weight_len(),
-            AnyController::Robust(c) => c.weight_len(),
+            AnyController::Robust(c) => AdaptiveController::<3>::weight_len(c),
             AnyController::ComputedTorque(c) => c.weight_len(),
             AnyController::Regressor(c) => c.weight_len(),
             AnyController::Integral(c) => c.weight_len(),
@@ -245,7 +245,7 @@ impl AdaptiveController for AnyController {
     fn initial_weights(&self, w: &mut [f64]) {
         match self {
             AnyController::Neural(c) => c.initial_weights(w),
-            AnyController::Robust(c) => c.initial_weights(w),
+            AnyController::Robust(c) => AdaptiveController::<3>::initial_weights(c, w),
             AnyController::ComputedTorque(c) => c.initial_weights(w),
             AnyController::Regressor(c) => c.initial_weights(w),
             AnyController::Integral(c) => c.initial_weights(w),

@@ -114,7 +114,8 @@ use std::f64::consts::FRAC_PI_2;
 
 use nalgebra::{Matrix2, Vector2, Vector4};
 
-use super::ChainedSystem;
+use super::{Actuation, ChainedSystem};
+use crate::chart::InputMatrix;
 use crate::error::{Error, Result};
 use crate::validate;
 
@@ -352,6 +353,22 @@ impl ChainedSystem<4> for Car {
     /// B1 = [[1/r, 0], [0, 1]].
     fn b1(&self, _q: &Vector4<f64>) -> Matrix2<f64> {
         Matrix2::new(1.0 / self.wheel_radius, 0.0, 0.0, 1.0)
+    }
+}
+
+/// B2^+ f = B1^-1 T2^-T f with B1^-1 = diag(r, 1): the drive and steering torques that produce
+/// the chained-form force f. The car's charts give the general input map; the unicycle's
+/// world-chart form has no meaning for it (NaN, which the simulators report as a divergence).
+impl Actuation for Car {
+    #[inline]
+    fn b2_pinv_mul(&self, input: &InputMatrix, f: &Vector2<f64>) -> Vector2<f64> {
+        match input {
+            InputMatrix::General { t2_inv_t } => {
+                let g = t2_inv_t * f;
+                Vector2::new(self.wheel_radius * g[0], g[1])
+            }
+            InputMatrix::World { .. } => Vector2::from_element(f64::NAN),
+        }
     }
 }
 

@@ -9,7 +9,9 @@ pub mod unicycle;
 
 use nalgebra::{Matrix2, SVector, Vector2};
 
+use crate::chart::InputMatrix;
 use crate::error::Result;
+use crate::system::model::Geometry;
 
 pub use car::{Car, CarInertia};
 pub use unicycle::Unicycle;
@@ -101,6 +103,21 @@ pub trait ChainedSystem<const N: usize> {
     /// B2 = T2^T B1 of (7).
     fn b2(&self, q: &SVector<f64, N>) -> Matrix2<f64> {
         self.t2(q).transpose() * self.b1(q)
+    }
+}
+
+/// What a controller knows of how its two inputs act: B2^+ f = (T2^T B1)^-1 f, the inputs that
+/// produce the chained-form force f, from the chart's input map (T2 at the measured state).
+/// The unicycle's [`Geometry`] and the [`Car`] implement it.
+pub trait Actuation {
+    /// B2^+ f at the input map `input`.
+    fn b2_pinv_mul(&self, input: &InputMatrix, f: &Vector2<f64>) -> Vector2<f64>;
+}
+
+impl Actuation for Geometry {
+    #[inline(always)]
+    fn b2_pinv_mul(&self, input: &InputMatrix, f: &Vector2<f64>) -> Vector2<f64> {
+        input.b2_pinv_mul(self, f)
     }
 }
 
