@@ -25,6 +25,7 @@
 //! assert!(err < 1e-3);
 //! ```
 
+pub mod chained;
 pub mod chart;
 pub mod control;
 pub mod error;
@@ -36,12 +37,12 @@ pub mod reference;
 pub mod scenario;
 pub mod sim;
 mod suggest;
-pub mod system;
 mod validate;
 
 #[cfg(feature = "python")]
 mod python;
 
+pub use chained::model::{Geometry, Inertia};
 pub use control::input_map::InputMap;
 pub use control::rbf::RbfNetwork;
 pub use control::signals::Signals;
@@ -61,7 +62,6 @@ pub use sim::integrate::Method;
 pub use sim::log::Log;
 pub use sim::sampled::{HeadingLift, PlantSimulator, SampledController, SampledSimulator, Update};
 pub use sim::Simulator;
-pub use system::model::{Geometry, Inertia};
 
 /// The README's Rust example, compiled and run by `cargo test`.
 #[cfg(doctest)]

@@ -2,10 +2,10 @@
 //! that drive the unicycle, through the generic simulator.
 
 use nalgebra::{Vector2, Vector4};
+use nhtrack::chained::{Car, CarInertia};
 use nhtrack::plant::{CarDynamics, PlantState, SinusoidalDisturbance};
 use nhtrack::reference::car::{CarReference, FlatOutput, LaneChange, SineRoad};
 use nhtrack::reference::ChainedReference;
-use nhtrack::system::{Car, CarInertia};
 use nhtrack::{
     Method, NeuralGains, RiccatiPlanner, RiccatiWeights, RobustNoNN, Simulator, Switching, Tracker,
 };
@@ -73,5 +73,48 @@ fn the_car_converges_on_a_lane_change_and_a_sinusoidal_road_from_an_offset() {
             worst < 1e-2,
             "{name}: |q - q_d| {worst:e} over the last second"
         );
+    }
+}
+
+#[test]
+fn a_car_that_leaves_its_chart_is_a_divergence_with_the_coordinate_and_the_time() {
+    // the paper's k1 = 10 on the light steering channel with RK4 at 1 ms: the steering angle
+    // runs past pi/2 within the lane change
+    let car = Car::new(0.5, 0.1).unwrap();
+    let plant = CarDynamics::new(
+        car,
+        CarInertia::new(2.0, 0.3, 0.02).unwrap(),
+        SinusoidalDisturbance::zero(),
+    );
+    let reference =
+        CarReference::new(car, LaneChange::new(1.0, 1.0, 2.0, 4.0).unwrap(), 12.0).unwrap();
+    let planner = RiccatiPlanner::<4>::new(RiccatiWeights {
+        q1: 1.0,
+        r1: 0.1,
+        q2: vec![1.0, 1.0, 1.0],
+        r2: 0.1,
+    })
+    .unwrap();
+    let gains = NeuralGains {
+        k1: 10.0,
+        k2: 1.0,
+        gamma: 1.0,
+        leakage: 0.0,
+        switching: Switching::boundary_layer(0.05).unwrap(),
+    };
+    let start = ChainedReference::sample(&reference, 0.0);
+    let initial = PlantState::new(start.q + Vector4::new(0.0, 0.2, 0.1, 0.0), start.v);
+    let tracker = Tracker::new(reference, planner, RobustNoNN::new(car, gains).unwrap());
+    let mut sim = Simulator::new(plant, tracker, initial, 0.0, Method::Rk4).unwrap();
+    let mut log = sim.new_log(10.0, 1e-3, 10).unwrap();
+    match sim.run_into(10.0, 1e-3, 10, &mut log) {
+        Err(nhtrack::Error::Divergence { t, reason, .. }) => {
+            assert!(t > 0.5 && t < 10.0, "{t}");
+            assert!(
+                reason.contains("planner.chart") && reason.contains("robot.phi"),
+                "{reason}"
+            );
+        }
+        other => panic!("expected a divergence, got {other:?}"),
     }
 }

@@ -4,7 +4,7 @@ mod common;
 
 use common::Rng;
 use nalgebra::{Matrix2, Vector2, Vector3};
-use nhtrack::system::unicycle::{
+use nhtrack::chained::unicycle::{
     b2, b2_pinv, c2, chained_rate, chained_to_velocity, m2, t1, t1_inverse, t2, t2_inverse,
     velocity_to_chained,
 };

@@ -3,7 +3,7 @@
 mod common;
 
 use common::max_abs_diff;
-use nhtrack::system::unicycle::m2;
+use nhtrack::chained::unicycle::m2;
 use nhtrack::{Inertia, Method, PaperSimulator, SimConfig};
 
 fn tracking_error(sim: &PaperSimulator) -> f64 {

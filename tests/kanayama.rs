@@ -2,7 +2,7 @@
 //! derivative of u*.
 
 use nalgebra::{Vector2, Vector3};
-use nhtrack::system::unicycle::{t1, t1_inverse};
+use nhtrack::chained::unicycle::{t1, t1_inverse};
 use nhtrack::{ChainedRef, KanayamaPlanner, KinematicPlanner};
 
 #[test]

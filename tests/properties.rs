@@ -1,8 +1,10 @@
 //! Property tests (proptest) of the invariants, over random parameters.
 
 use nalgebra::{Matrix2, Vector2, Vector3};
+use nhtrack::chained::unicycle::{
+    c2, chained_to_velocity, m2, t1, t1_inverse, velocity_to_chained,
+};
 use nhtrack::scenario::Scenario;
-use nhtrack::system::unicycle::{c2, chained_to_velocity, m2, t1, t1_inverse, velocity_to_chained};
 use nhtrack::{Inertia, RiccatiPlanner, RiccatiWeights};
 use proptest::prelude::*;
 

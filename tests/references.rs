@@ -5,10 +5,10 @@
 use std::f64::consts::PI;
 
 use nalgebra::SVector;
+use nhtrack::chained::unicycle::HeadingTrig;
 use nhtrack::reference::{
     Arc, ChainedRef, PathSpline, Reference, Requirement, Sines, SpeedProfile, Spline,
 };
-use nhtrack::system::unicycle::HeadingTrig;
 use nhtrack::{Circle, Error};
 
 /// Finite-difference step [s].

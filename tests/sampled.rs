@@ -4,8 +4,8 @@ mod common;
 
 use common::{max_abs_diff, Rng};
 use nalgebra::{Vector2, Vector3};
+use nhtrack::chained::unicycle::HeadingTrig;
 use nhtrack::control::rbf::PAPER_CENTERS;
-use nhtrack::system::unicycle::HeadingTrig;
 use nhtrack::{
     Circle, Error, Geometry, InputMap, Log, Measurement, Method, NeuralAdaptiveController,
     NeuralGains, PaperSimulator, PlantState, RbfNetwork, RiccatiPlanner, SampledController,

@@ -3,11 +3,11 @@
 use nalgebra::Vector3;
 
 use super::{world_point, ChartPoint};
+use crate::chained::unicycle::HeadingTrig;
 use crate::error::Result;
 use crate::fastmath;
 use crate::plant::Measurement;
 use crate::reference::{ChainedRef, RefSample};
-use crate::system::unicycle::HeadingTrig;
 use crate::validate;
 
 /// A planar frame: origin (x, y) and heading, in the world.

@@ -21,9 +21,9 @@ pub use path::{configuration, path_reference, PathChart};
 
 use nalgebra::{Matrix2, SVector, Vector2};
 
+use crate::chained::model::Geometry;
+use crate::chained::unicycle::{b2_pinv_mul, t1_with, velocity_to_chained, HeadingTrig};
 use crate::plant::Measurement;
-use crate::system::model::Geometry;
-use crate::system::unicycle::{b2_pinv_mul, t1_with, velocity_to_chained, HeadingTrig};
 
 /// The input map v = T2 u at one configuration, as the law needs it: B2^+ = (T2^T B1)^-1.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -58,7 +58,7 @@ impl InputMatrix {
     /// T2 (v = T2 u).
     pub fn t2(&self) -> Matrix2<f64> {
         match self {
-            InputMatrix::World { x2 } => crate::system::unicycle::t2(*x2),
+            InputMatrix::World { x2 } => crate::chained::unicycle::t2(*x2),
             InputMatrix::General { t2_inv_t } => t2_inv_t
                 .transpose()
                 .try_inverse()

@@ -337,8 +337,8 @@ fn outside(t: f64, why: String) -> Error {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::chained::unicycle::chained_rate;
     use crate::reference::{Circle, Sines, SpeedProfile};
-    use crate::system::unicycle::chained_rate;
 
     /// Move a unicycle exactly (RK4, fine steps) and compare the chart's X' by central
     /// differences with the chained kinematics (11) under the chart's u.

@@ -2,11 +2,11 @@
 
 use nalgebra::{Matrix2, Vector2};
 
+use crate::chained::model::{Geometry, Inertia};
+use crate::chained::unicycle::{b2_pinv_mul, c2, m2};
 use crate::control::signals::Signals;
 use crate::control::{no_weights, robust_feedback, AdaptiveController, ControlOutput, NeuralGains};
 use crate::error::Result;
-use crate::system::model::{Geometry, Inertia};
-use crate::system::unicycle::{b2_pinv_mul, c2, m2};
 use crate::validate;
 
 /// tau = B2^+ [M2 u*' + C2 u* + D2 u - k1 u_e - k2 sgn(u_e) - 2 (H + G)^T P x_e]

@@ -1,11 +1,11 @@
 //! The simplest adaptive baseline: integral action on u_e.
 
+use crate::chained::model::Geometry;
 use crate::control::signals::Signals;
 use crate::control::{
     check_weight_len, robust_feedback, AdaptiveController, ControlOutput, NeuralGains,
 };
 use crate::error::Result;
-use crate::system::model::Geometry;
 use crate::validate;
 
 /// tau = B2^+ [-ki z - k1 u_e - k2 sgn(u_e) - 2 (H + G)^T P x_e], z' = u_e - sigma z:

@@ -2,6 +2,7 @@
 
 use nalgebra::Vector2;
 
+use crate::chained::model::Geometry;
 use crate::control::input_map::{InputMap, NetworkInput};
 use crate::control::rbf::RbfNetwork;
 use crate::control::signals::Signals;
@@ -9,7 +10,6 @@ use crate::control::{
     check_weight_len, robust_feedback, AdaptiveController, ControlOutput, NeuralGains,
 };
 use crate::error::{Error, Result};
-use crate::system::model::Geometry;
 use crate::validate;
 
 /// (22)-(23): tau = B2^+ [W^T psi - k1 u_e - k2 sgn(u_e) - 2 (H + G)^T P x_e],

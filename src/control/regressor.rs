@@ -5,12 +5,12 @@
 
 use nalgebra::{Matrix2x4, Vector2, Vector4};
 
+use crate::chained::model::Geometry;
 use crate::control::signals::Signals;
 use crate::control::{
     check_weight_len, robust_feedback, AdaptiveController, ControlOutput, NeuralGains,
 };
 use crate::error::{Error, Result};
-use crate::system::model::Geometry;
 use crate::validate;
 
 /// The regressor Y with h = M2 u*' + C2 u* + D2 u = Y [m, I, d1, d2]^T in the world chart:

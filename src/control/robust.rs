@@ -1,10 +1,10 @@
 //! The baseline "no network": (22) with W^T psi removed.
 
+use crate::chained::model::Geometry;
+use crate::chained::Actuation;
 use crate::control::signals::Signals;
 use crate::control::{no_weights, robust_feedback, AdaptiveController, ControlOutput, NeuralGains};
 use crate::error::Result;
-use crate::system::model::Geometry;
-use crate::system::Actuation;
 
 /// tau = B2^+ [-k1 u_e - k2 sgn(u_e) - 2 (H + G)^T P x_e]: the paper's law with the network
 /// switched off. It has no weights. `A` is what it knows of the robot's actuation (the

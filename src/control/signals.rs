@@ -4,11 +4,11 @@
 
 use nalgebra::{SVector, Vector2};
 
+use crate::chained::unicycle::chained_rate;
 use crate::chart::{ChartPoint, InputMatrix};
 use crate::planner::{KinematicPlanner, Plan};
 use crate::plant::Measurement;
 use crate::reference::ChainedRef;
-use crate::system::unicycle::chained_rate;
 
 /// Everything a dynamic controller may use at one instant, for a chain of length `N` (3 for the
 /// unicycle).

@@ -4,13 +4,13 @@
 
 use std::marker::PhantomData;
 
+use crate::chained::unicycle::HeadingTrig;
 use crate::control::signals::Signals;
 use crate::control::{AdaptiveController, ControlOutput};
 use crate::error::Result;
 use crate::planner::KinematicPlanner;
 use crate::plant::Measurement;
 use crate::reference::ChainedReference;
-use crate::system::unicycle::HeadingTrig;
 
 /// One evaluation of the control law.
 #[derive(Debug, Clone, Copy, PartialEq)]

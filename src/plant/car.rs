@@ -1,14 +1,14 @@
 //! The car-like robot's true dynamics: the kinematics (4) and the reduced dynamics (5) of
-//! [`crate::system::car`], with the unicycle plant's real-world options (a sinusoidal
+//! [`crate::chained::car`], with the unicycle plant's real-world options (a sinusoidal
 //! disturbance, viscous friction, a torque limit).
 
 use nalgebra::{Vector2, Vector4};
 
 use super::{Plant, PlantState, SinusoidalDisturbance};
+use crate::chained::car::{Car, CarInertia};
+use crate::chained::unicycle::HeadingTrig;
+use crate::chained::ChainedSystem;
 use crate::error::Result;
-use crate::system::car::{Car, CarInertia};
-use crate::system::unicycle::HeadingTrig;
-use crate::system::ChainedSystem;
 use crate::validate;
 
 /// The true car (q = [x, y, theta, phi], v = [rear-axle speed, steering rate],

@@ -17,7 +17,7 @@ pub use unicycle::UnicycleDynamics;
 
 use nalgebra::{SVector, Vector2};
 
-use crate::system::unicycle::HeadingTrig;
+use crate::chained::unicycle::HeadingTrig;
 
 /// The mechanical state of a robot with `N` configuration coordinates and two reduced
 /// velocities, (4): for the unicycle (N = 3, the default) q = [x, y, theta] and v = [v1, v2]

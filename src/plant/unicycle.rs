@@ -3,9 +3,9 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::{BandLimitedNoise, Measurement, Plant, PlantState, SensorNoise, SinusoidalDisturbance};
+use crate::chained::model::{Geometry, Inertia};
+use crate::chained::unicycle::HeadingTrig;
 use crate::error::Result;
-use crate::system::model::{Geometry, Inertia};
-use crate::system::unicycle::HeadingTrig;
 use crate::validate;
 
 /// The true unicycle dynamics (29):

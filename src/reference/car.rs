@@ -33,12 +33,12 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use nalgebra::{Vector2, Vector4};
 
 use super::{ChainedRef, ChainedReference, RefSample};
+use crate::chained::car::Car;
+use crate::chained::unicycle::HeadingTrig;
+use crate::chained::ChainedSystem;
 use crate::chart::{ChartPoint, InputMatrix};
 use crate::error::{Error, Result};
 use crate::plant::Measurement;
-use crate::system::car::Car;
-use crate::system::unicycle::HeadingTrig;
-use crate::system::ChainedSystem;
 use crate::validate;
 
 /// How far from the chart's edge (|theta| or |phi| = pi/2) a reference must stay \[rad\]: near
@@ -345,12 +345,13 @@ impl<F: FlatOutput> CarReference<F> {
     }
 }
 
-/// Adds the time and the chart to an error of [`Car::t1`] on a measurement.
+/// An error of [`Car::t1`] on a measurement as a chart exit (`planner.chart`, which the
+/// simulators report as a divergence), with the time and the coordinate that left it.
 fn left_chart(t: f64, e: Error) -> Error {
     match e {
         Error::Invalid { field, reason } => Error::Invalid {
-            field,
-            reason: format!("the robot left the car's chart at t = {t:.6}: {reason}"),
+            field: "planner.chart".into(),
+            reason: format!("the robot left the car's chart at t = {t:.6}: {field}: {reason}"),
         },
         other => other,
     }
@@ -406,7 +407,7 @@ impl<F: FlatOutput> ChainedReference<4> for CarReference<F> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::system::unicycle::chained_rate;
+    use crate::chained::unicycle::chained_rate;
 
     fn car() -> Car {
         Car::new(0.8, 0.15).unwrap()
@@ -684,9 +685,9 @@ mod tests {
             let Error::Invalid { field, reason } = &err else {
                 panic!("expected Error::Invalid, got {err:?}");
             };
-            assert_eq!(field, name);
+            assert_eq!(field, "planner.chart");
             assert!(
-                reason.contains("left the car's chart at t = 3.25"),
+                reason.contains("left the car's chart at t = 3.25") && reason.contains(name),
                 "{reason}"
             );
         }

@@ -19,10 +19,10 @@ pub use circle::Circle;
 
 use nalgebra::{SVector, Vector2};
 
+use crate::chained::unicycle::{chained_rate, t1_with, velocity_to_chained, HeadingTrig};
 use crate::chart::{world_point, ChartPoint};
 use crate::error::Result;
 use crate::plant::Measurement;
-use crate::system::unicycle::{chained_rate, t1_with, velocity_to_chained, HeadingTrig};
 
 /// What a chart needs of a reference so that its u1d keeps away from zero (Assumption 3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -22,6 +22,7 @@ mod values;
 use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::chained::model::{Geometry, Inertia};
 use crate::chart::{Frame, PathChart};
 use crate::control::computed_torque::ComputedTorque;
 use crate::control::input_map::{InputMap, NetworkInput};
@@ -50,7 +51,6 @@ use crate::sim::dispatch::{
 use crate::sim::integrate::{Method, Tolerance};
 use crate::sim::log::Log;
 use crate::sim::sampled::{PlantSimulator, SampledController, SampledSimulator};
-use crate::system::model::{Geometry, Inertia};
 
 /// The sampled-data simulator a scenario builds.
 pub type SampledScenarioSimulator =

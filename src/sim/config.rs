@@ -3,6 +3,7 @@
 
 use nalgebra::{Vector2, Vector3};
 
+use crate::chained::model::{Geometry, Inertia};
 use crate::control::input_map::InputMap;
 use crate::control::rbf::{RbfNetwork, PAPER_CENTERS};
 use crate::control::tracker::Tracker;
@@ -13,7 +14,6 @@ use crate::plant::{PlantState, SinusoidalDisturbance, UnicycleDynamics};
 use crate::reference::Circle;
 use crate::sim::continuous::Simulator;
 use crate::sim::integrate::Method;
-use crate::system::model::{Geometry, Inertia};
 use crate::validate;
 
 /// The simulator type of the paper's setup: unicycle (29), circle, planner (17)-(18),

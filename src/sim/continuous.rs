@@ -3,6 +3,7 @@
 
 use nalgebra::{SVector, Vector2};
 
+use crate::chained::unicycle::HeadingTrig;
 use crate::control::tracker::{Evaluation, Tracker};
 use crate::control::AdaptiveController;
 use crate::error::{Error, Result, Short};
@@ -11,7 +12,6 @@ use crate::plant::{Plant, PlantState};
 use crate::reference::ChainedReference;
 use crate::sim::integrate::{Integrator, Method, OdeSystem};
 use crate::sim::log::Log;
-use crate::system::unicycle::HeadingTrig;
 use crate::validate;
 
 /// The plant and the control pipeline as one ODE over y = [x, y, theta, v1, v2, W...].

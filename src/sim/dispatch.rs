@@ -19,9 +19,9 @@ use crate::sim::continuous::{ClosedLoop, Run, Simulator};
 use crate::sim::log::Log;
 use nalgebra::Vector3;
 
+use crate::chained::unicycle::HeadingTrig;
 use crate::chart::{path_reference, world_point, ChartPoint, Frame, PathChart};
 use crate::plant::Measurement;
-use crate::system::unicycle::HeadingTrig;
 
 /// The simulator a [`crate::scenario::Scenario`] builds.
 pub type ScenarioSimulator =

@@ -3,13 +3,13 @@
 use nalgebra::Vector2;
 
 use super::heading::HeadingLift;
+use crate::chained::unicycle::HeadingTrig;
 use crate::control::tracker::{Evaluation, Tracker};
 use crate::control::AdaptiveController;
 use crate::error::{Error, Result};
 use crate::planner::KinematicPlanner;
 use crate::plant::Measurement;
 use crate::reference::Reference;
-use crate::system::unicycle::HeadingTrig;
 use crate::validate;
 
 /// What one [`SampledController::update`] returns.

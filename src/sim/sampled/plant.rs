@@ -4,11 +4,11 @@
 
 use nalgebra::{Vector2, Vector3};
 
+use crate::chained::unicycle::HeadingTrig;
 use crate::error::{Error, Result};
 use crate::plant::{Measurement, Plant, PlantState};
 use crate::sim::continuous::{divergence, grid_time, out_of_bounds, DEFAULT_DIVERGENCE_BOUND};
 use crate::sim::integrate::{Integrator, Method, OdeSystem};
-use crate::system::unicycle::HeadingTrig;
 use crate::validate;
 
 /// The plant under a torque held constant over a step: y = [x, y, theta, v1, v2]; `tau` is what

@@ -8,9 +8,9 @@
 use nalgebra::{Matrix2, SVector, Vector2, Vector3};
 
 use super::ChainedSystem;
+use crate::chained::model::{Geometry, Inertia};
 use crate::error::Result;
 use crate::fastmath;
-use crate::system::model::{Geometry, Inertia};
 
 /// sin and cos of the heading, computed once per evaluation and shared by every user.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -178,7 +178,7 @@ impl ChainedSystem<3> for Unicycle {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::system::check_system;
+    use crate::chained::check_system;
 
     #[test]
     fn the_unicycle_as_a_chained_system_is_the_paper_s_m2_c2_b2_and_passes_every_check() {

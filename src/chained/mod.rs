@@ -9,9 +9,9 @@ pub mod unicycle;
 
 use nalgebra::{Matrix2, SVector, Vector2};
 
+use crate::chained::model::Geometry;
 use crate::chart::InputMatrix;
 use crate::error::Result;
-use crate::system::model::Geometry;
 
 pub use car::{Car, CarInertia};
 pub use unicycle::Unicycle;

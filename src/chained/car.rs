@@ -377,7 +377,7 @@ mod tests {
     use nalgebra::{Matrix6, Vector6};
 
     use super::*;
-    use crate::system::check_system;
+    use crate::chained::check_system;
 
     fn car() -> Car {
         Car::new(0.8, 0.15).unwrap()
