@@ -115,3 +115,26 @@ fn path_chart_and_controller_updates_do_not_allocate() {
     );
     assert_eq!(log.len(), 501);
 }
+
+mod common;
+
+/// The car (n = 4, the generic simulator) steps and runs without touching the heap too.
+#[test]
+fn the_car_does_not_allocate() {
+    let lane = nhtrack::reference::car::LaneChange::new(1.0, 1.0, 2.0, 4.0).unwrap();
+    COUNTING.with(|c| c.set(true));
+    let mut sim = common::car_simulator(lane, [5.0; 2], [0.5; 2]);
+    let mut log = sim.new_log(3.0, 1e-3, 1).unwrap();
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    for _ in 0..1000 {
+        sim.step(1e-3).unwrap();
+    }
+    sim.reset();
+    sim.run_into(3.0, 1e-3, 1, &mut log).unwrap();
+    assert_eq!(
+        ALLOCATIONS.load(Ordering::SeqCst) - before,
+        0,
+        "the car allocated"
+    );
+    assert_eq!(log.len(), 3001);
+}

@@ -62,7 +62,7 @@ fn a_bad_scenario_is_named_by_index_before_any_work() {
 #[test]
 fn divergence_is_reported_not_fatal() {
     let mut s = scenarios();
-    s[2].controller.k1 = 1e6;
+    s[2].controller.k1 = nhtrack::scenario::ChannelGain::Both(1e6);
     s[2].simulation.dt = 1e-2;
     let r = run_batch(
         &s,

@@ -29,10 +29,10 @@ fn physical_parameters() {
 #[test]
 fn gains_and_network() {
     let mut g = NeuralGains::paper();
-    g.k1 = 0.0;
+    g.k1 = [0.0, 10.0];
     assert!(message(g.validate()).starts_with("k1"));
     let mut g = NeuralGains::paper();
-    g.k2 = -1.0;
+    g.k2 = [10.0, -1.0];
     assert!(message(g.validate()).starts_with("k2"));
     let mut g = NeuralGains::paper();
     g.gamma = f64::NAN;

@@ -61,7 +61,7 @@ proptest! {
         let mut s = Scenario::paper();
         s.robot.mass = mass;
         s.robot.inertia = inertia;
-        s.controller.k2 = k2;
+        s.controller.k2 = nhtrack::scenario::ChannelGain::Both(k2);
         s.controller.gamma = gamma;
         s.simulation.seed = seed;
         s.robot.disturbance.noise_amplitude = [0.5, 0.2];

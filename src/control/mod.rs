@@ -121,10 +121,11 @@ impl Switching {
 /// Gains of (22)-(23).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NeuralGains {
-    /// k1 > 0, the linear damping on u_e.
-    pub k1: f64,
-    /// k2 >= 0, the robust switching gain (k2 >= c3 + c4 in Theorem 2).
-    pub k2: f64,
+    /// k1 > 0, the linear damping on u_e, per channel [u1, u2] (the paper's scalar k1 is equal
+    /// entries; a robot whose second channel is light, as the car's steering, needs its own).
+    pub k1: [f64; 2],
+    /// k2 >= 0, the robust switching gain (k2 >= c3 + c4 in Theorem 2), per channel as k1.
+    pub k2: [f64; 2],
     /// Gamma = gamma I, gamma > 0; the adaptation gain is 1 / gamma.
     pub gamma: f64,
     /// Leakage sigma >= 0 (sigma-modification W' = ... - sigma W); 0 is the paper's law.
@@ -137,8 +138,8 @@ impl NeuralGains {
     /// Section 4: k1 = k2 = 10, Gamma = diag{10}, sgn as written, no leakage.
     pub fn paper() -> Self {
         Self {
-            k1: 10.0,
-            k2: 10.0,
+            k1: [10.0; 2],
+            k2: [10.0; 2],
             gamma: 10.0,
             leakage: 0.0,
             switching: Switching::Sign,
@@ -147,8 +148,10 @@ impl NeuralGains {
 
     /// Check every gain.
     pub fn validate(&self) -> Result<()> {
-        validate::positive("k1", self.k1)?;
-        validate::non_negative("k2", self.k2)?;
+        for i in 0..2 {
+            validate::positive("k1", self.k1[i])?;
+            validate::non_negative("k2", self.k2[i])?;
+        }
         validate::positive("gamma", self.gamma)?;
         validate::non_negative("leakage", self.leakage)?;
         if let Switching::BoundaryLayer { width } = self.switching {
@@ -164,7 +167,11 @@ impl NeuralGains {
 pub fn robust_feedback<const N: usize>(gains: &NeuralGains, s: &Signals<N>) -> Vector2<f64> {
     let u_e = s.u_e();
     let sw = Vector2::new(gains.switching.apply(u_e[0]), gains.switching.apply(u_e[1]));
-    -u_e * gains.k1 - sw * gains.k2 - s.plan.cross * 2.0
+    let (k1, k2, cross) = (gains.k1, gains.k2, s.plan.cross);
+    Vector2::new(
+        -u_e[0] * k1[0] - sw[0] * k2[0] - cross[0] * 2.0,
+        -u_e[1] * k1[1] - sw[1] * k2[1] - cross[1] * 2.0,
+    )
 }
 
 /// For controllers without weights: both slices must be empty.

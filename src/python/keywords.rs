@@ -88,6 +88,17 @@ pub(crate) fn with_keywords(
             toml::Value::Array(v.into_iter().map(toml::Value::Float).collect())
         } else if kw == "input_map" || kw == "integrator" {
             py_to_toml(&x, &kw)?
+        } else if (kw == "k1" || kw == "k2") && real_number(&x)?.is_none() {
+            // a gain per channel, [u1 channel, u2 channel]
+            let v = real_vec(&kw, &x)?;
+            if v.len() != 2 {
+                return Err(to_py(Error::Length {
+                    field: kw,
+                    expected: 2,
+                    got: v.len(),
+                }));
+            }
+            toml::Value::Array(v.into_iter().map(toml::Value::Float).collect())
         } else {
             let v = real_number(&x)?.ok_or_else(|| {
                 PyTypeError::new_err(format!("{kw} must be a real number, got {}", type_name(&x)))

@@ -557,10 +557,10 @@ pub enum SwitchingSpec {
 pub struct ControllerSpec {
     /// neural | robust | computed_torque | regressor | integral
     pub kind: ControllerKind,
-    /// k1
-    pub k1: f64,
-    /// k2
-    pub k2: f64,
+    /// k1: one number for both channels (the paper) or [u1 channel, u2 channel]
+    pub k1: ChannelGain,
+    /// k2, as k1
+    pub k2: ChannelGain,
     /// sign | boundary
     pub switching: SwitchingSpec,
     /// boundary-layer width of `switching = "boundary"` (unset: 0.05; set with sgn switching,
@@ -594,8 +594,8 @@ impl Default for ControllerSpec {
     fn default() -> Self {
         Self {
             kind: ControllerKind::Neural,
-            k1: 10.0,
-            k2: 10.0,
+            k1: ChannelGain::Both(10.0),
+            k2: ChannelGain::Both(10.0),
             switching: SwitchingSpec::Sign,
             boundary: None,
             gamma: 10.0,
@@ -603,6 +603,51 @@ impl Default for ControllerSpec {
             model: None,
             ki: None,
             network: NetworkSpec::default(),
+        }
+    }
+}
+
+/// A gain of (22) per input channel: one number for both (the paper's k1, k2) or
+/// [u1 channel, u2 channel].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged, try_from = "toml::Value")]
+pub enum ChannelGain {
+    /// the same gain on both channels
+    Both(f64),
+    /// [u1 channel, u2 channel]
+    PerChannel([f64; 2]),
+}
+
+impl ChannelGain {
+    /// The gain of each channel.
+    pub fn per_channel(self) -> [f64; 2] {
+        match self {
+            ChannelGain::Both(k) => [k; 2],
+            ChannelGain::PerChannel(k) => k,
+        }
+    }
+}
+
+impl TryFrom<toml::Value> for ChannelGain {
+    type Error = String;
+
+    fn try_from(v: toml::Value) -> std::result::Result<Self, String> {
+        let number = |v: &toml::Value| match v {
+            toml::Value::Float(x) => Some(*x),
+            toml::Value::Integer(i) => Some(*i as f64),
+            _ => None,
+        };
+        if let Some(k) = number(&v) {
+            return Ok(ChannelGain::Both(k));
+        }
+        match v
+            .as_array()
+            .map(|a| a.iter().map(number).collect::<Option<Vec<f64>>>())
+        {
+            Some(Some(k)) if k.len() == 2 => Ok(ChannelGain::PerChannel([k[0], k[1]])),
+            _ => Err(format!(
+                "expected a number (both channels) or [u1 channel, u2 channel], got {v}"
+            )),
         }
     }
 }
@@ -1087,8 +1132,8 @@ impl Scenario {
             }
         };
         let g = NeuralGains {
-            k1: c.k1,
-            k2: c.k2,
+            k1: c.k1.per_channel(),
+            k2: c.k2.per_channel(),
             gamma: c.gamma,
             leakage: c.leakage,
             switching,

@@ -106,8 +106,8 @@ impl SimConfig {
             Some(eps) => Switching::boundary_layer(eps)?,
         };
         let g = NeuralGains {
-            k1: self.k1,
-            k2: self.k2,
+            k1: [self.k1; 2],
+            k2: [self.k2; 2],
             gamma: self.gamma,
             leakage: self.leakage,
             switching,

@@ -97,7 +97,7 @@ def test_ctrl_c_stops_a_sampled_run():
 def test_memory_is_checked_before_a_run_and_named():
     try:
         nhtrack.set_memory_budget(10**8)  # 95 MiB
-        with pytest.raises(MemoryError, match=r"^log_every: the log of 1000001 records would need 259"):
+        with pytest.raises(MemoryError, match=r"^log_every: the log of 1000001 records would need 274"):
             nhtrack.Simulator.paper().run(t_end=1000.0, log_every=1)
         with pytest.raises(MemoryError, match=r"^keep: keeping 100 trajectories"):
             nhtrack.run_batch([nhtrack.Scenario.paper()] * 100, keep="full")
@@ -274,3 +274,17 @@ def test_the_classes_have_signatures():
     for cls in (nhtrack.Simulator, nhtrack.Plant, nhtrack.Controller, nhtrack.Reference):
         assert list(inspect.signature(cls).parameters) == ["scenario", "overrides"], cls
     assert list(inspect.signature(nhtrack.Simulator.run).parameters) == ["self", "t_end", "dt", "log_every"]
+
+
+def test_gains_per_channel_equal_entries_are_the_paper_bit_for_bit():
+    paper = nhtrack.Simulator().run(t_end=0.3)
+    same = nhtrack.Simulator(k1=[10.0, 10.0], k2=[10, 10]).run(t_end=0.3)
+    assert np.array_equal(paper.q, same.q) and np.array_equal(paper.tau, same.tau)
+    s = nhtrack.Scenario.from_toml_str("[controller]\nk1 = [10.0, 3.0]\n")
+    assert s.get("controller.k1") == [10.0, 3.0]
+    other = nhtrack.Simulator(s).run(t_end=0.3)
+    assert not np.array_equal(paper.tau, other.tau)
+    with pytest.raises(ValueError, match="k1"):
+        nhtrack.Simulator(k1=[1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match="^scenario: .*expected a number \\(both channels\\) or \\[u1"):
+        nhtrack.Scenario.from_toml_str("[controller]\nk1 = \"x\"\n")
