@@ -191,36 +191,29 @@ impl Trig {
     }
 }
 
+/// `angle` (the coordinate `field`, `what` in words, `symbol` in the chart's bound) if it is
+/// inside the chart |angle| < pi/2; `why` says what the chart's coordinate needs.
+fn check_angle(field: &str, what: &str, symbol: &str, why: &str, angle: f64) -> Result<f64> {
+    validate::finite(field, angle)?;
+    if angle.abs() < FRAC_PI_2 {
+        return Ok(angle);
+    }
+    Err(Error::Invalid {
+        field: field.into(),
+        reason: format!("{what} {angle} rad is outside the car's chart |{symbol}| < pi/2 ({why})"),
+    })
+}
+
 /// `theta` if it is inside the chart |theta| < pi/2.
 fn check_heading(theta: f64) -> Result<f64> {
-    validate::finite(HEADING, theta)?;
-    if theta.abs() < FRAC_PI_2 {
-        Ok(theta)
-    } else {
-        Err(Error::Invalid {
-            field: HEADING.into(),
-            reason: format!(
-                "heading {theta} rad is outside the car's chart |theta| < pi/2 (tied to the \
-                 world x axis: x3 = tan(theta))"
-            ),
-        })
-    }
+    let why = "tied to the world x axis: x3 = tan(theta)";
+    check_angle(HEADING, "heading", "theta", why, theta)
 }
 
 /// `phi` if it is inside the chart |phi| < pi/2.
 fn check_steering(phi: f64) -> Result<f64> {
-    validate::finite(STEERING, phi)?;
-    if phi.abs() < FRAC_PI_2 {
-        Ok(phi)
-    } else {
-        Err(Error::Invalid {
-            field: STEERING.into(),
-            reason: format!(
-                "steering angle {phi} rad is outside the car's chart |phi| < pi/2 (x4 = \
-                 tan(phi) / (l cos^3(theta)))"
-            ),
-        })
-    }
+    let why = "x4 = tan(phi) / (l cos^3(theta))";
+    check_angle(STEERING, "steering angle", "phi", why, phi)
 }
 
 impl Car {

@@ -55,9 +55,7 @@ impl CarDynamics {
     ///
     /// [`crate::Error::Negative`] or [`crate::Error::NonFinite`] naming `robot.friction[i]`.
     pub fn with_friction(mut self, friction: [f64; 2]) -> Result<Self> {
-        validate::non_negative("robot.friction[0]", friction[0])?;
-        validate::non_negative("robot.friction[1]", friction[1])?;
-        self.friction = friction.into();
+        self.friction = super::friction("robot.friction", friction)?;
         Ok(self)
     }
 
@@ -100,10 +98,7 @@ impl CarDynamics {
     /// The torque really applied for a command `tau` (after saturation).
     #[inline(always)]
     pub fn saturate(&self, tau: &Vector2<f64>) -> Vector2<f64> {
-        match self.torque_limit {
-            None => *tau,
-            Some(l) => Vector2::new(tau[0].clamp(-l, l), tau[1].clamp(-l, l)),
-        }
+        super::saturate(self.torque_limit, tau)
     }
 
     /// The kinetic energy 1/2 v^T M1(q) v of the state `x`.

@@ -19,6 +19,24 @@ use nalgebra::{SVector, Vector2};
 
 use crate::chained::unicycle::HeadingTrig;
 
+/// Each torque clipped to [-limit, limit] (no limit: the torque itself): what every plant's
+/// [`Plant::applied_torque`] does.
+#[inline(always)]
+pub(crate) fn saturate(limit: Option<f64>, tau: &Vector2<f64>) -> Vector2<f64> {
+    match limit {
+        None => *tau,
+        Some(l) => Vector2::new(tau[0].clamp(-l, l), tau[1].clamp(-l, l)),
+    }
+}
+
+/// Viscous friction coefficients, each >= 0 (errors name `field[i]`).
+pub(crate) fn friction(field: &str, d: [f64; 2]) -> crate::error::Result<Vector2<f64>> {
+    for (i, di) in d.iter().enumerate() {
+        crate::validate::non_negative(&format!("{field}[{i}]"), *di)?;
+    }
+    Ok(d.into())
+}
+
 /// The mechanical state of a robot with `N` configuration coordinates and two reduced
 /// velocities, (4): for the unicycle (N = 3, the default) q = [x, y, theta] and v = [v1, v2]
 /// (linear speed along the heading, yaw rate), (29). Every robot here has its heading at q\[2\].

@@ -54,9 +54,7 @@ impl UnicycleDynamics {
 
     /// Viscous friction D = diag(d1 [N s/m], d2 [N m s/rad]), both >= 0.
     pub fn with_friction(mut self, friction: [f64; 2]) -> Result<Self> {
-        validate::non_negative("friction[0]", friction[0])?;
-        validate::non_negative("friction[1]", friction[1])?;
-        self.friction = friction.into();
+        self.friction = super::friction("friction", friction)?;
         Ok(self)
     }
 
@@ -107,10 +105,7 @@ impl UnicycleDynamics {
     /// The torque the wheels really apply for a command `tau` (after saturation).
     #[inline(always)]
     pub fn saturate(&self, tau: &Vector2<f64>) -> Vector2<f64> {
-        match self.torque_limit {
-            None => *tau,
-            Some(l) => Vector2::new(tau[0].clamp(-l, l), tau[1].clamp(-l, l)),
-        }
+        super::saturate(self.torque_limit, tau)
     }
 
     /// d1(t): the sinusoid plus the band-limited noise.

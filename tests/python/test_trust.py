@@ -286,5 +286,5 @@ def test_gains_per_channel_equal_entries_are_the_paper_bit_for_bit():
     assert not np.array_equal(paper.tau, other.tau)
     with pytest.raises(ValueError, match="k1"):
         nhtrack.Simulator(k1=[1.0, 2.0, 3.0])
-    with pytest.raises(ValueError, match="^scenario: .*expected a number \\(both channels\\) or \\[u1"):
+    with pytest.raises(ValueError, match="(?s)^scenario: .*expected a number \\(both channels\\) or \\[u1"):
         nhtrack.Scenario.from_toml_str("[controller]\nk1 = \"x\"\n")
