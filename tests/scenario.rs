@@ -438,3 +438,16 @@ fn a_bad_value_inside_a_section_selected_by_kind_names_its_key() {
         "{e}"
     );
 }
+
+#[test]
+fn a_file_written_by_an_earlier_version_with_every_key_at_its_default_still_reads() {
+    let old = "[controller]\nboundary = 0.05\nmodel = \"true\"\nki = 5.0\n\
+               [simulation]\nrtol = 1e-6\natol = 1e-9\n";
+    let s = Scenario::from_toml_str(old).unwrap();
+    assert_eq!(s.build().unwrap().time(), 0.0);
+    // another value is still refused
+    let e = Scenario::from_toml_str("[controller]\nki = 4.0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("controller.ki: is set but only"), "{e}");
+}

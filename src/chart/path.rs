@@ -28,7 +28,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use nalgebra::{Matrix2, Vector2, Vector3};
 
 use super::{ChartPoint, InputMatrix};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Short};
 use crate::fastmath;
 use crate::metrics::wrap_angle;
 use crate::plant::Measurement;
@@ -330,7 +330,7 @@ pub fn configuration<R: Reference + ?Sized>(r: &R, x: &Vector3<f64>) -> Vector3<
 fn outside(t: f64, why: String) -> Error {
     Error::Invalid {
         field: "planner.chart".into(),
-        reason: format!("the robot left the path chart at t = {t:.6}: {why}"),
+        reason: format!("the robot left the path chart at t = {}: {why}", Short(t)),
     }
 }
 

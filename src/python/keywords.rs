@@ -90,7 +90,13 @@ pub(crate) fn with_keywords(
             py_to_toml(&x, &kw)?
         } else if (kw == "k1" || kw == "k2") && real_number(&x)?.is_none() {
             // a gain per channel, [u1 channel, u2 channel]
-            let v = real_vec(&kw, &x)?;
+            let v = real_vec(&kw, &x).map_err(|_| {
+                PyTypeError::new_err(format!(
+                    "{kw} must be a real number (both channels) or two ([u1 channel, u2 \
+                     channel]), got {}",
+                    type_name(&x)
+                ))
+            })?;
             if v.len() != 2 {
                 return Err(to_py(Error::Length {
                     field: kw,

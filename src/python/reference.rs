@@ -13,7 +13,6 @@ use super::scenario::PyScenario;
 use crate::reference::Reference as _;
 use crate::scenario::Scenario;
 use crate::sim::dispatch::AnyReference;
-use crate::validate;
 
 /// The reference of a scenario (default: the paper's circle): q_d(t) = [x_d, y_d, theta_d],
 /// its velocities v_d(t) = [v1d, v2d] (q_d' = S(q_d) v_d) and v_d'(t), for t in [0, horizon].
@@ -32,16 +31,10 @@ fn build(scenario: Scenario) -> PyResult<Reference> {
 }
 
 impl Reference {
-    /// `t` within [0, horizon], else a ValueError naming `name`.
-    fn check_time(&self, name: &str, t: f64) -> PyResult<()> {
-        validate::finite(name, t).map_err(to_py)?;
-        let horizon = self.inner.horizon();
-        if !(0.0..=horizon).contains(&t) {
-            return Err(PyValueError::new_err(format!(
-                "{name}: {t:?} is outside the reference's time range [0, {horizon:?}]"
-            )));
-        }
-        Ok(())
+    /// `t` within [0, horizon] (a time within rounding past the horizon is the horizon),
+    /// else a ValueError naming `name`.
+    fn check_time(&self, name: &str, t: f64) -> PyResult<f64> {
+        crate::sim::continuous::in_time_range(name, t, self.inner.horizon(), "").map_err(to_py)
     }
 }
 
@@ -58,8 +51,7 @@ impl Reference {
 
     /// (q_d (3,), v_d (2,), v_d' (2,)) at time `t` [s] in [0, horizon].
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'_, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
-        let t = real("t", t)?;
-        self.check_time("t", t)?;
+        let t = self.check_time("t", real("t", t)?)?;
         let r = self.inner.sample(t);
         PyTuple::new(
             py,
@@ -80,7 +72,7 @@ impl Reference {
         let t = real_vec("t", t)?;
         let mut out = Vec::with_capacity(3 * t.len());
         for (i, &ti) in t.iter().enumerate() {
-            self.check_time(&format!("t[{i}]"), ti)?;
+            let ti = self.check_time(&format!("t[{i}]"), ti)?;
             out.extend_from_slice(self.inner.sample(ti).q.as_slice());
         }
         let a = Array2::from_shape_vec((t.len(), 3), out)

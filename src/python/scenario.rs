@@ -78,10 +78,13 @@ impl PyScenario {
         toml_to_py(py, &scenario_value(&self.inner)?)
     }
 
-    /// A copy with dotted keys set, e.g. `s.with_values({"robot.mass": 2.0})`. Setting a
-    /// section's `kind` (e.g. `"reference.kind": "path"`) starts that section afresh, so the
-    /// other keys given for it are the new kind's. A section given as a whole table without
-    /// `kind` (`{"reference": {"rate": 0.5}}`) keeps the kind it has.
+    /// A copy with dotted keys set, e.g. `s.with_values({"robot.mass": 2.0})`. A new
+    /// `reference.kind` or `planner.kind` starts that section afresh (the planner keeps its
+    /// chart and frame), so the other keys given for it are the new kind's; a new
+    /// `controller.kind` keeps the gains and drops `ki` and `model`, a new
+    /// `controller.switching` drops `boundary`, a new `simulation.integrator` drops `rtol` and
+    /// `atol`, unless the same call sets them. A section given as a whole table
+    /// (`{"reference": {"rate": 0.5}}`) is merged into it key by key.
     fn with_values(&self, values: &Bound<'_, PyDict>) -> PyResult<Self> {
         let mut items = Vec::new();
         for (k, x) in values.iter() {

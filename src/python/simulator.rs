@@ -28,8 +28,8 @@ use crate::sim::dispatch::ScenarioSimulator;
 /// (controller.network.*), input_map (controller.network.input), q0 (initial.q), v0
 /// (initial.v), integrator (simulation.integrator), disturbance_amplitude,
 /// disturbance_frequency, disturbance_phase (robot.disturbance.*). Scalars must be real
-/// numbers; q2, q0, v0 and the disturbance's take 2, 3, 2 and 2 of them; None leaves a key as
-/// the scenario has it.
+/// numbers; q2, q0, v0 and the disturbance's take 2, 3, 2 and 2 of them; k1 and k2 one number
+/// (both channels) or two ([u1 channel, u2 channel]); None leaves a key as the scenario has it.
 #[pyclass(module = "nhtrack._core")]
 pub struct Simulator {
     pub(crate) scenario: Scenario,
@@ -131,11 +131,12 @@ impl Simulator {
         }
     }
 
-    /// Advance one step of size `dt` [s] of the continuous loop.
+    /// Advance one step of size `dt` [s] (default: the scenario's simulation.dt) of the
+    /// continuous loop.
     #[pyo3(signature = (dt = None))]
     fn step(&mut self, dt: Option<Bound<'_, PyAny>>) -> PyResult<()> {
         let dt = match dt {
-            None => 1e-3,
+            None => self.scenario.simulation.dt,
             Some(v) => real("dt", &v)?,
         };
         self.continuous_only()?;

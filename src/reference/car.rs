@@ -37,7 +37,7 @@ use crate::chained::car::Car;
 use crate::chained::unicycle::HeadingTrig;
 use crate::chained::ChainedSystem;
 use crate::chart::{ChartPoint, InputMatrix};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Short};
 use crate::plant::Measurement;
 use crate::validate;
 
@@ -351,7 +351,10 @@ fn left_chart(t: f64, e: Error) -> Error {
     match e {
         Error::Invalid { field, reason } => Error::Invalid {
             field: "planner.chart".into(),
-            reason: format!("the robot left the car's chart at t = {t:.6}: {field}: {reason}"),
+            reason: format!(
+                "the robot left the car's chart at t = {}: {field}: {reason}",
+                Short(t)
+            ),
         },
         other => other,
     }

@@ -1090,23 +1090,26 @@ impl Scenario {
     }
 
     /// A key of `[controller]` that only another kind or switching uses is refused (it would
-    /// change nothing, silently).
+    /// change nothing, silently), unless it holds the default (scenario files written by
+    /// earlier versions hold every key).
     fn unused_controller_keys(&self) -> Result<()> {
         let c = &self.controller;
         let unused = [
             (
                 "ki",
-                c.ki.is_some() && c.kind != ControllerKind::Integral,
+                c.ki.is_some_and(|k| k != ControllerSpec::KI) && c.kind != ControllerKind::Integral,
                 "kind = \"integral\"",
             ),
             (
                 "model",
-                c.model.is_some() && c.kind != ControllerKind::ComputedTorque,
+                c.model.is_some_and(|m| m != ModelChoice::default())
+                    && c.kind != ControllerKind::ComputedTorque,
                 "kind = \"computed_torque\"",
             ),
             (
                 "boundary",
-                c.boundary.is_some() && c.switching != SwitchingSpec::Boundary,
+                c.boundary.is_some_and(|b| b != ControllerSpec::BOUNDARY)
+                    && c.switching != SwitchingSpec::Boundary,
                 "switching = \"boundary\"",
             ),
         ];
@@ -1243,11 +1246,13 @@ impl Scenario {
             });
         }
         if m != Method::Rk45 {
-            for (field, value) in [
-                ("simulation.rtol", self.simulation.rtol),
-                ("simulation.atol", self.simulation.atol),
+            let default = Tolerance::default();
+            for (field, value, d) in [
+                ("simulation.rtol", self.simulation.rtol, default.rtol),
+                ("simulation.atol", self.simulation.atol, default.atol),
             ] {
-                if let Some(value) = value {
+                // the default is accepted: files written by earlier versions hold every key
+                if let Some(value) = value.filter(|v| *v != d) {
                     return Err(Error::Invalid {
                         field: field.into(),
                         reason: format!(

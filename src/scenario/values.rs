@@ -8,6 +8,9 @@ use crate::error::{Error, Result};
 /// are one value among the section's).
 const KIND_SECTIONS: [&str; 2] = ["reference", "planner"];
 
+/// Keys of a section selected by kind that every kind has: a new kind keeps them.
+const SHARED_KEYS: [(&str, &str); 2] = [("planner", "chart"), ("planner", "frame")];
+
 /// Keys that only one value of a selector uses: a new value of the selector drops them unless
 /// the same edit sets them (a scenario tuned for rk45 can be switched to rk4 in one edit, an
 /// integral controller to a neural one).
@@ -32,8 +35,8 @@ impl Scenario {
     /// section (the gains and switching stay). A new value of a key that selects what uses
     /// some others drops those others unless they are given too: `simulation.integrator`
     /// drops `rtol` and `atol`, `controller.kind` drops `ki` and `model`,
-    /// `controller.switching` drops `boundary`. A section given as a
-    /// whole table without `kind` keeps the kind it has. A whole number where the scenario holds
+    /// `controller.switching` drops `boundary`. A section given as a whole table is merged
+    /// into the section, key by key (with a new `kind`, it replaces it). A whole number where the scenario holds
     /// an integer is that integer.
     ///
     /// # Errors
@@ -63,6 +66,13 @@ impl Scenario {
                 if old.as_ref() != Some(&value) {
                     let mut fresh = toml::map::Map::new();
                     fresh.insert("kind".into(), value);
+                    // keys every kind of the section has (the planner's chart and frame)
+                    let shared = v.get(section.as_str()).and_then(|t| t.as_table());
+                    for key in SHARED_KEYS.iter().filter(|(s, _)| *s == section) {
+                        if let Some(x) = shared.and_then(|t| t.get(key.1)) {
+                            fresh.insert(key.1.into(), x.clone());
+                        }
+                    }
                     set_dotted(&mut v, &section, toml::Value::Table(fresh))?;
                 }
                 continue;
@@ -80,6 +90,22 @@ impl Scenario {
             set_dotted(&mut v, &key, value)?;
         }
         Scenario::from_toml_value(v)
+    }
+}
+
+/// Merge `new` into `old`: tables key by key, recursively; any other value replaces the old.
+fn merge(old: &mut toml::Table, new: toml::Table) {
+    for (key, value) in new {
+        match (old.get_mut(&key), value) {
+            (Some(toml::Value::Table(o)), toml::Value::Table(n))
+                if n.get("kind").is_none_or(|k| o.get("kind") == Some(k)) =>
+            {
+                merge(o, n)
+            }
+            (_, value) => {
+                old.insert(key, value);
+            }
+        }
     }
 }
 
@@ -101,13 +127,14 @@ fn set_dotted(root: &mut toml::Value, key: &str, value: toml::Value) -> Result<(
                 {
                     toml::Value::Integer(f as i64)
                 }
-                // a section given without its kind keeps the kind it has (it is not the
-                // default kind's, as in a document)
-                (Some(toml::Value::Table(old)), toml::Value::Table(mut new))
-                    if old.contains_key("kind") && !new.contains_key("kind") =>
+                // a table given for a section is merged into it, key by key (the keys it does
+                // not give keep their values); with a new kind, it replaces the section
+                (Some(toml::Value::Table(old)), toml::Value::Table(new))
+                    if new.get("kind").is_none_or(|k| old.get("kind") == Some(k)) =>
                 {
-                    new.insert("kind".into(), old["kind"].clone());
-                    toml::Value::Table(new)
+                    let mut merged = old.clone();
+                    merge(&mut merged, new);
+                    toml::Value::Table(merged)
                 }
                 (_, value) => value,
             };
@@ -154,7 +181,7 @@ mod tests {
             .unwrap();
         assert_eq!(same.simulation.rtol, Some(1e-9));
         let both = rk45.with_values([
-            ("simulation.rtol".to_string(), float(1e-6)),
+            ("simulation.rtol".to_string(), float(1e-7)),
             ("simulation.integrator".to_string(), text("rk4")),
         ]);
         let e = both.and_then(|s| s.validate()).unwrap_err().to_string();
@@ -198,6 +225,36 @@ mod tests {
         assert!(e
             .to_string()
             .starts_with("controller.model: is set but only kind = \"computed"));
+    }
+
+    #[test]
+    fn a_table_is_merged_into_its_section_in_any_order_and_a_new_planner_kind_keeps_the_frame() {
+        let mut robot = toml::Table::new();
+        robot.insert("inertia".into(), float(1.0));
+        let robot = toml::Value::Table(robot);
+        for items in [
+            vec![
+                ("robot.mass".to_string(), float(2.0)),
+                ("robot".to_string(), robot.clone()),
+            ],
+            vec![
+                ("robot".to_string(), robot.clone()),
+                ("robot.mass".to_string(), float(2.0)),
+            ],
+        ] {
+            let s = Scenario::paper().with_values(items).unwrap();
+            assert_eq!((s.robot.mass, s.robot.inertia), (2.0, 1.0));
+        }
+        let frame = toml::Value::Array(vec![float(1.0), float(2.0), float(0.3)]);
+        let s = Scenario::paper()
+            .with_values([("planner.frame".to_string(), frame.clone())])
+            .unwrap()
+            .with_values([("planner.kind".to_string(), text("kanayama"))])
+            .unwrap();
+        assert_eq!(
+            toml::Value::try_from(&s).unwrap()["planner"]["frame"],
+            frame
+        );
     }
 
     #[test]

@@ -187,19 +187,47 @@ pub(crate) fn divergence(
     }
 }
 
-/// `t_end` must not be beyond the reference's horizon; `field` names the argument that set it.
+/// How far past the horizon a time may be and still be the horizon: the rounding of a sum of
+/// steps (k * dt lands an ulp or two beyond a horizon of 1.4 s).
+fn past_horizon(t: f64, horizon: f64) -> bool {
+    t > horizon && t - horizon > 8.0 * f64::EPSILON * horizon.abs().max(1.0)
+}
+
+/// Two numbers as a message shows them: short, unless that would make them look equal.
+fn both(a: f64, b: f64) -> (String, String) {
+    let (sa, sb) = (Short(a).to_string(), Short(b).to_string());
+    if sa == sb && a != b {
+        (format!("{a:?}"), format!("{b:?}"))
+    } else {
+        (sa, sb)
+    }
+}
+
+/// `t_end` must not be beyond the reference's horizon (within rounding); `field` names the
+/// argument that set it.
 pub(crate) fn within_horizon(field: &str, t_end: f64, horizon: f64) -> Result<()> {
-    if t_end > horizon {
+    if past_horizon(t_end, horizon) {
+        let (t, h) = both(t_end, horizon);
         return Err(Error::Invalid {
             field: field.into(),
-            reason: format!(
-                "{} is beyond the reference's horizon t = {}",
-                Short(t_end),
-                Short(horizon)
-            ),
+            reason: format!("{t} is beyond the reference's horizon t = {h}"),
         });
     }
     Ok(())
+}
+
+/// `t` inside the reference's time range [0, horizon], a time within rounding past the horizon
+/// being the horizon itself (returned); else an error naming `field`, `note` appended.
+pub(crate) fn in_time_range(field: &str, t: f64, horizon: f64, note: &str) -> Result<f64> {
+    validate::finite(field, t)?;
+    if t >= 0.0 && !past_horizon(t, horizon) {
+        return Ok(t.min(horizon));
+    }
+    let (t, h) = both(t, horizon);
+    Err(Error::Invalid {
+        field: field.into(),
+        reason: format!("{t} is outside the reference's time range [0, {h}]{note}"),
+    })
 }
 
 /// Default bound on |state entries| beyond which a run is declared divergent.
@@ -396,17 +424,8 @@ impl<
         validate::all_finite("v", state.v.as_slice())?;
         validate::length("weights", weights.len(), self.weight_len())?;
         validate::all_finite("weights", weights)?;
-        validate::finite("time", t)?;
         let horizon = self.system.tracker.reference.horizon();
-        if !(0.0..=horizon).contains(&t) {
-            return Err(Error::Invalid {
-                field: "time".into(),
-                reason: format!(
-                    "{t:?} is outside the reference's time range [0, {horizon:?}] (runs start at \
-                     t = 0)"
-                ),
-            });
-        }
+        let t = in_time_range("time", t, horizon, " (runs start at t = 0)")?;
         state.write_to(&mut self.y);
         self.y[PlantState::<N>::DIM..].copy_from_slice(weights);
         self.t = t;

@@ -288,3 +288,40 @@ def test_gains_per_channel_equal_entries_are_the_paper_bit_for_bit():
         nhtrack.Simulator(k1=[1.0, 2.0, 3.0])
     with pytest.raises(ValueError, match="(?s)^scenario: .*expected a number \\(both channels\\) or \\[u1"):
         nhtrack.Scenario.from_toml_str("[controller]\nk1 = \"x\"\n")
+
+
+def test_a_tick_time_within_rounding_of_a_finite_horizon_is_the_horizon():
+    t = np.linspace(0.0, 1.4, 15)
+    s = nhtrack.Scenario.paper().with_values({
+        "reference.kind": "path", "reference.t": t, "reference.x": 3 * np.sin(0.6 * t),
+        "reference.y": -1.5 * np.cos(0.6 * t), "initial.q": [0.0, -1.5, 0.6],
+        "controller.switching": "boundary", "simulation.t_end": 1.4,
+        "simulation.mode": "sampled", "simulation.control_period": 1e-3})
+    plant, ctrl = nhtrack.Plant(s), nhtrack.Controller(s)
+    assert 1400 * 1e-3 > 1.4  # the tick time lands an ulp past the horizon
+    for k in range(1401):
+        q, v = plant.measure()
+        tau = ctrl.update(k * 1e-3, q, v)
+        if k < 1400:
+            plant.step(tau, 1e-3)
+    ref = nhtrack.Reference(s)
+    assert np.array_equal(ref.sample(1400 * 1e-3)[0], ref.sample(1.4)[0])
+    with pytest.raises(ValueError, match=r"^t: 1.41 is outside the reference's time range \[0, 1.4\]"):
+        ref.sample(1.41)
+
+
+def test_a_whole_table_is_merged_into_its_section():
+    a = nhtrack.Scenario.paper().with_values({"controller.k1": 3, "controller.switching": "boundary",
+                                              "controller.boundary": 0.2})
+    b = a.with_values({"controller": {"k2": 1}})
+    assert (b.get("controller.k1"), b.get("controller.switching"), b.get("controller.k2")) == (3.0, "boundary", 1.0)
+    p = nhtrack.Scenario.paper()
+    for values in ({"robot.mass": 2.0, "robot": {"inertia": 1.0}}, {"robot": {"inertia": 1.0}, "robot.mass": 2.0}):
+        s = p.with_values(values)
+        assert (s.get("robot.mass"), s.get("robot.inertia")) == (2.0, 1.0)
+
+
+def test_step_without_dt_takes_the_scenario_s_step():
+    s = nhtrack.Simulator(nhtrack.Scenario.paper().with_values({"simulation.dt": 5e-4}))
+    s.step()
+    assert s.time == 5e-4

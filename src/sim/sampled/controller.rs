@@ -159,15 +159,12 @@ impl<R: Reference, K: KinematicPlanner<3>, C: AdaptiveController> SampledControl
             check_finite("measurement.v", Some(i), v)?;
         }
         let horizon = self.tracker.reference.horizon();
-        if !(0.0..=horizon).contains(&t) {
-            return Err(Error::Invalid {
-                field: "t".into(),
-                reason: format!(
-                    "{t:?} is outside the reference's time range [0, {horizon:?}] (the reference \
-                     starts at t = 0)"
-                ),
-            });
-        }
+        let t = crate::sim::continuous::in_time_range(
+            "t",
+            t,
+            horizon,
+            " (the reference starts at t = 0)",
+        )?;
         let h = match self.last_t {
             Some(t0) if t < t0 => {
                 return Err(Error::Invalid {
