@@ -31,7 +31,8 @@ class Table(dict):
             import pandas as pd
         except ImportError as exc:  # pragma: no cover - depends on the environment
             raise ImportError("to_pandas() needs pandas: pip install pandas") from exc
-        return pd.DataFrame({k: v for k, v in self.items()})
+        # a column of lists (a grid over initial.q or over gains per channel) as one object each
+        return pd.DataFrame({k: (list(v) if np.ndim(v) != 1 else v) for k, v in self.items()})
 
     def to_csv(self, path: Any) -> None:
         """Write the table as CSV (csv module quoting): a header line, then one row per run;
@@ -243,7 +244,20 @@ def sweep(
         raise ValueError(f"engine must be 'local' or 'dask', got {engine!r}")
     table = Table()
     for k in points[0]:
-        vals = [p[k] for p in points]
-        table[k] = np.asarray(vals)
+        table[k] = _column([p[k] for p in points])
     table.update(result)
     return table
+
+
+def _column(values: list[Any]) -> np.ndarray:
+    """A swept key's values as an array: numbers as numbers, lists of one length as rows, a mix
+    (``[[10, 1], 5]`` for a gain per channel or not) as an object array of the values."""
+    try:
+        a = np.asarray(values)
+        if a.dtype != object:
+            return a
+    except ValueError:
+        pass
+    out = np.empty(len(values), dtype=object)
+    out[:] = [np.asarray(v).tolist() for v in values]
+    return out

@@ -84,22 +84,24 @@ def plot_sweep(table: Table, params: list[str], metric: str, path: Path, grid: b
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4.5), dpi=120)
     y = np.asarray(table[metric], dtype=float)
+    axes = [_axis(table[p]) for p in params]
     if len(params) == 2 and grid:
-        xs = np.unique(table[params[0]])
-        ys = np.unique(table[params[1]])
+        (x0, xs), (y0, ys) = axes
         z = np.full((len(ys), len(xs)), np.nan)
-        for a, b, v in zip(table[params[0]], table[params[1]], y):
-            z[np.searchsorted(ys, b), np.searchsorted(xs, a)] = v
+        for a, b, v in zip(x0, y0, y):
+            z[int(np.searchsorted(ys, b)), int(np.searchsorted(xs, a))] = v
         im = ax.imshow(z, origin="lower", aspect="auto", cmap="viridis")
-        ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs])
-        ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys])
+        ax.set_xticks(range(len(xs)), _labels(table[params[0]], x0, xs))
+        ax.set_yticks(range(len(ys)), _labels(table[params[1]], y0, ys))
         ax.set_xlabel(params[0])
         ax.set_ylabel(params[1])
         fig.colorbar(im, ax=ax, label=metric)
     else:
-        x = np.asarray(table[params[0]], dtype=float)
-        order = np.argsort(x)
+        x, xs = axes[0]
+        order = np.argsort(x, kind="stable")
         ax.plot(x[order], y[order], "o-" if grid and len(params) == 1 else "o", ms=3)
+        if not _numeric(table[params[0]]):
+            ax.set_xticks(xs, _labels(table[params[0]], x, xs))
         ax.set_xlabel(params[0])
         ax.set_ylabel(metric)
         ax.grid(True, alpha=0.3)
@@ -107,6 +109,31 @@ def plot_sweep(table: Table, params: list[str], metric: str, path: Path, grid: b
     fig.savefig(path, bbox_inches="tight")
     plt.close(fig)
     return path
+
+
+def _numeric(column: Any) -> bool:
+    return np.ndim(column) == 1 and np.asarray(column).dtype.kind in "biuf"
+
+
+def _axis(column: Any) -> tuple[np.ndarray, np.ndarray]:
+    """A swept key's values as positions on an axis and the sorted distinct positions: the
+    numbers themselves, or for list values (initial.q, a gain per channel) the index of each
+    distinct value in order of appearance."""
+    if _numeric(column):
+        x = np.asarray(column, dtype=float)
+        return x, np.unique(x)
+    keys = [repr(np.asarray(v).tolist()) for v in column]
+    index = {k: i for i, k in enumerate(dict.fromkeys(keys))}
+    x = np.array([index[k] for k in keys], dtype=float)
+    return x, np.unique(x)
+
+
+def _labels(column: Any, x: np.ndarray, distinct: np.ndarray) -> list[str]:
+    """Tick labels for the distinct positions of an axis from :func:`_axis`."""
+    if _numeric(column):
+        return [f"{v:g}" for v in distinct]
+    first = {float(p): i for i, p in reversed(list(enumerate(x)))}
+    return [str(np.asarray(column[first[float(p)]]).tolist()) for p in distinct]
 
 
 def _integer(spec: dict, key: str, default: int) -> int:

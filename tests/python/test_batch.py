@@ -1,5 +1,6 @@
 """Batch and sweeps: identical to one-by-one runs, named errors, grids, sampling, CLI."""
 
+import importlib.util
 import json
 import subprocess
 import sys
@@ -180,3 +181,22 @@ def test_scenarios_and_simulators_pickle():
     assert np.array_equal(copy.state.q, sim.state.q) and np.array_equal(copy.state.weights, sim.state.weights)
     a, b = sim.run(t_end=1.0), copy.run(t_end=1.0)
     assert np.array_equal(a.q, b.q)
+
+
+def test_a_sweep_over_gains_per_channel_or_poses_keeps_the_values_and_plots(tmp_path):
+    base = nhtrack.Scenario.paper().with_values({"simulation.t_end": 0.2})
+    table = nhtrack.sweep(base, grid={"controller.k1": [[10.0, 1.0], [10.0, 2.0], 5.0]})
+    assert list(table["controller.k1"]) == [[10.0, 1.0], [10.0, 2.0], 5.0]
+    alone = nhtrack.run_scenario(base.with_values({"controller.k1": [10.0, 2.0]}))
+    assert table["position_rms"][1] == nhtrack.metrics(alone)["position"]["rms"]
+    if importlib.util.find_spec("pandas"):
+        assert len(table.to_pandas()) == 3
+    spec = tmp_path / "sweep.toml"
+    spec.write_text(
+        f'base = "{(ROOT / "scenarios" / "paper.toml").as_posix()}"\n'
+        '[grid]\n"controller.k1" = [[10.0, 1.0], [10.0, 5.0]]\n"initial.q" = [[0.0, -2.0, 0.0], [0.0, -1.5, 0.0]]\n'
+    )
+    subprocess.run([sys.executable, "-m", "nhtrack", "sweep", str(spec), "--out", str(tmp_path / "o"), "--quiet"],
+                   capture_output=True, text=True, check=True)
+    assert (tmp_path / "o" / "sweep.png").read_bytes()[:4] == b"\x89PNG"
+    assert len((tmp_path / "o" / "results.csv").read_text().splitlines()) == 5
