@@ -120,8 +120,9 @@ impl AdaptiveController for NeuralAdaptiveController {
         let mut nn = [0.0; 2];
         self.network.output_unchecked(&self.psi, w, &mut nn);
         let u_e = s.u_e();
+        // psi has the padded length: the law stops at the weights' l rows
         weight_rate_unchecked(
-            &self.psi[..self.network.nodes()],
+            &self.psi,
             u_e.as_slice(),
             self.adapt_gain,
             self.gains.leakage,

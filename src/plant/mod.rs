@@ -61,11 +61,9 @@ impl<const N: usize> PlantState<N> {
     /// slice is shorter.
     #[inline(always)]
     pub fn from_slice(y: &[f64]) -> Option<Self> {
-        if y.len() < Self::DIM {
-            return None;
-        }
+        let y = y.get(..Self::DIM)?;
         Some(Self {
-            q: SVector::from_fn(|i, _| y[i]),
+            q: SVector::from_column_slice(&y[..N]),
             v: Vector2::new(y[N], y[N + 1]),
         })
     }
