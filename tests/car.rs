@@ -225,7 +225,7 @@ fn a_car_scenario_refuses_what_only_the_unicycle_has() {
             .to_string()
     };
     for (from, to, field) in [
-        ("kind = \"lane_change\"\nspeed = 1.0\nwidth = 1.0\nstart = 2.0\nduration = 4.0", "kind = \"circle\"", "reference.kind"),
+        ("kind = \"lane_change\"\nspeed = 1.0\nwidth = 1.0\nstart = 2.0\nduration = 4.0", "kind = \"arc\"", "reference.kind"),
         (
             "kind = \"riccati\"\nq1 = 1.0\nq2 = [1.0, 1.0, 1.0]       # n - 1 = 3 entries for the car\nr1 = 0.1\nr2 = 0.1",
             "kind = \"kanayama\"",
@@ -237,7 +237,8 @@ fn a_car_scenario_refuses_what_only_the_unicycle_has() {
         ("wheelbase = 0.5 ", "half_axle = 0.3\nwheelbase = 0.5 ", "robot.half_axle"),
         ("q = [0.0, 0.2, 0.1, 0.0]", "q = [0.0, 0.2, 0.1]", "initial.q"),
         ("[initial]", "[robot.sensor]\nq_std = [0.01, 0.0, 0.0]\n[initial]", "robot.sensor"),
-        ("kind = \"riccati\"", "kind = \"riccati\"\nchart = \"path\"", "planner.chart"),
+        ("kind = \"riccati\"", "kind = \"riccati\"\nchart = \"paths\"", "planner.chart"),
+        ("kind = \"riccati\"", "kind = \"riccati\"\nframe = [0.0, 0.0, 0.0]", "planner.frame"),
     ] {
         let e = edit(from, to);
         assert!(e.starts_with(field), "{field}: {e}");
@@ -401,4 +402,81 @@ fn settled_references_run_for_ever_and_short_manoeuvres_are_checked() {
             "{duration}: {e}"
         );
     }
+}
+
+/// The car's path chart: a circle (which turns past 90 degrees, so the world chart refuses it,
+/// pointing at the path chart) is tracked from an offset, with the heading growing past pi;
+/// the lane change tracks in either chart; computed torque is refused in the path chart.
+/// Measured (largest position error over the last second): circle 1.6e-5 m (20 s), lane change
+/// 1.5e-5 m (10 s; 3.7e-4 m in the world chart, where the planner's error dominates).
+#[test]
+#[cfg(feature = "scenario")]
+fn the_car_follows_a_circle_in_its_path_chart() {
+    use nhtrack::scenario::Scenario;
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/car_lane_change.toml");
+    let car = std::fs::read_to_string(path).unwrap();
+    let lane = "kind = \"lane_change\"\nspeed = 1.0\nwidth = 1.0\nstart = 2.0\nduration = 4.0";
+    let circle = car
+        .replacen(lane, "kind = \"circle\"\nradius = 3.0\nrate = 0.4", 1)
+        .replacen("q = [0.0, 0.2, 0.1, 0.0]", "q = [0.0, -2.8, 0.1, 0.0]", 1);
+    let e = Scenario::from_toml_str(&circle).unwrap_err().to_string();
+    assert!(
+        e.starts_with("reference") && e.contains("theta_d") && e.contains("chart = \"path\""),
+        "{e}"
+    );
+    let in_path = |text: &str| {
+        text.replacen(
+            "kind = \"riccati\"",
+            "kind = \"riccati\"\nchart = \"path\"",
+            1,
+        )
+        .replacen("t_end = 10.0", "t_end = 20.0", 1)
+    };
+    let scenario = Scenario::from_toml_str(&in_path(&circle)).unwrap();
+    let log = scenario.run().unwrap();
+    let end = log.len() - 1;
+    assert!(
+        log.q[4 * end + 2] > 2.0 * std::f64::consts::PI,
+        "the heading went round: {}",
+        log.q[4 * end + 2]
+    );
+    let error = last_second(&log);
+    eprintln!("circle in the path chart: {error:e} m over the last second");
+    assert!(error < 1e-4, "{error:e}");
+    // the metrics wrap the heading error (q_d's heading is atan2's)
+    let m = nhtrack::metrics::Metrics::from_log(&log, &[0.05]).unwrap();
+    assert!(m.tail.max < 1e-2, "{:e}", m.tail.max);
+    let lane_path = Scenario::from_toml_str(&in_path(&car))
+        .unwrap()
+        .run()
+        .unwrap();
+    let error = last_second(&lane_path);
+    eprintln!("lane change in the path chart: {error:e} m over the last second");
+    assert!(error < 1e-4, "{error:e}");
+    let world = last_second(&Scenario::from_toml_str(&car).unwrap().run().unwrap());
+    assert!(error < world, "path {error:e}, world {world:e}");
+    let e = Scenario::from_toml_str(&in_path(&car).replacen(
+        "kind = \"neural\"",
+        "kind = \"computed_torque\"",
+        1,
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("controller.kind") && e.contains("world"),
+        "{e}"
+    );
+    // a start outside the path chart (turned back on the circle) names initial.q
+    let e = Scenario::from_toml_str(&in_path(&circle).replacen(
+        "-2.8, 0.1, 0.0]",
+        "-2.8, 3.0, 0.0]",
+        1,
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("initial.q") && e.contains("heading error"),
+        "{e}"
+    );
 }

@@ -9,13 +9,16 @@
 //!   distance from the frame's origin;
 //! - the **path chart** ([`PathChart`]): the robot's projection onto the reference's path, its
 //!   lateral deviation and heading error (Samson's chained form), independent of any frame and
-//!   with u1d = 1 for any forward motion, straight or curved.
+//!   with u1d = 1 for any forward motion, straight or curved; the car's counterpart
+//!   ([`car_path_point`]) adds the steering coordinate x4.
 //!
 //! Each gives X = T1(q), u = T2^-1(q) v and the input map T2 the law needs for B2^+ (22).
 
+mod car_path;
 mod frame;
 mod path;
 
+pub use car_path::{car_path_configuration, car_path_point, PathJet};
 pub use frame::Frame;
 pub use path::{configuration, path_reference, PathChart};
 

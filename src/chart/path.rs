@@ -238,6 +238,29 @@ impl PathChart {
         None
     }
 
+    /// The projection sigma of the point `p` onto reference `r`'s path, from the last one (the
+    /// first searches the path near `t`); remembered for the next.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Invalid`] naming `planner.chart` when the projection does not converge.
+    pub fn project<R: Reference + ?Sized>(&self, r: &R, t: f64, p: [f64; 2]) -> Result<f64> {
+        let start = match self.last_projection() {
+            Some(s) => s,
+            None => Self::search(r, t, p),
+        };
+        let sigma = Self::refine(r, start, p).ok_or_else(|| {
+            outside(
+                t,
+                "the projection onto the path did not converge (the robot is beyond the path's \
+                 radius of curvature, or moved too far since the last evaluation)"
+                    .into(),
+            )
+        })?;
+        self.set_projection(Some(sigma));
+        Ok(sigma)
+    }
+
     /// The chart point of measurement `m` about reference `r`'s path (`t`: the current time,
     /// used only by the first projection's search).
     ///
@@ -252,19 +275,7 @@ impl PathChart {
         m: &Measurement,
     ) -> Result<ChartPoint> {
         let p = [m.q[0], m.q[1]];
-        let start = match self.last_projection() {
-            Some(s) => s,
-            None => Self::search(r, t, p),
-        };
-        let sigma = Self::refine(r, start, p).ok_or_else(|| {
-            outside(
-                t,
-                "the projection onto the path did not converge (the robot is beyond the path's \
-                 radius of curvature, or moved too far since the last evaluation)"
-                    .into(),
-            )
-        })?;
-        self.set_projection(Some(sigma));
+        let sigma = self.project(r, t, p)?;
         let s = Self::sample_extended(r, sigma);
         let (sn, cs) = fastmath::sin_cos(s.q[2]);
         let d = -sn * (p[0] - s.q[0]) + cs * (p[1] - s.q[1]);
@@ -310,7 +321,7 @@ pub fn path_reference(t: f64) -> ChainedRef {
 }
 
 /// x > 0 (false for NaN).
-fn positive(x: f64) -> bool {
+pub(crate) fn positive(x: f64) -> bool {
     x > 0.0
 }
 
@@ -327,7 +338,7 @@ pub fn configuration<R: Reference + ?Sized>(r: &R, x: &Vector3<f64>) -> Vector3<
     )
 }
 
-fn outside(t: f64, why: String) -> Error {
+pub(crate) fn outside(t: f64, why: String) -> Error {
     Error::Invalid {
         field: "planner.chart".into(),
         reason: format!("the robot left the path chart at t = {}: {why}", Short(t)),

@@ -27,16 +27,21 @@
 //! Assumption 3 needs u1d = x_d' away from 0: [`CarReference::new`] checks it, and that the
 //! reference stays inside the chart |theta_d|, |phi_d| < pi/2 - [`CHART_MARGIN`], over its whole
 //! horizon.
+//!
+//! In the car's path chart ([`CarChart::Path`], [`crate::chart::car_path_point`]) the
+//! reference is X_d = [t, 0, 0, 0], u_d = [1, 0] for every path: only forward motion, v_d > 0,
+//! and |phi_d| < pi/2 - [`CHART_MARGIN`] are needed, so the path may turn any way (a circle,
+//! [`Circle`], is a flat output too).
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use nalgebra::{Vector2, Vector4};
 
-use super::{ChainedRef, ChainedReference, RefSample};
+use super::{ChainedRef, ChainedReference, Circle, RefSample, Reference};
 use crate::chained::car::Car;
 use crate::chained::unicycle::HeadingTrig;
 use crate::chained::ChainedSystem;
-use crate::chart::{ChartPoint, InputMatrix};
+use crate::chart::{car_path_point, ChartPoint, InputMatrix, PathChart, PathJet};
 use crate::error::{Error, Result, Short};
 use crate::plant::Measurement;
 use crate::validate;
@@ -222,6 +227,26 @@ impl FlatOutput for SineRoad {
     }
 }
 
+/// The unicycle's circle as the car's rear-axle path: x_d = r sin(w t), y_d = -r cos(w t).
+/// It turns past 90 degrees, so the car follows it in its path chart ([`CarChart::Path`]).
+impl FlatOutput for Circle {
+    /// Periodic with period 2 pi / |w|.
+    fn settles_after(&self) -> Option<f64> {
+        Some(2.0 * PI / self.rate().abs())
+    }
+
+    #[inline]
+    fn at(&self, t: f64) -> ([f64; 5], [f64; 5]) {
+        let (r, w) = (self.radius(), self.rate());
+        let (s, c) = (w * t).sin_cos();
+        let (rw, rw2, rw3, rw4) = (r * w, r * w * w, r * w * w * w, r * w * w * w * w);
+        (
+            [r * s, rw * c, -rw2 * s, -rw3 * c, rw4 * s],
+            [-r * c, rw * s, rw2 * c, -rw3 * s, -rw4 * c],
+        )
+    }
+}
+
 /// N = x' y'' - y' x'' and its first two derivatives.
 #[inline(always)]
 fn cross(x: &[f64; 5], y: &[f64; 5]) -> [f64; 3] {
@@ -280,9 +305,67 @@ fn sample_of(l: f64, x: &[f64; 5], y: &[f64; 5]) -> RefSample<4> {
     }
 }
 
+/// The rear-axle path's pose, speed and yaw rate with two derivatives from the flat output:
+/// v = |(x', y')|, w = N / v^2 (module documentation).
+#[inline]
+fn jet_of(x: &[f64; 5], y: &[f64; 5]) -> PathJet {
+    let [n0, n1, n2] = cross(x, y);
+    let v = x[1].hypot(y[1]);
+    let inv = 1.0 / v;
+    let v1 = (x[1] * x[2] + y[1] * y[2]) * inv;
+    let v2 = (x[2] * x[2] + x[1] * x[3] + y[2] * y[2] + y[1] * y[3] - v1 * v1) * inv;
+    let inv2 = inv * inv;
+    let inv3 = inv2 * inv;
+    let w0 = n0 * inv2;
+    let w1 = n1 * inv2 - 2.0 * n0 * v1 * inv3;
+    let w2 =
+        n2 * inv2 - 4.0 * n1 * v1 * inv3 - 2.0 * n0 * v2 * inv3 + 6.0 * n0 * v1 * v1 * inv3 * inv;
+    PathJet {
+        pose: [x[0], y[0], y[1].atan2(x[1])],
+        v: [v, v1, v2],
+        w: [w0, w1, w2],
+    }
+}
+
+/// The chart a car reference gives the car.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CarChart {
+    /// The car's world chart (Murray and Sastry about the world's x axis): the reference must
+    /// drive along +x with |theta_d| < pi/2 - [`CHART_MARGIN`].
+    #[default]
+    World,
+    /// The path chart ([`crate::chart::car_path_point`]): any forward motion, v_d > 0.
+    Path,
+}
+
+/// The rear-axle path of a flat output as a unicycle reference (pose, speed, yaw rate), for
+/// the path chart's projection.
+struct RearAxle<'a, F> {
+    output: &'a F,
+    horizon: f64,
+}
+
+impl<F: FlatOutput> Reference for RearAxle<'_, F> {
+    #[inline]
+    fn sample(&self, t: f64) -> RefSample {
+        let (x, y) = self.output.at(t);
+        let j = jet_of(&x, &y);
+        RefSample {
+            q: nalgebra::Vector3::from(j.pose),
+            v: Vector2::new(j.v[0], j.w[0]),
+            v_dot: Vector2::new(j.v[1], j.w[1]),
+        }
+    }
+
+    fn horizon(&self) -> f64 {
+        self.horizon
+    }
+}
+
 /// A reference for the car from a flat output, checked over `[0, horizon]` at construction:
 /// x_d' > 0 (u1d away from 0, Assumption 3) and |theta_d|, |phi_d| < pi/2 - [`CHART_MARGIN`]
-/// on a grid of [`CHECK_STEP`]. Its chart is the car's world chart (module documentation);
+/// on a grid of [`CHECK_STEP`]. Its chart is the car's world chart (module documentation) or,
+/// from [`CarReference::with_chart`], the path chart;
 /// [`ChainedReference::sample`] and [`ChainedReference::chained`] evaluate for any t, but are
 /// checked only on the horizon.
 #[derive(Debug, Clone, PartialEq)]
@@ -290,6 +373,8 @@ pub struct CarReference<F: FlatOutput> {
     car: Car,
     output: F,
     horizon: f64,
+    /// The path chart's projection state; None: the world chart.
+    path: Option<PathChart>,
 }
 
 impl<F: FlatOutput> CarReference<F> {
@@ -305,6 +390,16 @@ impl<F: FlatOutput> CarReference<F> {
     /// or the reference is not finite, x_d' <= 0, or |theta_d| or |phi_d| >= pi/2 -
     /// [`CHART_MARGIN`].
     pub fn new(car: Car, output: F, horizon: f64) -> Result<Self> {
+        Self::with_chart(car, output, horizon, CarChart::World)
+    }
+
+    /// As [`CarReference::new`], in the chart `chart`: in the path chart the reference needs
+    /// v_d > 0 instead of x_d' > 0 and has no limit on theta_d.
+    ///
+    /// # Errors
+    ///
+    /// As [`CarReference::new`]; in the path chart "v_d vanishes" instead of x_d'.
+    pub fn with_chart(car: Car, output: F, horizon: f64, chart: CarChart) -> Result<Self> {
         if horizon.is_nan() || horizon <= 0.0 {
             validate::positive("reference.horizon", horizon)?;
         }
@@ -347,7 +442,18 @@ impl<F: FlatOutput> CarReference<F> {
                 ));
             }
             // (NaN was refused above)
-            if x[1] <= 0.0 {
+            if chart == CarChart::Path {
+                let v = x[1].hypot(y[1]);
+                if v <= 0.0 {
+                    return Err(Error::Invalid {
+                        field: "reference".into(),
+                        reason: format!(
+                            "v_d vanishes at t = {t:.6} (the path chart needs forward motion, \
+                             v_d > 0)"
+                        ),
+                    });
+                }
+            } else if x[1] <= 0.0 {
                 return Err(Error::Invalid {
                     field: "reference".into(),
                     reason: format!(
@@ -358,30 +464,44 @@ impl<F: FlatOutput> CarReference<F> {
                 });
             }
             let s = sample_of(car.wheelbase, &x, &y);
-            let c = chained_of(&x, &y);
-            let finite =
+            let finite_sample =
                 s.q.iter()
                     .chain(s.v.iter())
                     .chain(s.v_dot.iter())
-                    .all(|d| d.is_finite())
-                    && c.x
-                        .iter()
+                    .all(|d| d.is_finite());
+            let finite = finite_sample
+                && if chart == CarChart::Path {
+                    let j = jet_of(&x, &y);
+                    j.v.iter().chain(j.w.iter()).all(|d| d.is_finite())
+                } else {
+                    let c = chained_of(&x, &y);
+                    c.x.iter()
                         .chain(c.u.iter())
                         .chain(c.u_dot.iter())
-                        .all(|d| d.is_finite());
+                        .all(|d| d.is_finite())
+                };
             if !finite {
                 return Err(refuse(
                     t,
                     format!("the reference is not finite: q_d = {:?}", s.q.as_slice()),
                 ));
             }
-            for (value, name) in [(s.q[2], "theta_d"), (s.q[3], "phi_d")] {
+            let limited: &[(f64, &str)] = match chart {
+                CarChart::World => &[(s.q[2], "theta_d"), (s.q[3], "phi_d")],
+                CarChart::Path => &[(s.q[3], "phi_d")],
+            };
+            for &(value, name) in limited {
                 if value.abs() >= edge {
+                    let hint = if name == "theta_d" {
+                        "; the path chart (planner.chart = \"path\") has no limit on the heading"
+                    } else {
+                        ""
+                    };
                     return Err(refuse(
                         t,
                         format!(
                             "{name} = {value:.4} rad: |{name}| must be < pi/2 - {CHART_MARGIN} \
-                         (the car's chart |theta|, |phi| < pi/2, with a margin)"
+                         (the car's chart |theta|, |phi| < pi/2, with a margin){hint}"
                         ),
                     ));
                 }
@@ -404,7 +524,39 @@ impl<F: FlatOutput> CarReference<F> {
             car,
             output,
             horizon,
+            path: (chart == CarChart::Path).then(PathChart::new),
         })
+    }
+
+    /// The chart the reference gives the car.
+    pub fn chart(&self) -> CarChart {
+        if self.path.is_some() {
+            CarChart::Path
+        } else {
+            CarChart::World
+        }
+    }
+
+    /// The rear-axle path at parameter `sigma`, continued as a straight line beyond [0,
+    /// horizon] (as the unicycle's path chart continues it).
+    fn jet(&self, sigma: f64) -> PathJet {
+        if (0.0..=self.horizon).contains(&sigma) {
+            let (x, y) = self.output.at(sigma);
+            return jet_of(&x, &y);
+        }
+        let s = PathChart::sample_extended(&self.rear_axle(), sigma);
+        PathJet {
+            pose: [s.q[0], s.q[1], s.q[2]],
+            v: [s.v[0], 0.0, 0.0],
+            w: [0.0; 3],
+        }
+    }
+
+    fn rear_axle(&self) -> RearAxle<'_, F> {
+        RearAxle {
+            output: &self.output,
+            horizon: self.horizon,
+        }
     }
 
     /// The car the reference is for.
@@ -445,21 +597,37 @@ impl<F: FlatOutput> ChainedReference<4> for CarReference<F> {
         self.horizon
     }
 
-    /// X_d, X_d', u_d, u_d' in closed form from the flat output (module documentation).
+    /// X_d, X_d', u_d, u_d' in closed form from the flat output (module documentation); in the
+    /// path chart X_d = [t, 0, 0, 0], u_d = [1, 0].
     #[inline]
     fn chained(&self, t: f64) -> ChainedRef<4> {
+        if self.path.is_some() {
+            return ChainedRef {
+                x: Vector4::new(t, 0.0, 0.0, 0.0),
+                x_dot: Vector4::new(1.0, 0.0, 0.0, 0.0),
+                u: Vector2::new(1.0, 0.0),
+                u_dot: Vector2::zeros(),
+            };
+        }
         let (x, y) = self.output.at(t);
         chained_of(&x, &y)
     }
 
-    /// X = T1(q), u = T2^-1(q) v and the input map T2^-T of the measurement.
+    /// X = T1(q), u = T2^-1(q) v and the input map T2^-T of the measurement, in the world or
+    /// the path chart.
     ///
     /// # Errors
     ///
     /// [`Error::Invalid`] naming `robot.theta` or `robot.phi` with the time when the measured
-    /// configuration is outside the chart; [`Error::NonFinite`] for a NaN or infinite one.
+    /// configuration is outside the world chart, `planner.chart` outside the path chart;
+    /// [`Error::NonFinite`] for a NaN or infinite one.
     #[inline]
     fn chart_point(&self, t: f64, m: &Measurement<4>, _trig: HeadingTrig) -> Result<ChartPoint<4>> {
+        if let Some(path) = &self.path {
+            crate::validate::all_finite("robot.q", m.q.as_slice())?;
+            let sigma = path.project(&self.rear_axle(), t, [m.q[0], m.q[1]])?;
+            return car_path_point(&self.jet(sigma), sigma, self.car.wheelbase, t, m);
+        }
         let x = self.car.t1(&m.q).map_err(|e| left_chart(t, e))?;
         let t2_inv = self.car.t2_inverse(&m.q);
         Ok(ChartPoint {
@@ -471,13 +639,17 @@ impl<F: FlatOutput> ChainedReference<4> for CarReference<F> {
         })
     }
 
-    /// None: the chart remembers nothing.
+    /// The path chart's last projection; None in the world chart (it remembers nothing).
     fn projection(&self) -> Option<f64> {
-        None
+        self.path.as_ref().and_then(PathChart::last_projection)
     }
 
-    /// Nothing to remember.
-    fn set_projection(&self, _sigma: Option<f64>) {}
+    /// Start the path chart's next projection from `sigma` (nothing in the world chart).
+    fn set_projection(&self, sigma: Option<f64>) {
+        if let Some(path) = &self.path {
+            path.set_projection(sigma);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -780,5 +952,85 @@ mod tests {
         r.set_projection(Some(1.0));
         assert_eq!(r.projection(), None);
         assert_eq!(r.horizon(), 8.0);
+    }
+
+    /// In the path chart the reference's own configuration is X_d = [t, 0, 0, 0] with u = u_d =
+    /// [1, 0], on every reference and at every time (round the circle past theta_d = pi too),
+    /// and the chart point is the car's path chart at the projection.
+    #[test]
+    fn in_the_path_chart_the_reference_is_the_chart_s_origin() {
+        let circle = CarReference::with_chart(
+            car(),
+            Circle::new(3.0, 0.4).unwrap(),
+            f64::INFINITY,
+            CarChart::Path,
+        )
+        .unwrap();
+        let lane =
+            CarReference::with_chart(car(), LaneChange::default(), 8.0, CarChart::Path).unwrap();
+        assert_eq!(circle.chart(), CarChart::Path);
+        assert_eq!(lane.chart(), CarChart::Path);
+        for t in [0.0, 1.3, 4.0, 7.9, 12.5, 30.0] {
+            for (name, r) in [
+                ("circle", &circle as &dyn ChainedReference<4>),
+                ("lane", &lane),
+            ] {
+                let s = r.sample(t);
+                let m = Measurement { q: s.q, v: s.v };
+                r.set_projection(Some(t + 0.01));
+                let p = r.chart_point(t, &m, HeadingTrig::of(s.q[2])).unwrap();
+                let c = r.chained(t);
+                assert!(
+                    (p.x - c.x).norm() < 1e-9 * (1.0 + t) && (p.u - c.u).norm() < 1e-9,
+                    "{name} t = {t}: {} {} vs {} {}",
+                    p.x,
+                    p.u,
+                    c.x,
+                    c.u
+                );
+                assert_eq!(c.x, Vector4::new(t, 0.0, 0.0, 0.0));
+                assert!((r.projection().unwrap() - t).abs() < 1e-9);
+            }
+        }
+        // a robot beside the circle and turned: d and theta~ as in the plane (the first
+        // projection searches; of the circle's laps it takes the one nearest in time)
+        circle.set_projection(None);
+        let s = circle.sample(2.0);
+        let (sn, cs) = s.q[2].sin_cos();
+        let q = Vector4::new(s.q[0] - 0.3 * sn, s.q[1] + 0.3 * cs, s.q[2] + 0.2, 0.0);
+        let p = circle
+            .chart_point(2.0, &Measurement { q, v: s.v }, HeadingTrig::of(q[2]))
+            .unwrap();
+        // inside a circle of radius 3 at 0.3 m: a = v (1 - d / r)
+        let a = 1.2 * (1.0 - 0.3 / 3.0);
+        assert!((p.x[0] - 2.0).abs() < 1e-9 && (p.x[1] - 0.3).abs() < 1e-12);
+        assert!((p.x[2] - a * 0.2f64.tan()).abs() < 1e-12, "{}", p.x);
+    }
+
+    /// A circle turns past 90 degrees: the world chart refuses it and says so; the path chart
+    /// takes it. A path that stops is refused in the path chart too.
+    #[test]
+    fn the_world_chart_refuses_a_circle_and_names_the_path_chart() {
+        let circle = Circle::new(3.0, 0.4).unwrap();
+        let err = CarReference::new(car(), circle, f64::INFINITY).unwrap_err();
+        let text = err.to_string();
+        assert!(
+            text.contains("theta_d") && text.contains("planner.chart = \"path\""),
+            "{text}"
+        );
+        #[derive(Debug)]
+        struct Stopping;
+        impl FlatOutput for Stopping {
+            fn at(&self, t: f64) -> ([f64; 5], [f64; 5]) {
+                ([0.0; 5], [t - 0.25 * t * t, 1.0 - 0.5 * t, -0.5, 0.0, 0.0])
+            }
+        }
+        let err = CarReference::with_chart(car(), Stopping, 5.0, CarChart::Path).unwrap_err();
+        assert!(
+            err.to_string().contains("v_d vanishes at t = 2.000000"),
+            "{err}"
+        );
+        // north (x_d' = 0) is fine in the path chart
+        assert!(CarReference::with_chart(car(), Stopping, 1.9, CarChart::Path).is_ok());
     }
 }

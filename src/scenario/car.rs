@@ -1,7 +1,8 @@
 //! The car-like robot of a scenario (`[robot] kind = "car"`): its plant, references, planner,
 //! controller and simulator from the same sections the unicycle reads. What only the unicycle
 //! has is refused with its key: `robot.half_axle`, the sensor and noise models, Kanayama's
-//! law, the world frame and path chart, the regressor, integral action and sampled mode.
+//! law, the world frame, the regressor, integral action and sampled mode. `planner.chart` is
+//! the car's world chart (Murray and Sastry about the x axis) or its path chart (any road).
 //! Computed torque believes `[nominal]` mass, inertia (yaw), friction, wheelbase and wheel
 //! radius (`model = "nominal"`) with the robot's steering inertia, or the true car.
 
@@ -16,10 +17,11 @@ use crate::control::tracker::Tracker;
 use crate::error::{Error, Result};
 use crate::planner::{RiccatiPlanner, RiccatiWeights};
 use crate::plant::{CarDynamics, PlantState, SinusoidalDisturbance};
-use crate::reference::car::{CarReference, LaneChange, SineRoad};
+use crate::reference::car::{CarChart, CarReference, LaneChange, SineRoad};
+use crate::reference::{ChainedReference, Circle};
 use crate::scenario::{
-    within, ControllerKind, ModeSpec, ModelChoice, PlannerSpec, ReferenceSpec, Robot, RobotKind,
-    Scenario,
+    within, ChartKind, ControllerKind, ModeSpec, ModelChoice, PlannerSpec, ReferenceSpec, Robot,
+    RobotKind, Scenario,
 };
 use crate::sim::continuous::Simulator;
 use crate::sim::dispatch::car::{
@@ -124,9 +126,17 @@ impl Scenario {
         .map_err(|e| within("nominal", e))
     }
 
-    /// The car's reference (a flat output, `kind = "lane_change"` or `"sine_road"`), checked for
-    /// u1d > 0 and the chart up to where it settles, so it runs for ever (a controller on a
-    /// car, a run extended past `simulation.t_end`).
+    /// The car's chart (`planner.chart`).
+    fn car_chart(&self) -> Result<CarChart> {
+        Ok(match self.planner.chart()?.0 {
+            ChartKind::World => CarChart::World,
+            ChartKind::Path => CarChart::Path,
+        })
+    }
+
+    /// The car's reference (a flat output, `kind = "lane_change"`, `"sine_road"` or, in the path
+    /// chart, `"circle"`), checked for u1d > 0 and the chart up to where it settles, so it
+    /// runs for ever (a controller on a car, a run extended past `simulation.t_end`).
     ///
     /// # Errors
     ///
@@ -144,27 +154,35 @@ impl Scenario {
                 amplitude,
                 wavelength,
             } => AnyFlatOutput::SineRoad(SineRoad::new(*speed, *amplitude, *wavelength)?),
+            ReferenceSpec::Circle { radius, rate } => AnyFlatOutput::Circle(
+                Circle::new(*radius, *rate).map_err(|e| within("reference", e))?,
+            ),
             other => {
                 return Err(refuse(
                     "reference.kind",
                     format!(
-                        "{:?} is a reference of the unicycle; the car follows lane_change or \
-                         sine_road (flat outputs driven along +x)",
+                        "{:?} is a reference of the unicycle; the car follows lane_change, \
+                         sine_road or circle",
                         other.kind()
                     ),
                 ))
             }
         };
         // the reference in chained form and the chart are the controller's: its wheelbase
-        CarReference::new(self.nominal_car()?, output, f64::INFINITY)
+        CarReference::with_chart(
+            self.nominal_car()?,
+            output,
+            f64::INFINITY,
+            self.car_chart()?,
+        )
     }
 
     /// The car's planner: (17)-(18) for n = 4 (`planner.q2` of 3 entries) in the car's world
-    /// chart.
+    /// or path chart.
     ///
     /// # Errors
     ///
-    /// Any invalid `planner.*` key, named; Kanayama's law, a frame or the path chart.
+    /// Any invalid `planner.*` key, named; Kanayama's law or a frame.
     pub fn car_planner(&self) -> Result<RiccatiPlanner<4>> {
         let PlannerSpec::Riccati {
             q1,
@@ -180,12 +198,7 @@ impl Scenario {
                 "Kanayama's law is the unicycle's; the car takes kind = \"riccati\"",
             ));
         };
-        if chart != "world" {
-            return Err(refuse(
-                "planner.chart",
-                "the car has its world chart only (|theta|, |phi| < pi/2 about the x axis)",
-            ));
-        }
+        ChartKind::parse("planner.chart", chart)?;
         if frame.is_some() {
             return Err(refuse(
                 "planner.frame",
@@ -221,6 +234,13 @@ impl Scenario {
             }
             ControllerKind::Robust => {
                 AnyCarController::Robust(RobustNoNN::new(car, gains).map_err(w)?)
+            }
+            ControllerKind::ComputedTorque if self.car_chart()? == CarChart::Path => {
+                return Err(refuse(
+                    "controller.kind",
+                    "computed_torque uses the car's world chart (its T2 and T2'); use \
+                     planner.chart = \"world\"",
+                ))
             }
             ControllerKind::ComputedTorque => {
                 let (r, n) = (&self.robot, &self.nominal);
@@ -275,15 +295,29 @@ impl Scenario {
     pub fn car_initial_state(&self) -> Result<PlantState<4>> {
         let q: [f64; 4] = self.initial_q()?;
         crate::validate::all_finite("initial.v", &self.initial.v)?;
-        // inside the car's chart |theta|, |phi| < pi/2 (T1 says which coordinate is not)
-        self.car()?.0.t1(&Vector4::from(q)).map_err(|e| match e {
+        let state = PlantState::new(Vector4::from(q), Vector2::from(self.initial.v));
+        let in_initial_q = |e| match e {
             Error::Invalid { reason, .. } => refuse("initial.q", reason),
             other => other,
-        })?;
-        Ok(PlantState::new(
-            Vector4::from(q),
-            Vector2::from(self.initial.v),
-        ))
+        };
+        match self.car_chart()? {
+            // inside the car's chart |theta|, |phi| < pi/2 (T1 says which coordinate is not)
+            CarChart::World => {
+                self.car()?.0.t1(&state.q).map_err(in_initial_q)?;
+            }
+            // inside the path chart about the reference at t = 0
+            CarChart::Path => {
+                let m = crate::plant::Measurement {
+                    q: state.q,
+                    v: state.v,
+                };
+                let trig = crate::chained::unicycle::HeadingTrig::of(q[2]);
+                self.car_reference()?
+                    .chart_point(0.0, &m, trig)
+                    .map_err(in_initial_q)?;
+            }
+        }
+        Ok(state)
     }
 
     /// The car's sampled-data controller, as on the car: reference, planner and law with their

@@ -11,6 +11,7 @@ use crate::error::Result;
 use crate::planner::RiccatiPlanner;
 use crate::plant::CarDynamics;
 use crate::reference::car::{CarReference, FlatOutput, LaneChange, SineRoad};
+use crate::reference::Circle;
 use crate::sim::continuous::Simulator;
 
 /// The sampled-data controller a [`crate::scenario::Scenario`] with `robot.kind = "car"`
@@ -34,6 +35,8 @@ pub enum AnyFlatOutput {
     LaneChange(LaneChange),
     /// A sinusoidal road.
     SineRoad(SineRoad),
+    /// A circle (the car's path chart).
+    Circle(Circle),
 }
 
 impl FlatOutput for AnyFlatOutput {
@@ -41,6 +44,7 @@ impl FlatOutput for AnyFlatOutput {
         match self {
             AnyFlatOutput::LaneChange(o) => o.settles_after(),
             AnyFlatOutput::SineRoad(o) => o.settles_after(),
+            AnyFlatOutput::Circle(o) => o.settles_after(),
         }
     }
 
@@ -48,6 +52,7 @@ impl FlatOutput for AnyFlatOutput {
         match self {
             AnyFlatOutput::LaneChange(o) => o.fast_window(),
             AnyFlatOutput::SineRoad(o) => o.fast_window(),
+            AnyFlatOutput::Circle(o) => o.fast_window(),
         }
     }
 
@@ -56,6 +61,7 @@ impl FlatOutput for AnyFlatOutput {
         match self {
             AnyFlatOutput::LaneChange(o) => o.at(t),
             AnyFlatOutput::SineRoad(o) => o.at(t),
+            AnyFlatOutput::Circle(o) => o.at(t),
         }
     }
 }
