@@ -136,6 +136,14 @@ pub struct CarInertia {
 }
 
 impl CarInertia {
+    /// The default car's: a 2 kg chassis with 0.3 kg m^2 of yaw inertia, a steering assembly of
+    /// 0.02 kg m^2 (a small robot car; `scenarios/car_lane_change.toml`).
+    pub const DEFAULT: CarInertia = CarInertia {
+        mass: 2.0,
+        yaw_inertia: 0.3,
+        steering_inertia: 0.02,
+    };
+
     /// Validated constructor: every number finite and > 0 (the error names the field).
     pub fn new(mass: f64, yaw_inertia: f64, steering_inertia: f64) -> Result<Self> {
         Ok(Self {
@@ -158,6 +166,12 @@ pub struct Car {
 }
 
 impl Car {
+    /// The default car's geometry: a wheelbase of 0.5 m, rear wheels of 0.1 m.
+    pub const DEFAULT: Car = Car {
+        wheelbase: 0.5,
+        wheel_radius: 0.1,
+    };
+
     /// Validated constructor: both numbers finite and > 0 (the error names the field).
     pub fn new(wheelbase: f64, wheel_radius: f64) -> Result<Self> {
         Ok(Self {

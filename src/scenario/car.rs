@@ -83,7 +83,7 @@ impl Scenario {
     }
 
     /// The car's geometry and inertia as `[robot]` gives them.
-    fn car(&self) -> Result<(Car, CarInertia)> {
+    fn car_model(&self) -> Result<(Car, CarInertia)> {
         let r = &self.robot;
         let w = |e| within("robot", e);
         let car = Car::new(r.wheelbase.unwrap_or(Robot::WHEELBASE), r.wheel_radius).map_err(w)?;
@@ -103,7 +103,7 @@ impl Scenario {
     /// Any invalid `robot.*` key, named; a unicycle's key set ([`Scenario::check_robot_keys`]).
     pub fn car_plant(&self) -> Result<CarDynamics> {
         self.check_robot_keys()?;
-        let (car, inertia) = self.car()?;
+        let (car, inertia) = self.car_model()?;
         let r = &self.robot;
         let d = &r.disturbance;
         let w = |e| within("robot", e);
@@ -246,7 +246,7 @@ impl Scenario {
                 let (r, n) = (&self.robot, &self.nominal);
                 let (system, inertia, friction) = match self.controller.model.unwrap_or_default() {
                     ModelChoice::True => {
-                        let (car, inertia) = self.car()?;
+                        let (car, inertia) = self.car_model()?;
                         (car, inertia, r.friction)
                     }
                     ModelChoice::Nominal => (
@@ -303,7 +303,7 @@ impl Scenario {
         match self.car_chart()? {
             // inside the car's chart |theta|, |phi| < pi/2 (T1 says which coordinate is not)
             CarChart::World => {
-                self.car()?.0.t1(&state.q).map_err(in_initial_q)?;
+                self.car_model()?.0.t1(&state.q).map_err(in_initial_q)?;
             }
             // inside the path chart about the reference at t = 0
             CarChart::Path => {

@@ -18,6 +18,7 @@
 mod built;
 mod car;
 mod default_kind;
+mod defaults;
 mod exact_array;
 mod values;
 
@@ -148,9 +149,9 @@ pub enum RobotKind {
 
 impl Robot {
     /// The car's wheelbase when `wheelbase` is not given \[m\].
-    pub const WHEELBASE: f64 = 0.5;
+    pub const WHEELBASE: f64 = crate::chained::Car::DEFAULT.wheelbase;
     /// The car's steering inertia when `steering_inertia` is not given [kg m^2].
-    pub const STEERING_INERTIA: f64 = 0.02;
+    pub const STEERING_INERTIA: f64 = crate::chained::CarInertia::DEFAULT.steering_inertia;
     /// The unicycle's half axle when `half_axle` is not given \[m\] (the paper's).
     pub const HALF_AXLE: f64 = Geometry::PAPER.half_axle;
 }
@@ -978,12 +979,20 @@ impl Scenario {
 
     /// Parse a TOML document (unknown keys are errors). A `[reference]` or `[planner]`
     /// section without `kind` is the default kind's (the paper's circle and Riccati planner).
+    /// A document with `robot.kind = "car"` starts from [`Scenario::car`]: the keys it does
+    /// not set are the car's defaults.
     ///
     /// # Errors
     ///
     /// A parse error, an unknown key (with a suggestion), or any invalid value, named by its key
     /// ([`Scenario::validate`]: one validation, at construction).
     pub fn from_toml_str(text: &str) -> Result<Self> {
+        // a car's document starts from the car's defaults
+        if let Ok(document) = toml::from_str::<toml::Table>(text) {
+            if let Some(kind @ RobotKind::Car) = defaults::kind_of(&document) {
+                return defaults::over_defaults(kind, document);
+            }
+        }
         let s: Self = toml::from_str(text).map_err(|e: toml::de::Error| Error::Invalid {
             field: "scenario".into(),
             reason: crate::suggest::with_suggestion(e.to_string().trim_end()),
@@ -1017,6 +1026,19 @@ impl Scenario {
     ///
     /// As [`Scenario::from_toml_str`].
     pub fn from_toml_value(value: toml::Value) -> Result<Self> {
+        if let toml::Value::Table(document) = &value {
+            if let Some(kind @ RobotKind::Car) = defaults::kind_of(document) {
+                let toml::Value::Table(document) = value else {
+                    unreachable!("matched above")
+                };
+                return defaults::over_defaults(kind, document);
+            }
+        }
+        Self::from_whole_value(value)
+    }
+
+    /// A scenario from a TOML value that holds every key it sets (no kind's defaults merged).
+    pub(crate) fn from_whole_value(value: toml::Value) -> Result<Self> {
         let s = Self::deserialize(value).map_err(|e| {
             let text = e.to_string();
             let text = text.trim_end();

@@ -1,7 +1,9 @@
 //! Dotted-key edits of a scenario (`robot.mass = 2`), the one way every front end (Python's
 //! `with_values`, the keyword arguments, sweeps) changes a scenario.
 
-use super::Scenario;
+use serde::Deserialize;
+
+use super::{RobotKind, Scenario};
 use crate::error::{Error, Result};
 
 /// The sections whose keys depend on their `kind` (the other kinds, `controller.kind` say,
@@ -14,8 +16,7 @@ const SHARED_KEYS: [(&str, &str); 2] = [("planner", "chart"), ("planner", "frame
 /// Keys that only one value of a selector uses: a new value of the selector drops them unless
 /// the same edit sets them (a scenario tuned for rk45 can be switched to rk4 in one edit, an
 /// integral controller to a neural one).
-const SELECTED_KEYS: [(&str, &str, &[&str]); 4] = [
-    ("robot", "kind", &["wheelbase", "steering_inertia"]),
+const SELECTED_KEYS: [(&str, &str, &[&str]); 3] = [
     ("simulation", "integrator", &["rtol", "atol"]),
     ("controller", "kind", &["ki", "model"]),
     ("controller", "switching", &["boundary"]),
@@ -36,8 +37,9 @@ impl Scenario {
     /// section (the gains and switching stay). A new value of a key that selects what uses
     /// some others drops those others unless they are given too: `simulation.integrator`
     /// drops `rtol` and `atol`, `controller.kind` drops `ki` and `model`,
-    /// `controller.switching` drops `boundary`, `robot.kind` drops the car's `wheelbase` and
-    /// `steering_inertia`. A section given as a whole table is merged
+    /// `controller.switching` drops `boundary`. A new `robot.kind` starts from that robot's
+    /// default scenario ([`Scenario::default_for`]), the other keys of the same call set on
+    /// it. A section given as a whole table is merged
     /// into the section, key by key (with a new `kind`, it replaces it). A whole number where the scenario holds
     /// an integer is that integer.
     ///
@@ -50,10 +52,24 @@ impl Scenario {
         items: impl IntoIterator<Item = (String, toml::Value)>,
     ) -> Result<Scenario> {
         let mut items: Vec<_> = items.into_iter().collect();
-        let mut v = toml::Value::try_from(self).map_err(|e| Error::Invalid {
-            field: "scenario".into(),
-            reason: e.to_string(),
-        })?;
+        // a new robot starts from its own defaults (the car's reference, gains and start)
+        let kind = items
+            .iter()
+            .rev()
+            .find_map(|(key, value)| match key.as_str() {
+                "robot.kind" => Some(value.clone()),
+                "robot" => value.get("kind").cloned(),
+                _ => None,
+            });
+        let new_kind = kind
+            .and_then(|k| RobotKind::deserialize(k).ok())
+            .filter(|k| *k != self.robot.kind);
+        let base = new_kind.map(Scenario::default_for);
+        let mut v =
+            toml::Value::try_from(base.as_ref().unwrap_or(self)).map_err(|e| Error::Invalid {
+                field: "scenario".into(),
+                reason: e.to_string(),
+            })?;
         // a section whose keys depend on its kind starts afresh with a new kind (an arc has no
         // radius of its own, Kanayama's law no r1); so its kind goes first, its keys after it
         let fresh_section = |key: &str| {
@@ -91,7 +107,7 @@ impl Scenario {
             }
             set_dotted(&mut v, &key, value)?;
         }
-        Scenario::from_toml_value(v)
+        Scenario::from_whole_value(v)
     }
 }
 
