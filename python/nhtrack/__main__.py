@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import logging
 import sys
 from pathlib import Path
 from typing import Any, Optional, Sequence
+
+from .shipped import shipped_or_given
 
 
 def _reproduce(args: argparse.Namespace) -> int:
@@ -43,24 +44,6 @@ def _have_matplotlib() -> bool:
 
         print(f"note: {INSTALL_HINT}; writing the numbers without them", file=sys.stderr)
         return False
-
-
-def shipped_or_given(file: str) -> Path:
-    """The scenario file ``file`` names: the path itself when it exists, else the shipped
-    scenario of that name (``waypoints``, ``waypoints.toml`` or ``scenarios/waypoints.toml``, from
-    ``nhtrack.SCENARIOS``), so the README's commands work outside a checkout."""
-    from . import SCENARIOS
-
-    path = Path(file)
-    if path.exists():
-        return path
-    name = path.name if path.suffix == ".toml" else f"{path.name}.toml"
-    if path.parent in (Path("."), Path("scenarios")) and (SCENARIOS / name).is_file():
-        logging.getLogger("nhtrack").info("%s: no such file, running the shipped scenario %s",
-                                          file, SCENARIOS / name)
-        return SCENARIOS / name
-    shipped = ", ".join(sorted(p.stem for p in SCENARIOS.glob("*.toml")))
-    raise ValueError(f"{file}: no such file, and no shipped scenario of that name (shipped: {shipped})")
 
 
 def _run(args: argparse.Namespace) -> int:

@@ -103,7 +103,11 @@ class Scenario:
     @staticmethod
     def paper() -> "Scenario": ...
     @staticmethod
-    def from_toml(path: Union[str, "os.PathLike[str]"]) -> "Scenario": ...
+    def car() -> "Scenario":
+        """The car-like robot's defaults: the shipped ``car_lane_change``."""
+    @staticmethod
+    def from_toml(path: Union[str, "os.PathLike[str]"]) -> "Scenario":
+        """Read a TOML file, or the shipped scenario of that name (``"car_circle"``)."""
     @staticmethod
     def from_toml_str(text: str) -> "Scenario": ...
     @staticmethod
@@ -216,7 +220,9 @@ _Vec = npt.ArrayLike
 @final
 class Plant:
     """The true robot of a scenario on its own (default: the paper's), stepped under held
-    torques. Keyword arguments override single numbers, as for ``Simulator``."""
+    torques. Keyword arguments override single numbers, as for ``Simulator``. A car scenario
+    gives the car: q (4,) = [x, y, theta, phi], v = [speed, steering rate], tau = [drive,
+    steering]."""
 
     def __new__(cls, scenario: _ScenarioArg = None, **overrides: Unpack[_Overrides]) -> Plant: ...
     def step(self, tau: _Vec, dt: float, substeps: Optional[int] = None) -> None:
@@ -224,7 +230,7 @@ class Plant:
         scenario's integrator (or ``substeps`` equal ones)."""
     @property
     def state(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-        """The true (q (3,), v (2,))."""
+        """The true (q (3,), the car's (4,), v (2,))."""
     @property
     def time(self) -> float: ...
     @property
@@ -237,7 +243,7 @@ class Plant:
     def set_state(self, q: _Vec, v: _Vec, time: Optional[float] = None) -> None: ...
     def reset(self) -> None: ...
     def measure(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-        """What the sensors report now: (q (3,), v (2,))."""
+        """What the sensors report now: (q (3,), the car's (4,), v (2,))."""
     def derivative(
         self, q: _Vec, v: _Vec, tau: _Vec, t: Optional[float] = None
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
@@ -283,9 +289,9 @@ class Reference:
     def sample(
         self, t: float
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-        """(q_d (3,), v_d (2,), v_d' (2,)) at time ``t``."""
+        """(q_d (3,), the car's (4,), v_d (2,), v_d' (2,)) at time ``t``."""
     def poses(self, t: _Vec) -> npt.NDArray[np.float64]:
-        """(N, 3) q_d at each time of ``t``."""
+        """(N, 3) q_d at each time of ``t`` (the car's (N, 4))."""
     @property
     def horizon(self) -> float: ...
     @property

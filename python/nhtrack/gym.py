@@ -19,15 +19,16 @@ One env step is one control period of the scenario (``simulation.control_period`
 1 ms): the action is held while the robot moves (``substeps`` = ceil(control_period / dt) steps
 of the scenario's integrator).
 
-- **Action**: the wheel torques [tau1, tau2] [N m] (tau1 drives the right wheel), a ``Box``
-  within the torque limit: the scenario's ``robot.torque_limit``, or ``torque_limit`` (default
-  100 N m, above the paper's 78 N m peak) when the scenario has none. An action outside the box
-  is clipped.
+- **Action**: the wheel torques [tau1, tau2] [N m] (tau1 drives the right wheel; the car's
+  are [drive, steering]), a ``Box`` within the torque limit: the scenario's
+  ``robot.torque_limit``, or ``torque_limit`` (default 100 N m, above the paper's 78 N m peak)
+  when the scenario has none. An action outside the box is clipped.
 - **Observation** (float64, shape (7,)): the tracking error in the reference's frame,
   [e_long, e_lat, e_theta] (the position error q_d - q rotated by -theta_d, along and across
   the reference's heading [m], and the heading error theta_d - theta wrapped to (-pi, pi]
   [rad]), the robot's measured v = [v1, v2] (the scenario's sensor model) and the reference's
-  v_d = [v1d, v2d].
+  v_d = [v1d, v2d]. For the car (``robot.kind = "car"``) shape (8,): the steering error
+  phi_d - phi [rad] follows e_theta, and v = [speed, steering rate].
 - **Reward**: -(e_long^2 + e_lat^2 + 0.1 e_theta^2 + 1e-4 |tau|^2) per step (weights settable).
 - **Termination** when the position error exceeds ``max_error`` (default 10 m);
   **truncation** at the scenario's ``simulation.t_end``.
@@ -139,13 +140,15 @@ class TrackingEnv(gymnasium.Env):
         self._position_error = 0.0
         self.plant = Plant(scenario)
         self.reference = Reference(scenario)
+        self.is_car = scenario.get("robot.kind") == "car"
         limit = self.plant.torque_limit or float(torque_limit)
         if self.plant.torque_limit is None:
             logger.info("TrackingEnv: the scenario has no robot.torque_limit; the action box is "
                         "+-%g N m (torque_limit=)", limit)
         self.torque_limit = limit
         self.action_space = spaces.Box(-limit, limit, shape=(2,), dtype=np.float64)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(7,), dtype=np.float64)
+        shape = (8,) if self.is_car else (7,)
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=shape, dtype=np.float64)
         self._k = 0
         self._q0 = np.asarray(scenario.get("initial.q"), dtype=np.float64)
         self._v0 = np.asarray(scenario.get("initial.v"), dtype=np.float64)
@@ -169,10 +172,10 @@ class TrackingEnv(gymnasium.Env):
         qd, vd, _ = self.reference.sample(self.plant.time)
         dx, dy = qd[0] - q[0], qd[1] - q[1]
         c, s = math.cos(qd[2]), math.sin(qd[2])
-        return np.array(
-            [c * dx + s * dy, -s * dx + c * dy, _wrap(qd[2] - q[2]), v[0], v[1], vd[0], vd[1]],
-            dtype=np.float64,
-        )
+        errors = [c * dx + s * dy, -s * dx + c * dy, _wrap(qd[2] - q[2])]
+        if self.is_car:
+            errors.append(qd[3] - q[3])
+        return np.array([*errors, v[0], v[1], vd[0], vd[1]], dtype=np.float64)
 
     def reset(
         self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None
@@ -182,7 +185,8 @@ class TrackingEnv(gymnasium.Env):
         self.plant = Plant(self.scenario.with_values({"simulation.seed": noise_seed}))
         q0 = self._q0.copy()
         if self.initial_noise > 0:
-            q0 += self.np_random.uniform(-self.initial_noise, self.initial_noise, size=3)
+            # the pose [x, y, theta] (the car's steering angle stays)
+            q0[:3] += self.np_random.uniform(-self.initial_noise, self.initial_noise, size=3)
         self.plant.set_state(q0, self._v0, time=0.0)
         self._k = 0
         self._measurement = self.plant.measure()
@@ -234,9 +238,15 @@ class TrackingEnv(gymnasium.Env):
         if self.render_mode is None:
             gymnasium.logger.warn("render() without a render_mode: pass render_mode='rgb_array'")
             return None
+        wheelbase: Optional[float] = None
+        if self.is_car:
+            wheelbase = float(self.scenario.get("robot.wheelbase"))
+            half_axle = 0.3 * wheelbase  # the car's half track, drawn
+        else:
+            half_axle = float(self.scenario.get("robot.half_axle"))
         frame = draw_frame(self._reference_path(), self.plant.state[0], self.reference.sample(self.plant.time)[0],
-                           half_axle=float(self.scenario.get("robot.half_axle")),
-                           wheel_radius=float(self.scenario.get("robot.wheel_radius")))
+                           half_axle=half_axle, wheel_radius=float(self.scenario.get("robot.wheel_radius")),
+                           wheelbase=wheelbase)
         if self.render_mode == "rgb_array":
             return frame
         import matplotlib.pyplot as plt
@@ -288,10 +298,12 @@ def _fill_polygon(img: np.ndarray, world_xy: np.ndarray, to_px: Any, color: tupl
 
 def draw_frame(
     path: np.ndarray, q: np.ndarray, q_ref: np.ndarray, *, half_axle: float = 1.0,
-    wheel_radius: float = 0.1, size: int = 400,
+    wheel_radius: float = 0.1, size: int = 400, wheelbase: Optional[float] = None,
 ) -> np.ndarray:
     """An RGB frame (size x size x 3, uint8): the reference path (grey), the reference's
-    current pose (red square), the robot's chassis (blue), wheels (black) and heading (orange)."""
+    current pose (red square), the robot's chassis (blue), wheels (black) and heading (orange).
+    With ``wheelbase`` (the car, q = [x, y, theta, phi]) the chassis runs from the rear axle
+    to the front one, whose wheels are turned by phi."""
     img = np.full((size, size, 3), 255, dtype=np.uint8)
     pts = np.vstack([path[:, :2], q[None, :2]])
     lo, hi = pts.min(axis=0) - 1.5 * half_axle, pts.max(axis=0) + 1.5 * half_axle
@@ -317,20 +329,33 @@ def draw_frame(
               [qr[0] - d, qr[1] + d]]
     _fill_polygon(img, np.array(square), to_px, (220, 40, 40))
     # the robot: a chassis across the axle, two wheels at +-L, a heading bar
-    x, y, th = q
+    x, y, th = float(q[0]), float(q[1]), float(q[2])
     c, s = math.cos(th), math.sin(th)
 
     def body(points: list[tuple[float, float]]) -> np.ndarray:
         b = np.array(points)
         return np.column_stack([x + c * b[:, 0] - s * b[:, 1], y + s * b[:, 0] + c * b[:, 1]])
 
-    length = 0.6 * half_axle
-    _fill_polygon(img, body([(-length / 2, -half_axle), (length / 2, -half_axle), (length / 2, half_axle), (-length / 2, half_axle)]), to_px, (70, 110, 200))
     wl, ww = max(2 * wheel_radius, 0.15 * half_axle), 0.12 * half_axle
-    for side in (-1.0, 1.0):
-        yw = side * half_axle
-        _fill_polygon(img, body([(-wl / 2, yw - ww), (wl / 2, yw - ww), (wl / 2, yw + ww), (-wl / 2, yw + ww)]), to_px, (20, 20, 20))
-    _fill_polygon(img, body([(0.0, -0.06 * half_axle), (length / 2 + 0.3 * half_axle, -0.06 * half_axle), (length / 2 + 0.3 * half_axle, 0.06 * half_axle), (0.0, 0.06 * half_axle)]), to_px, (240, 150, 20))
+
+    def wheel(cx: float, cy: float, turn: float) -> list[tuple[float, float]]:
+        ct, st = math.cos(turn), math.sin(turn)
+        return [(cx + ct * a - st * b, cy + st * a + ct * b)
+                for a, b in ((-wl / 2, -ww), (wl / 2, -ww), (wl / 2, ww), (-wl / 2, ww))]
+
+    if wheelbase is None:
+        length = 0.6 * half_axle
+        rear, front = -length / 2, length / 2
+        axles = [(0.0, 0.0)]
+    else:
+        rear, front = 0.0, float(wheelbase)
+        axles = [(0.0, 0.0), (float(wheelbase), float(q[3]))]
+    _fill_polygon(img, body([(rear, -half_axle), (front, -half_axle), (front, half_axle), (rear, half_axle)]), to_px, (70, 110, 200))
+    for ax, turn in axles:
+        for side in (-1.0, 1.0):
+            _fill_polygon(img, body(wheel(ax, side * half_axle, turn)), to_px, (20, 20, 20))
+    tip = front + 0.3 * half_axle
+    _fill_polygon(img, body([(0.0, -0.06 * half_axle), (tip, -0.06 * half_axle), (tip, 0.06 * half_axle), (0.0, 0.06 * half_axle)]), to_px, (240, 150, 20))
     return img
 
 

@@ -148,10 +148,10 @@ pub(crate) fn scenario_arg(
             if let Ok(s) = obj.cast::<PyScenario>() {
                 s.borrow().inner.clone()
             } else if let Ok(path) = obj.extract::<std::path::PathBuf>() {
-                Scenario::from_toml_file(&path).map_err(to_py)?
+                super::scenario::scenario_file(obj.py(), &path)?
             } else {
                 return Err(PyTypeError::new_err(format!(
-                    "scenario must be a Scenario, the path of a TOML file or None, got {}",
+                    "scenario must be a Scenario, the path of a TOML file, a shipped scenario's name or None, got {}",
                     type_name(obj)
                 )));
             }

@@ -44,11 +44,20 @@ impl PyScenario {
         Self::new()
     }
 
-    /// Read a TOML scenario file.
+    /// Section 4 of the paper with the car-like robot's defaults: a 1 m lane change (the
+    /// shipped `car_lane_change`).
     #[staticmethod]
-    fn from_toml(path: std::path::PathBuf) -> PyResult<Self> {
+    fn car() -> Self {
+        Self {
+            inner: Scenario::car(),
+        }
+    }
+
+    /// Read a TOML scenario file, or the shipped scenario of that name (`"car_circle"`).
+    #[staticmethod]
+    fn from_toml(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Self> {
         Ok(Self {
-            inner: Scenario::from_toml_file(&path).map_err(to_py)?,
+            inner: scenario_file(py, &path)?,
         })
     }
 
@@ -137,4 +146,18 @@ impl PyScenario {
         let cls = py.get_type::<PyScenario>();
         Ok((cls.getattr("from_toml_str")?, (self.to_toml()?,)))
     }
+}
+
+/// The scenario of a file, or of the shipped scenario that `path` names when there is no such
+/// file (`nhtrack.shipped.shipped_or_given`: the CLI's rule).
+pub(crate) fn scenario_file(py: Python<'_>, path: &std::path::Path) -> PyResult<Scenario> {
+    let found = if path.exists() {
+        path.to_path_buf()
+    } else {
+        py.import("nhtrack.shipped")?
+            .getattr("shipped_or_given")?
+            .call1((path.to_string_lossy().into_owned(),))?
+            .extract::<std::path::PathBuf>()?
+    };
+    Scenario::from_toml_file(&found).map_err(to_py)
 }

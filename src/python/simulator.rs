@@ -83,7 +83,6 @@ pub(crate) fn build(scenario: Scenario) -> PyResult<Simulator> {
         other => name_keyword(other.to_string()),
     };
     let inner = if scenario.is_car() {
-        // (refuses sampled mode, naming simulation.mode)
         Loop::Car(Box::new(scenario.build_car().map_err(named)?))
     } else {
         Loop::Unicycle(scenario.build().map_err(named)?)

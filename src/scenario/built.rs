@@ -3,7 +3,7 @@
 
 use crate::error::Result;
 use crate::scenario::{ModeSpec, SampledScenarioSimulator, Scenario};
-use crate::sim::dispatch::car::CarScenarioSimulator;
+use crate::sim::dispatch::car::{CarSampledSimulator, CarScenarioSimulator};
 use crate::sim::dispatch::ScenarioSimulator;
 use crate::sim::log::Log;
 
@@ -16,18 +16,18 @@ pub(crate) enum Built {
     Sampled(SampledScenarioSimulator),
     /// The car's continuous loop.
     Car(Box<CarScenarioSimulator>),
+    /// The car's sampled-data loop.
+    CarSampled(Box<CarSampledSimulator>),
 }
 
 impl Built {
     /// Validate `s` and build the simulator of its robot and mode.
     pub(crate) fn of(s: &Scenario) -> Result<Self> {
-        Ok(if s.is_car() {
-            Built::Car(Box::new(s.build_car()?))
-        } else {
-            match s.simulation.mode {
-                ModeSpec::Continuous => Built::Continuous(s.build()?),
-                ModeSpec::Sampled => Built::Sampled(s.build_sampled()?),
-            }
+        Ok(match (s.is_car(), s.simulation.mode) {
+            (false, ModeSpec::Continuous) => Built::Continuous(s.build()?),
+            (false, ModeSpec::Sampled) => Built::Sampled(s.build_sampled()?),
+            (true, ModeSpec::Continuous) => Built::Car(Box::new(s.build_car()?)),
+            (true, ModeSpec::Sampled) => Built::CarSampled(Box::new(s.build_car_sampled()?)),
         })
     }
 
@@ -37,6 +37,7 @@ impl Built {
             Built::Continuous(sim) => sim.weight_len(),
             Built::Sampled(sim) => sim.weights().len(),
             Built::Car(sim) => sim.weight_len(),
+            Built::CarSampled(sim) => sim.weights().len(),
         }
     }
 
@@ -46,6 +47,7 @@ impl Built {
             Built::Continuous(sim) => sim.new_log(t_end, dt, log_every),
             Built::Sampled(sim) => sim.new_log(t_end, log_every),
             Built::Car(sim) => sim.new_log(t_end, dt, log_every),
+            Built::CarSampled(sim) => sim.new_log(t_end, log_every),
         }
     }
 
@@ -71,6 +73,9 @@ impl Built {
             ),
             Built::Sampled(sim) => sim.run_into_with(t_end, log_every, log, check_every, interrupt),
             Built::Car(sim) => sim.run_into_with(t_end, dt, log_every, log, check_every, interrupt),
+            Built::CarSampled(sim) => {
+                sim.run_into_with(t_end, log_every, log, check_every, interrupt)
+            }
         }
     }
 }

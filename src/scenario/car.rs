@@ -1,7 +1,7 @@
 //! The car-like robot of a scenario (`[robot] kind = "car"`): its plant, references, planner,
 //! controller and simulator from the same sections the unicycle reads. What only the unicycle
 //! has is refused with its key: `robot.half_axle`, the sensor and noise models, Kanayama's
-//! law, the world frame, the regressor, integral action and sampled mode. `planner.chart` is
+//! law, the world frame, the regressor and integral action. `planner.chart` is
 //! the car's world chart (Murray and Sastry about the x axis) or its path chart (any road).
 //! Computed torque believes `[nominal]` mass, inertia (yaw), friction, wheelbase and wheel
 //! radius (`model = "nominal"`) with the robot's steering inertia, or the true car.
@@ -20,14 +20,15 @@ use crate::plant::{CarDynamics, PlantState, SinusoidalDisturbance};
 use crate::reference::car::{CarChart, CarReference, LaneChange, SineRoad};
 use crate::reference::{ChainedReference, Circle};
 use crate::scenario::{
-    within, ChartKind, ControllerKind, ModeSpec, ModelChoice, PlannerSpec, ReferenceSpec, Robot,
-    RobotKind, Scenario,
+    within, ChartKind, ControllerKind, ModelChoice, PlannerSpec, ReferenceSpec, Robot, RobotKind,
+    Scenario,
 };
 use crate::sim::continuous::Simulator;
 use crate::sim::dispatch::car::{
-    AnyCarController, AnyFlatOutput, CarScenarioController, CarScenarioSimulator,
+    AnyCarController, AnyFlatOutput, CarSampledSimulator, CarScenarioController,
+    CarScenarioSimulator,
 };
-use crate::sim::sampled::SampledController;
+use crate::sim::sampled::{PlantSimulator, SampledController, SampledSimulator};
 
 fn refuse(field: &str, reason: impl Into<String>) -> Error {
     Error::Invalid {
@@ -61,6 +62,7 @@ impl Scenario {
             RobotKind::Car => {
                 let d = &r.disturbance;
                 let s = &r.sensor;
+                let unset = crate::scenario::SensorSpec::default();
                 for (key, set) in [
                     ("robot.half_axle", r.half_axle != Robot::HALF_AXLE),
                     ("nominal.half_axle", self.nominal.half_axle.is_some()),
@@ -69,6 +71,7 @@ impl Scenario {
                         d.noise_amplitude != [0.0; 2],
                     ),
                     ("robot.sensor", s.q_std != [0.0; 3] || s.v_std != [0.0; 2]),
+                    ("robot.sensor.rate", s.rate != unset.rate),
                 ] {
                     if set {
                         return Err(refuse(
@@ -340,20 +343,57 @@ impl Scenario {
         }
     }
 
-    /// Validate everything and build the car's simulator (continuous mode).
+    /// The true car of this scenario on its own (parameters, friction, disturbance, torque
+    /// limit) at its initial state at t = 0, stepped by `simulation.integrator`.
     ///
     /// # Errors
     ///
-    /// Any invalid key, named; `simulation.mode = "sampled"` (the car runs in continuous mode
-    /// only, so far).
+    /// Any invalid key, named.
+    pub fn build_car_plant(&self) -> Result<PlantSimulator<CarDynamics, 4>> {
+        let mut p = PlantSimulator::new(
+            self.car_plant()?,
+            self.car_initial_state()?,
+            0.0,
+            self.method()?,
+        )?;
+        p.set_tolerance(self.tolerance()?)?;
+        Ok(p)
+    }
+
+    /// Validate everything and build the car's sampled-data simulator: the controller
+    /// ([`Scenario::build_car_controller`]) at `control_period`, torque held, the car
+    /// integrated with ceil(control_period / dt) substeps per tick.
+    ///
+    /// # Errors
+    ///
+    /// Any invalid key, named.
+    pub fn build_car_sampled(&self) -> Result<CarSampledSimulator> {
+        self.check_simulation()?;
+        let s = &self.simulation;
+        SampledSimulator::new(
+            self.car_plant()?,
+            self.build_car_controller()?,
+            self.car_initial_state()?,
+            0.0,
+            self.method()?,
+            s.control_period,
+            self.substeps(),
+        )
+        .and_then(|mut sim| {
+            sim.set_tolerance(self.tolerance()?)?;
+            Ok(sim)
+        })
+        .map_err(|e| within("simulation", e))
+    }
+
+    /// Validate everything and build the car's continuous closed loop (whatever
+    /// `simulation.mode` says: the sampled loop is [`Scenario::build_car_sampled`]).
+    ///
+    /// # Errors
+    ///
+    /// Any invalid key, named.
     pub fn build_car(&self) -> Result<CarScenarioSimulator> {
         self.check_simulation()?;
-        if self.simulation.mode == ModeSpec::Sampled {
-            return Err(refuse(
-                "simulation.mode",
-                "the car runs in continuous mode only (sampled mode is the unicycle's so far)",
-            ));
-        }
         let plant = self.car_plant()?;
         let tracker = Tracker::new(
             self.car_reference()?,

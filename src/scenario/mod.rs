@@ -1009,7 +1009,11 @@ impl Scenario {
     /// Any invalid key, named.
     pub fn validate(&self) -> Result<()> {
         if self.is_car() {
-            return self.build_car().map(|_| ());
+            self.build_car()?;
+            if self.simulation.mode == ModeSpec::Sampled {
+                self.build_car_sampled()?;
+            }
+            return Ok(());
         }
         self.build()?;
         if self.simulation.mode == ModeSpec::Sampled {
@@ -1580,10 +1584,10 @@ impl Scenario {
         if self.is_car() {
             return Err(Error::Invalid {
                 field: "robot.kind".into(),
-                reason: "\"car\": Plant, Reference, the Gymnasium environment and sampled \
-                         mode drive the unicycle so far; a car scenario runs with Simulator, \
-                         Controller, run_scenario, run_batch, sweeps or `python -m nhtrack run` \
-                         (in Rust Scenario::run, build_car or build_car_controller)"
+                reason: "\"car\": this builds the unicycle's parts; the car's are \
+                         Scenario::build_car, build_car_sampled, build_car_controller and \
+                         build_car_plant (in Python every class takes a car scenario but \
+                         Reference)"
                     .into(),
             });
         }

@@ -81,10 +81,11 @@ def test_a_car_sweep_runs_each_point(car):
 @pytest.mark.parametrize(
     "values,field",
     [
-        ({"reference": {"kind": "circle"}}, "reference.kind"),
+        ({"reference": {"kind": "arc"}}, "reference.kind"),
+        ({"reference": {"kind": "circle"}}, "reference"),  # the world chart: the path chart's
         ({"planner.q2": [1.0, 1.0]}, "planner.q2"),
         ({"controller.kind": "regressor"}, "controller.kind"),
-        ({"simulation.mode": "sampled"}, "simulation.mode"),
+        ({"robot.sensor.rate": 500.0}, "robot.sensor.rate"),
         ({"robot.half_axle": 0.3}, "robot.half_axle"),
         ({"initial.q": [0.0, 0.0, 0.0]}, "initial.q"),
     ],
@@ -135,9 +136,7 @@ def test_the_controller_runs_the_car_on_a_robot_loop(car, car_traj):
                                   c.update(0.001, car_traj.q[0], car_traj.v[0]))
 
 
-def test_the_plant_and_gym_drive_the_unicycle_only_and_say_so(car):
-    with pytest.raises(ValueError, match="^robot.kind.*Simulator"):
-        nhtrack.Plant(car)
+def test_the_cars_keys_are_refused_on_the_unicycle():
     with pytest.raises(ValueError, match="^robot.wheelbase.*car"):
         nhtrack.Scenario.paper().with_values({"robot.wheelbase": 0.5})
 
@@ -162,8 +161,9 @@ def test_the_readme_car_scenario_is_the_shipped_one(car_traj):
     blocks = [b.split("```", 1)[0] for b in text.split("```toml\n")[1:]]
     (block,) = [b for b in blocks if 'kind = "car"' in b]
     traj = nhtrack.run_scenario(nhtrack.Scenario.from_toml_str(block))
-    # every record there (log_every = 1), every tenth in the shipped file: the same run
-    np.testing.assert_array_equal(traj.q[::10], car_traj.q)
+    np.testing.assert_array_equal(traj.q, car_traj.q)
+    # a car file holds the car's defaults for every key it leaves out: the README's is whole
+    assert nhtrack.Scenario.from_toml_str(block) == nhtrack.Scenario.car()
 
 
 def test_keywords_take_the_cars_lengths(car, car_traj):
@@ -202,8 +202,6 @@ def test_a_start_outside_the_cars_chart_is_refused_naming_initial_q(car):
 def test_car_results_do_not_mix_with_the_unicycles(car, car_traj):
     with pytest.raises(ValueError, match="columns"):
         nhtrack.metrics(car_traj, scenario=nhtrack.Scenario.paper())
-    with pytest.raises(ValueError, match="^robot.kind"):
-        nhtrack.Reference(car)
     # the run's summary and metrics agree on the settling times (the same norm for both robots)
     m, s = nhtrack.metrics(car_traj), nhtrack.summary(car_traj)
     assert m["settling_time"] == pytest.approx(s["settling_time"])

@@ -23,6 +23,16 @@ pub type CarScenarioController = crate::sim::sampled::SampledController<
     4,
 >;
 
+/// The sampled-data simulator a [`crate::scenario::Scenario`] with `robot.kind = "car"` and
+/// `simulation.mode = "sampled"` builds.
+pub type CarSampledSimulator = crate::sim::sampled::SampledSimulator<
+    CarDynamics,
+    CarReference<AnyFlatOutput>,
+    RiccatiPlanner<4>,
+    AnyCarController,
+    4,
+>;
+
 /// The simulator a [`crate::scenario::Scenario`] with `robot.kind = "car"` builds.
 pub type CarScenarioSimulator =
     Simulator<CarDynamics, CarReference<AnyFlatOutput>, RiccatiPlanner<4>, AnyCarController, 4>;

@@ -32,7 +32,7 @@ use crate::control::AdaptiveController;
 use crate::error::{Error, Result};
 use crate::planner::KinematicPlanner;
 use crate::plant::{Plant, PlantState};
-use crate::reference::Reference;
+use crate::reference::ChainedReference;
 use crate::sim::continuous::{
     divergence, divides, grid_time, out_of_bounds, records_for, steps_between, within_horizon,
     Simulator,
@@ -52,17 +52,22 @@ use crate::validate;
 /// After construction, [`SampledSimulator::step`] and [`SampledSimulator::run_into`] (with a
 /// log from [`SampledSimulator::new_log`]) never allocate.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SampledSimulator<P, R, K, C> {
-    plant: PlantSimulator<P>,
-    controller: SampledController<R, K, C>,
+pub struct SampledSimulator<P, R, K, C, const N: usize = 3> {
+    plant: PlantSimulator<P, N>,
+    controller: SampledController<R, K, C, N>,
     period: f64,
     substeps: usize,
     /// [q, v, W] at the current tick (log record, divergence report)
     joint: Vec<f64>,
 }
 
-impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
-    SampledSimulator<P, R, K, C>
+impl<
+        P: Plant<N>,
+        R: ChainedReference<N>,
+        K: KinematicPlanner<N>,
+        C: AdaptiveController<N>,
+        const N: usize,
+    > SampledSimulator<P, R, K, C, N>
 {
     /// Compose a sampled-data simulator starting at `t0` from the plant state `initial`, with
     /// the controller as it is (weights, last update). The controller runs every `period` \[s\];
@@ -74,8 +79,8 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
     /// `t0`; [`Error::Invalid`] naming `substeps` when it is 0.
     pub fn new(
         plant: P,
-        controller: SampledController<R, K, C>,
-        initial: PlantState,
+        controller: SampledController<R, K, C, N>,
+        initial: PlantState<N>,
         t0: f64,
         method: Method,
         period: f64,
@@ -88,7 +93,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
                 reason: "must be >= 1, got 0".into(),
             });
         }
-        let joint = vec![0.0; PlantState::<3>::DIM + controller.weight_len()];
+        let joint = vec![0.0; PlantState::<N>::DIM + controller.weight_len()];
         Ok(Self {
             plant: PlantSimulator::new(plant, initial, t0, method)?,
             controller,
@@ -106,7 +111,11 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
     /// # Errors
     ///
     /// As [`SampledSimulator::new`].
-    pub fn from_simulator(sim: &Simulator<P, R, K, C>, period: f64, substeps: usize) -> Result<Self>
+    pub fn from_simulator(
+        sim: &Simulator<P, R, K, C, N>,
+        period: f64,
+        substeps: usize,
+    ) -> Result<Self>
     where
         P: Clone,
         R: Clone,
@@ -155,7 +164,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
     }
 
     /// Current plant state q, v.
-    pub fn state(&self) -> PlantState {
+    pub fn state(&self) -> PlantState<N> {
         self.plant.state()
     }
 
@@ -191,12 +200,12 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
     }
 
     /// The controller, read-only.
-    pub fn controller(&self) -> &SampledController<R, K, C> {
+    pub fn controller(&self) -> &SampledController<R, K, C, N> {
         &self.controller
     }
 
     /// The controller (e.g. to overwrite its weights).
-    pub fn controller_mut(&mut self) -> &mut SampledController<R, K, C> {
+    pub fn controller_mut(&mut self) -> &mut SampledController<R, K, C, N> {
         &mut self.controller
     }
 
@@ -215,7 +224,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
     #[inline]
     fn save_joint(&mut self) {
         self.plant.state().write_to(&mut self.joint);
-        self.joint[PlantState::<3>::DIM..].copy_from_slice(self.controller.weights());
+        self.joint[PlantState::<N>::DIM..].copy_from_slice(self.controller.weights());
     }
 
     /// One tick at `t` held for `h`: measure, update the controller, save [q, v, W] into
@@ -223,7 +232,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
     /// plant at its state at `t` and reporting `Divergence` at (t, step) on failure). Returns
     /// the tick's update.
     #[inline]
-    fn advance(&mut self, t: f64, h: f64, step: u64) -> Result<Update> {
+    fn advance(&mut self, t: f64, h: f64, step: u64) -> Result<Update<N>> {
         // the tick's time, not the previous tick's t + h (which may differ in the last bit)
         self.plant.set_time(t);
         let m = self.plant.measure();
@@ -233,7 +242,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
             return Err(divergence(
                 t,
                 step,
-                PlantState::<3>::DIM + i,
+                PlantState::<N>::DIM + i,
                 value,
                 self.plant.bound,
                 self.joint.clone(),
@@ -259,7 +268,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
 
     /// The controller's update at `t`; a non-finite torque or weight rate is a divergence.
     #[inline]
-    fn tick(&mut self, t: f64, m: &crate::plant::Measurement, step: u64) -> Result<Update> {
+    fn tick(&mut self, t: f64, m: &crate::plant::Measurement<N>, step: u64) -> Result<Update<N>> {
         match self.controller.update(t, m) {
             Ok(u) => Ok(u),
             Err(Error::NonFinite { field, value }) => {
@@ -284,7 +293,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
     /// # Errors
     ///
     /// [`Error::Invalid`] naming `t_end` past the reference's horizon; [`Error::Divergence`].
-    pub fn step(&mut self) -> Result<Update> {
+    pub fn step(&mut self) -> Result<Update<N>> {
         let (t, h) = (self.time(), self.period);
         let next = grid_time(t, 1, h);
         self.check_horizon("control_period", next)?;
@@ -308,7 +317,7 @@ impl<P: Plant, R: Reference, K: KinematicPlanner<3>, C: AdaptiveController>
     pub fn new_log(&self, t_end: f64, log_every_ticks: u64) -> Result<Log> {
         Log::for_run(
             self.records(t_end, log_every_ticks)?,
-            3,
+            N,
             self.controller.weight_len(),
         )
     }

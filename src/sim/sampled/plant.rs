@@ -2,7 +2,7 @@
 //! over each step, with whatever drives it (a [`crate::SampledController`], a user's policy)
 //! outside.
 
-use nalgebra::{Vector2, Vector3};
+use nalgebra::{SVector, Vector2};
 
 use crate::chained::unicycle::HeadingTrig;
 use crate::error::{Error, Result};
@@ -11,22 +11,23 @@ use crate::sim::continuous::{divergence, grid_time, out_of_bounds, DEFAULT_DIVER
 use crate::sim::integrate::{Integrator, Method, OdeSystem};
 use crate::validate;
 
-/// The plant under a torque held constant over a step: y = [x, y, theta, v1, v2]; `tau` is what
-/// the wheels apply (the command after the plant's torque limit).
+/// The plant under a torque held constant over a step: y = [q, v] (the unicycle's [x, y,
+/// theta, v1, v2]); `tau` is what the wheels apply (the command after the plant's torque
+/// limit).
 #[derive(Debug, Clone, PartialEq)]
-struct HeldTorque<P> {
+struct HeldTorque<P, const N: usize> {
     plant: P,
     tau: Vector2<f64>,
 }
 
-impl<P: Plant> OdeSystem for HeldTorque<P> {
+impl<P: Plant<N>, const N: usize> OdeSystem for HeldTorque<P, N> {
     type Output = ();
 
     #[inline]
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
-        let x = PlantState::from_slice(y).ok_or_else(|| Error::Length {
+        let x = PlantState::<N>::from_slice(y).ok_or_else(|| Error::Length {
             field: "state".into(),
-            expected: PlantState::<3>::DIM,
+            expected: PlantState::<N>::DIM,
             got: y.len(),
         })?;
         let mut dx = x;
@@ -45,37 +46,41 @@ impl<P: Plant> OdeSystem for HeldTorque<P> {
 /// exactly (j + 1) dt, not at a sum of rounded increments, so a loop that computes its tick
 /// times as k dt, as the simulators do, sees the same times bit for bit.
 ///
-/// After construction `step` never allocates.
+/// After construction `step` never allocates. `N` is the length of q (3 for the unicycle, 4
+/// for the car).
 #[derive(Debug, Clone, PartialEq)]
-pub struct PlantSimulator<P> {
-    system: HeldTorque<P>,
+pub struct PlantSimulator<P, const N: usize = 3> {
+    system: HeldTorque<P, N>,
     integrator: Integrator,
-    x: [f64; PlantState::<3>::DIM],
-    x0: [f64; PlantState::<3>::DIM],
+    /// [q, v] now, at the start and before the current step (N + 2 each, allocated once)
+    x: Vec<f64>,
+    x0: Vec<f64>,
+    before: Vec<f64>,
     t: f64,
     t0: f64,
     pub(super) bound: f64,
 }
 
-impl<P: Plant> PlantSimulator<P> {
+impl<P: Plant<N>, const N: usize> PlantSimulator<P, N> {
     /// A plant starting at time `t0` in state `initial`, integrated with `method`.
     ///
     /// # Errors
     ///
     /// [`Error::NonFinite`] naming `q0`, `v0` or `t0`.
-    pub fn new(plant: P, initial: PlantState, t0: f64, method: Method) -> Result<Self> {
+    pub fn new(plant: P, initial: PlantState<N>, t0: f64, method: Method) -> Result<Self> {
         validate::all_finite("q0", initial.q.as_slice())?;
         validate::all_finite("v0", initial.v.as_slice())?;
         validate::finite("t0", t0)?;
-        let mut x0 = [0.0; PlantState::<3>::DIM];
+        let mut x0 = vec![0.0; PlantState::<N>::DIM];
         initial.write_to(&mut x0);
         Ok(Self {
             system: HeldTorque {
                 plant,
                 tau: Vector2::zeros(),
             },
-            integrator: Integrator::new(method, PlantState::<3>::DIM),
-            x: x0,
+            integrator: Integrator::new(method, PlantState::<N>::DIM),
+            x: x0.clone(),
+            before: x0.clone(),
             x0,
             t: t0,
             t0,
@@ -99,7 +104,7 @@ impl<P: Plant> PlantSimulator<P> {
     }
 
     /// Current true state q, v.
-    pub fn state(&self) -> PlantState {
+    pub fn state(&self) -> PlantState<N> {
         state_of(&self.x)
     }
 
@@ -110,7 +115,7 @@ impl<P: Plant> PlantSimulator<P> {
     }
 
     /// What the plant's sensors report now ([`Plant::measure`] at the current time and state).
-    pub fn measure(&self) -> Measurement {
+    pub fn measure(&self) -> Measurement<N> {
         self.system.plant.measure(self.t, &self.state())
     }
 
@@ -124,7 +129,12 @@ impl<P: Plant> PlantSimulator<P> {
     /// # Errors
     ///
     /// [`Error::NonFinite`] naming `q`, `v`, `tau` or `t`.
-    pub fn derivative(&self, t: f64, x: &PlantState, tau: &Vector2<f64>) -> Result<PlantState> {
+    pub fn derivative(
+        &self,
+        t: f64,
+        x: &PlantState<N>,
+        tau: &Vector2<f64>,
+    ) -> Result<PlantState<N>> {
         validate::all_finite("q", x.q.as_slice())?;
         validate::all_finite("v", x.v.as_slice())?;
         validate::all_finite("tau", tau.as_slice())?;
@@ -152,7 +162,7 @@ impl<P: Plant> PlantSimulator<P> {
     /// # Errors
     ///
     /// [`Error::NonFinite`] naming `q`, `v` or `time`.
-    pub fn set_state(&mut self, state: PlantState, t: f64) -> Result<()> {
+    pub fn set_state(&mut self, state: PlantState<N>, t: f64) -> Result<()> {
         validate::all_finite("q", state.q.as_slice())?;
         validate::all_finite("v", state.v.as_slice())?;
         validate::finite("time", t)?;
@@ -185,7 +195,7 @@ impl<P: Plant> PlantSimulator<P> {
     /// Back to the initial state and time, and a zero held torque.
     pub fn reset(&mut self) {
         self.integrator.reset();
-        self.x = self.x0;
+        self.x.copy_from_slice(&self.x0);
         self.t = self.t0;
         self.system.tau = Vector2::zeros();
     }
@@ -229,19 +239,19 @@ impl<P: Plant> PlantSimulator<P> {
                 reason: "must be >= 1, got 0".into(),
             });
         }
-        let before = self.x;
+        self.before.copy_from_slice(&self.x);
         self.system.tau = self.system.plant.applied_torque(tau);
         let hs = h / substeps as f64;
         for j in 0..substeps {
             let tj = t + j as f64 * hs;
             if let Err(e) = self.integrator.step(&mut self.system, tj, &mut self.x, hs) {
-                self.x = before;
-                return Err(e.runtime_failure_as_divergence(t, 0, &before));
+                self.x.copy_from_slice(&self.before);
+                return Err(e.runtime_failure_as_divergence(t, 0, &self.before));
             }
         }
         if let Some((i, value)) = out_of_bounds(&self.x, self.bound) {
-            self.x = before;
-            return Err(divergence(t, 0, i, value, self.bound, before.to_vec()));
+            self.x.copy_from_slice(&self.before);
+            return Err(divergence(t, 0, i, value, self.bound, self.before.clone()));
         }
         self.t = t + h;
         Ok(())
@@ -249,6 +259,9 @@ impl<P: Plant> PlantSimulator<P> {
 }
 
 #[inline]
-pub(crate) fn state_of(x: &[f64; PlantState::<3>::DIM]) -> PlantState {
-    PlantState::new(Vector3::new(x[0], x[1], x[2]), Vector2::new(x[3], x[4]))
+pub(crate) fn state_of<const N: usize>(x: &[f64]) -> PlantState<N> {
+    PlantState::new(
+        SVector::<f64, N>::from_fn(|i, _| x[i]),
+        Vector2::new(x[N], x[N + 1]),
+    )
 }
