@@ -139,3 +139,34 @@ fn the_car_does_not_allocate() {
     );
     assert_eq!(log.len(), 3001);
 }
+
+/// The car in its path chart (the shipped circle) and in sampled mode, and the car's plant on
+/// its own, run without touching the heap once built.
+#[cfg(feature = "scenario")]
+#[test]
+fn the_cars_path_chart_sampled_loop_and_plant_do_not_allocate() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/car_circle.toml"
+    ))
+    .unwrap();
+    let s = nhtrack::scenario::Scenario::from_toml_str(&text).unwrap();
+    COUNTING.with(|c| c.set(true));
+    let mut sim = s.build_car().unwrap();
+    let mut log = sim.new_log(2.0, 1e-3, 10).unwrap();
+    let mut sampled = s.build_car_sampled().unwrap();
+    let mut sampled_log = sampled.new_log(2.0, 10).unwrap();
+    let mut plant = s.build_car_plant().unwrap();
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    sim.run_into(2.0, 1e-3, 10, &mut log).unwrap();
+    sampled.run_into(2.0, 10, &mut sampled_log).unwrap();
+    for _ in 0..1000 {
+        plant
+            .step(&nalgebra::Vector2::new(0.5, 0.01), 1e-3, 1)
+            .unwrap();
+    }
+    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(false));
+    assert_eq!(after - before, 0, "the car allocated");
+    assert_eq!((log.len(), sampled_log.len()), (201, 201));
+}

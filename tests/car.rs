@@ -233,7 +233,7 @@ fn a_car_scenario_refuses_what_only_the_unicycle_has() {
         ),
         ("q2 = [1.0, 1.0, 1.0]", "q2 = [1.0, 1.0]", "planner.q2"),
         ("kind = \"neural\"", "kind = \"regressor\"", "controller.kind"),
-        ("log_every = 10", "log_every = 10\nmode = \"sampled\"", "simulation.mode"),
+        ("[initial]", "[robot.sensor]\nrate = 500.0\n[initial]", "robot.sensor.rate"),
         ("wheelbase = 0.5 ", "half_axle = 0.3\nwheelbase = 0.5 ", "robot.half_axle"),
         ("q = [0.0, 0.2, 0.1, 0.0]", "q = [0.0, 0.2, 0.1]", "initial.q"),
         ("[initial]", "[robot.sensor]\nq_std = [0.01, 0.0, 0.0]\n[initial]", "robot.sensor"),
@@ -479,4 +479,37 @@ fn the_car_follows_a_circle_in_its_path_chart() {
         e.starts_with("initial.q") && e.contains("heading error"),
         "{e}"
     );
+}
+
+/// A reference the car cannot steer names the keys that would soften it, and a grid network
+/// over the car's twelve inputs (531441 nodes) is refused before it is built; the network's
+/// keys are checked for a controller that does not use them.
+#[test]
+#[cfg(feature = "scenario")]
+fn what_cannot_run_says_which_keys_to_change() {
+    use nhtrack::scenario::Scenario;
+    let e = Scenario::from_toml_str(
+        "[robot]\nkind = \"car\"\n[reference]\nwidth = 3.0\nduration = 0.5\n",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("reference") && e.contains("phi_d") && e.contains("reference.duration"),
+        "{e}"
+    );
+    let e = Scenario::from_toml_str(
+        "[robot]\nkind = \"car\"\n[controller.network]\ninput = \"error\"\nlayout = \"grid\"\n",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("controller.network.grid_points") && e.contains("531441"),
+        "{e}"
+    );
+    let e = Scenario::from_toml_str(
+        "[robot]\nkind = \"car\"\n[controller]\nkind = \"robust\"\n[controller.network]\ninput = \"bogus\"\n",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.starts_with("controller.network.input"), "{e}");
 }

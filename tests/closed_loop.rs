@@ -63,7 +63,7 @@ fn run_equals_the_same_number_of_steps() {
 #[test]
 fn integrators_converge_at_their_orders() {
     let mut cfg = SimConfig::paper();
-    cfg.boundary_layer = Some(0.5);
+    cfg.boundary = Some(0.5);
     let run = |cfg: &SimConfig, dt: f64| {
         let mut sim = cfg.build().unwrap();
         let mut log = sim.new_log(1.0, dt, 1_000_000).unwrap();

@@ -37,7 +37,7 @@ fn gains_and_network() {
     let mut g = NeuralGains::paper();
     g.gamma = f64::NAN;
     assert!(message(g.validate()).starts_with("gamma"));
-    assert!(message(Switching::boundary_layer(0.0)).starts_with("boundary_layer"));
+    assert!(message(Switching::boundary_layer(0.0)).starts_with("boundary"));
     assert!(message(RbfNetwork::diagonal(10, 2, &[], 1.0)).starts_with("centers"));
     assert!(message(RbfNetwork::diagonal(10, 2, &[0.0], 0.0)).starts_with("width"));
     assert!(message(RbfNetwork::diagonal(10, 2, &[f64::NAN], 1.0)).starts_with("centers[0]"));

@@ -43,7 +43,7 @@ fn message<T: std::fmt::Debug>(r: nhtrack::Result<T>) -> String {
 #[test]
 fn sampled_approaches_continuous_as_period_shrinks() {
     let mut cfg = SimConfig::paper();
-    cfg.boundary_layer = Some(0.05);
+    cfg.boundary = Some(0.05);
     let t_end = 5.0;
 
     let mut cont = cfg.build().unwrap();
@@ -193,7 +193,7 @@ fn update_is_an_euler_step_then_the_tracker_evaluation() {
 fn a_wrapped_heading_gives_the_same_torques() {
     // a smooth switching law, so last-bit differences of the lifted heading stay last-bit
     let mut cfg = SimConfig::paper();
-    cfg.boundary_layer = Some(0.2);
+    cfg.boundary = Some(0.2);
     let mut sim = sampled(&cfg, 1e-3, 1);
     let mut ctrl = SampledController::new(sim.controller().tracker().clone()).unwrap();
     let mut wraps = 0;
@@ -280,7 +280,7 @@ fn log_layout_step_and_reset() {
 #[test]
 fn plant_integration_methods_agree() {
     let mut cfg = SimConfig::paper();
-    cfg.boundary_layer = Some(0.05);
+    cfg.boundary = Some(0.05);
     let run = |method: Method, substeps: usize| {
         let mut cfg = cfg.clone();
         cfg.method = method;
@@ -304,7 +304,7 @@ fn plant_integration_methods_agree() {
 #[test]
 fn divergence_is_reported() {
     let mut cfg = SimConfig::paper();
-    cfg.boundary_layer = Some(0.05);
+    cfg.boundary = Some(0.05);
     // a control period far beyond the loop's bandwidth
     let mut sim = sampled(&cfg, 0.2, 10);
     sim.set_divergence_bound(1e3).unwrap();

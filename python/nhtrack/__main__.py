@@ -58,6 +58,10 @@ def _run(args: argparse.Namespace) -> int:
     print("wrote:")
     for f in result["files"]:
         print(f"  {f}")
+    if result["diverged"] is not None:
+        print(f"error: the run diverged at t = {result['diverged']['time']:.6g} s (the files hold "
+              f"the records before): {result['diverged']['message']}", file=sys.stderr)
+        return 2
     return 0
 
 

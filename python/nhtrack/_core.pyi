@@ -144,7 +144,7 @@ class _Overrides(TypedDict, total=False):
     ki: Optional[float]
     gamma: Optional[float]
     leakage: Optional[float]
-    boundary_layer: Optional[float]
+    boundary: Optional[float]
     centers: Optional[Sequence[float]]
     width: Optional[float]
     input_map: Optional[str]

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ._core import Scenario, Trajectory, run_scenario
+from ._core import DivergenceError, Scenario, Trajectory, run_scenario
 from .metrics import metrics, summary
 
 FIELDS = ("t", "q", "q_ref", "v", "u", "u_star", "tau", "tau_applied", "weights", "psi_max")
@@ -22,16 +22,28 @@ def save_npz(traj: Trajectory, path: Path) -> None:
 
 
 def run_file(path: Path, out: Path, figures: bool = True) -> dict[str, Any]:
-    """Run the scenario in ``path``; write trajectory.npz, metrics.json (and fig1-4.png)."""
+    """Run the scenario in ``path``; write trajectory.npz, metrics.json (and fig1-4.png).
+
+    A run that diverges writes what it recorded before (``result["diverged"]`` says when and
+    why; None for a run that did not); one that diverges before its first record raises
+    ``DivergenceError``."""
     scenario = Scenario.from_toml(path)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    traj = run_scenario(scenario)
+    diverged: dict[str, Any] | None = None
+    try:
+        traj = run_scenario(scenario)
+    except DivergenceError as exc:
+        if exc.trajectory is None or len(exc.trajectory) < 2:
+            raise
+        traj = exc.trajectory
+        diverged = {"time": exc.time, "step": exc.step, "message": str(exc)}
     elapsed = time.perf_counter() - start
     result: dict[str, Any] = {
         "scenario_file": str(path),
         "wall_time_s": elapsed,
+        "diverged": diverged,
         "metrics": metrics(traj, scenario=scenario),
         "summary": summary(traj, scenario=scenario),
         "scenario": scenario.to_dict(),

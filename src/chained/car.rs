@@ -533,7 +533,7 @@ mod tests {
             ([4.0, -2.0, 1.3, -1.2], [-1.2, -0.7], 5e-5),
             ([0.0, 0.0, 0.0, 0.0], [1.0, 0.0], 1e-12),
         ] {
-            check_system(&car, &inertia, Vector4::from(q), Vector2::from(v), tol);
+            check_system(&car, &inertia, Vector4::from(q), Vector2::from(v), tol).unwrap();
         }
     }
 

@@ -121,52 +121,65 @@ impl Actuation for Geometry {
     }
 }
 
-/// Checks every [`ChainedSystem`] must pass, for its tests: at `q` moving with `v`, M2 symmetric
-/// positive definite, M2' - 2 C2 skew-symmetric (M2' by central differences along the motion),
-/// the chained kinematics (11) against finite differences of T1 along the motion, T1^-1 T1 = id,
-/// T2 T2^-1 = id and T2' against finite differences. `tol` bounds each residual.
-#[cfg(test)]
-pub(crate) fn check_system<const N: usize, S: ChainedSystem<N>>(
+/// Checks every [`ChainedSystem`] must pass, for a new robot's tests: at `q` moving with `v`,
+/// M2 symmetric positive definite, M2' - 2 C2 skew-symmetric (M2' by central differences along
+/// the motion), the chained kinematics (11) against finite differences of T1 along the motion,
+/// T1^-1 T1 = id, T2 T2^-1 = id and T2' against finite differences. `tol` bounds each residual
+/// (the differences' step is 1e-6: their truncation error grows with the curvature of T1 and
+/// T2, so near a chart's edge a larger `tol` is needed).
+///
+/// # Errors
+///
+/// The first check that fails, with the numbers (or T1's error for a `q` outside the chart).
+pub fn check_system<const N: usize, S: ChainedSystem<N>>(
     system: &S,
     inertia: &S::Inertia,
     q: SVector<f64, N>,
     v: Vector2<f64>,
     tol: f64,
-) {
+) -> std::result::Result<(), String> {
+    let fail = |what: String| Err(what);
+    let chart = |e: crate::error::Error| e.to_string();
     let h = 1e-6;
     let q_dot = system.kinematics(&q, &v);
     let (qa, qb) = (q - q_dot * h, q + q_dot * h);
     // M2 symmetric positive definite
     let m2 = system.m2(inertia, &q);
-    assert!((m2 - m2.transpose()).norm() < tol, "M2 not symmetric: {m2}");
-    assert!(
-        m2[(0, 0)] > 0.0 && m2.determinant() > 0.0,
-        "M2 not positive definite: {m2}"
-    );
+    if (m2 - m2.transpose()).norm() >= tol {
+        return fail(format!("M2 not symmetric: {m2}"));
+    }
+    if !(m2[(0, 0)] > 0.0 && m2.determinant() > 0.0) {
+        return fail(format!("M2 not positive definite: {m2}"));
+    }
     // Property 2
     let m2_dot = (system.m2(inertia, &qb) - system.m2(inertia, &qa)) / (2.0 * h);
     let s = m2_dot - system.c2(inertia, &q, &v) * 2.0;
-    assert!(
-        (s + s.transpose()).norm() < tol,
-        "M2' - 2 C2 not skew-symmetric: {s}"
-    );
+    if (s + s.transpose()).norm() >= tol {
+        return fail(format!("M2' - 2 C2 not skew-symmetric: {s}"));
+    }
     // the chained kinematics (11) along the motion
-    let (x, u) = system.to_chained(&q, &v).unwrap();
-    let x_dot = (system.t1(&qb).unwrap() - system.t1(&qa).unwrap()) / (2.0 * h);
+    let (x, u) = system.to_chained(&q, &v).map_err(chart)?;
+    let x_dot = (system.t1(&qb).map_err(chart)? - system.t1(&qa).map_err(chart)?) / (2.0 * h);
     let chained = unicycle::chained_rate(&x, &u);
-    assert!(
-        (x_dot - chained).norm() < tol,
-        "X' = {x_dot} but (11) gives {chained}"
-    );
+    if (x_dot - chained).norm() >= tol {
+        return fail(format!("X' = {x_dot} but (11) gives {chained}"));
+    }
     // inverses
-    let back = system.t1_inverse(&x).unwrap();
-    assert!((back - q).norm() < tol, "T1^-1 T1 q = {back}, q = {q}");
+    let back = system.t1_inverse(&x).map_err(chart)?;
+    if (back - q).norm() >= tol {
+        return fail(format!("T1^-1 T1 q = {back}, q = {q}"));
+    }
     let id = system.t2(&q) * system.t2_inverse(&q);
-    assert!((id - Matrix2::identity()).norm() < tol, "T2 T2^-1 = {id}");
+    if (id - Matrix2::identity()).norm() >= tol {
+        return fail(format!("T2 T2^-1 = {id}"));
+    }
     // T2' along the motion
     let t2_dot = (system.t2(&qb) - system.t2(&qa)) / (2.0 * h);
-    assert!(
-        (t2_dot - system.t2_dot(&q, &v)).norm() < tol,
-        "T2' = {t2_dot}"
-    );
+    if (t2_dot - system.t2_dot(&q, &v)).norm() >= tol {
+        return fail(format!(
+            "T2' = {t2_dot} by differences, {} analytic",
+            system.t2_dot(&q, &v)
+        ));
+    }
+    Ok(())
 }

@@ -208,7 +208,66 @@ mod tests {
                     "case {i}: {from_trait} vs {paper}"
                 );
             }
-            check_system(&unicycle, &inertia, q, v, 1e-6);
+            check_system(&unicycle, &inertia, q, v, 1e-6).unwrap();
         }
+    }
+
+    /// check_system finds what is wrong: a T2' that is not T2's derivative, a Coriolis matrix
+    /// that breaks Property 2.
+    #[test]
+    fn check_system_names_the_check_that_fails() {
+        /// The unicycle with one formula spoiled.
+        struct Spoiled(Unicycle, &'static str);
+        impl ChainedSystem<3> for Spoiled {
+            type Inertia = Inertia;
+            fn kinematics(&self, q: &Vector3<f64>, v: &Vector2<f64>) -> Vector3<f64> {
+                self.0.kinematics(q, v)
+            }
+            fn t1(&self, q: &Vector3<f64>) -> Result<Vector3<f64>> {
+                self.0.t1(q)
+            }
+            fn t1_inverse(&self, x: &Vector3<f64>) -> Result<Vector3<f64>> {
+                self.0.t1_inverse(x)
+            }
+            fn t2(&self, q: &Vector3<f64>) -> Matrix2<f64> {
+                self.0.t2(q)
+            }
+            fn t2_dot(&self, q: &Vector3<f64>, v: &Vector2<f64>) -> Matrix2<f64> {
+                let d = self.0.t2_dot(q, v);
+                if self.1 == "t2_dot" {
+                    d * 1.01
+                } else {
+                    d
+                }
+            }
+            fn m1(&self, inertia: &Inertia, q: &Vector3<f64>) -> Matrix2<f64> {
+                self.0.m1(inertia, q)
+            }
+            fn c1(&self, inertia: &Inertia, q: &Vector3<f64>, v: &Vector2<f64>) -> Matrix2<f64> {
+                let c = self.0.c1(inertia, q, v);
+                if self.1 == "c1" {
+                    c + Matrix2::new(0.0, 0.0, 0.3, 0.0)
+                } else {
+                    c
+                }
+            }
+            fn b1(&self, q: &Vector3<f64>) -> Matrix2<f64> {
+                self.0.b1(q)
+            }
+        }
+        let unicycle = Unicycle {
+            geometry: Geometry::new(0.1, 0.2).unwrap(),
+        };
+        let inertia = Inertia::new(0.7, 0.3).unwrap();
+        let (q, v) = (Vector3::new(0.3, -1.2, 0.4), Vector2::new(0.8, 1.1));
+        // a wrong T2' spoils C2 = T2^T (M1 T2' + C1 T2) too: Property 2 is the first to fail
+        for spoiled in ["t2_dot", "c1"] {
+            let e = check_system(&Spoiled(unicycle, spoiled), &inertia, q, v, 1e-6).unwrap_err();
+            assert!(
+                e.contains("M2' - 2 C2 not skew-symmetric"),
+                "{spoiled}: {e}"
+            );
+        }
+        assert!(check_system(&Spoiled(unicycle, "none"), &inertia, q, v, 1e-6).is_ok());
     }
 }

@@ -96,7 +96,7 @@ impl Switching {
     /// Validated boundary layer.
     pub fn boundary_layer(width: f64) -> Result<Self> {
         Ok(Self::BoundaryLayer {
-            width: validate::positive("boundary_layer", width)?,
+            width: validate::positive("boundary", width)?,
         })
     }
 
@@ -155,7 +155,7 @@ impl NeuralGains {
         validate::positive("gamma", self.gamma)?;
         validate::non_negative("leakage", self.leakage)?;
         if let Switching::BoundaryLayer { width } = self.switching {
-            validate::positive("boundary_layer", width)?;
+            validate::positive("boundary", width)?;
         }
         Ok(())
     }

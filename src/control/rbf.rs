@@ -144,10 +144,15 @@ impl RbfNetwork {
             });
         }
         let nodes = (points as f64).powi(dim as i32);
-        if nodes > 1e6 {
+        if nodes > MAX_GRID_NODES {
             return Err(Error::Invalid {
                 field: "network.grid_points".into(),
-                reason: format!("{points}^{dim} = {nodes:e} nodes is more than 1,000,000"),
+                reason: format!(
+                    "{points}^{dim} = {nodes} nodes is more than {MAX_GRID_NODES} (every step \
+                     evaluates every node: the car's 12 inputs on 3 points are 531441 nodes, \
+                     about half an hour per 10 s run); grid fewer inputs (network.signals) or \
+                     use layout = \"diagonal\""
+                ),
             });
         }
         let nodes = nodes as usize;
@@ -447,6 +452,10 @@ const PAD_CENTER: f64 = 1e300;
 /// Block width of the activation loop (four doubles: one AVX2 register).
 pub const LANES: usize = 4;
 
+/// The most nodes [`RbfNetwork::grid`] builds: every step evaluates every node, so a grid
+/// past this costs minutes per second simulated.
+pub const MAX_GRID_NODES: f64 = 1e5;
+
 /// The nine center values of Section 4.
 pub const PAPER_CENTERS: [f64; 9] = [-0.8, -0.5, -0.2, -0.1, 0.0, 0.1, 0.2, 0.5, 0.8];
 
@@ -491,5 +500,22 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_grid_too_large_to_run_is_refused_saying_what_to_do() {
+        // the car's 12 inputs on 3 points: 531441 nodes
+        let e = RbfNetwork::grid(12, 2, 3, -1.0, 1.0, 1.0)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("network.grid_points") && e.contains("531441") && e.contains("signals"),
+            "{e}"
+        );
+        // 3^10 = 59049 nodes are built
+        assert_eq!(
+            RbfNetwork::grid(10, 2, 3, -1.0, 1.0, 1.0).unwrap().nodes(),
+            59049
+        );
     }
 }

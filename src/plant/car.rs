@@ -1,15 +1,10 @@
 //! The car-like robot's true dynamics: the kinematics (4) and the reduced dynamics (5) of
 //! [`crate::chained::car`], with the unicycle plant's real-world options (a sinusoidal
-//! disturbance, viscous friction, a torque limit).
+//! disturbance, viscous friction, a torque limit): the generic [`SystemDynamics`] of the car.
 
-use nalgebra::{Vector2, Vector4};
-
-use super::{Plant, PlantState, SinusoidalDisturbance};
-use crate::chained::car::{Car, CarInertia};
-use crate::chained::unicycle::HeadingTrig;
+use super::system::SystemDynamics;
+use crate::chained::car::Car;
 use crate::chained::ChainedSystem;
-use crate::error::Result;
-use crate::validate;
 
 /// The true car (q = [x, y, theta, phi], v = [rear-axle speed, steering rate],
 /// tau = [drive torque, steering torque]):
@@ -19,138 +14,34 @@ use crate::validate;
 /// M1(q) v' + C1(q, v) v = B1 sat(tau) - d(t) - D v,
 /// ```
 ///
-/// with M1, C1, B1 those of [`Car`] and [`CarInertia`] (through [`ChainedSystem`]), d(t) a
-/// [`SinusoidalDisturbance`] (force along the heading \[N\], steering torque [N m]) and
-/// D = diag(d1, d2) >= 0 viscous friction. The saturation sat (each torque clipped to
-/// [-limit, limit]) is [`Plant::applied_torque`]; [`Plant::derivative`] takes the torque it
-/// returns, so a caller of `derivative` applies the limit first.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CarDynamics {
-    car: Car,
-    inertia: CarInertia,
-    disturbance: SinusoidalDisturbance,
-    friction: Vector2<f64>,
-    torque_limit: Option<f64>,
-    /// 1 / l, precomputed
-    inv_wheelbase: f64,
-}
+/// with M1, C1, B1 those of [`Car`] and [`CarInertia`](crate::chained::CarInertia) (through [`ChainedSystem`]), d(t) a
+/// [`SinusoidalDisturbance`](super::SinusoidalDisturbance) (force along the heading \[N\],
+/// steering torque [N m]) and D = diag(d1, d2) >= 0 viscous friction; each torque clipped to
+/// the limit when one is set. M1 is symmetric positive definite (det M1 = I_s (m + I
+/// tan^2(phi) / l^2) > 0 wherever tan(phi) is finite).
+pub type CarDynamics = SystemDynamics<Car, 4>;
 
-impl CarDynamics {
-    /// A plant from validated parameters (see [`Car::new`], [`CarInertia::new`],
-    /// [`SinusoidalDisturbance::new`]); no friction and no torque limit.
-    pub fn new(car: Car, inertia: CarInertia, disturbance: SinusoidalDisturbance) -> Self {
-        Self {
-            car,
-            inertia,
-            disturbance,
-            friction: Vector2::zeros(),
-            torque_limit: None,
-            inv_wheelbase: 1.0 / car.wheelbase,
-        }
-    }
-
-    /// Viscous friction D = diag(d1 [N s/m], d2 [N m s/rad]), both finite and >= 0.
-    ///
-    /// # Errors
-    ///
-    /// [`crate::Error::Negative`] or [`crate::Error::NonFinite`] naming `robot.friction[i]`.
-    pub fn with_friction(mut self, friction: [f64; 2]) -> Result<Self> {
-        self.friction = super::friction("robot.friction", friction)?;
-        Ok(self)
-    }
-
-    /// Each torque is clipped to [-limit, limit] [N m] (limit finite and > 0), by
-    /// [`Plant::applied_torque`].
-    ///
-    /// # Errors
-    ///
-    /// [`crate::Error::NonPositive`] or [`crate::Error::NonFinite`] naming `robot.torque_limit`.
-    pub fn with_torque_limit(mut self, limit: f64) -> Result<Self> {
-        self.torque_limit = Some(validate::positive("robot.torque_limit", limit)?);
-        Ok(self)
-    }
-
+impl SystemDynamics<Car, 4> {
     /// The car's geometry (what a controller may know).
     pub fn car(&self) -> &Car {
-        &self.car
-    }
-
-    /// The true inertial parameters (for baselines that are allowed to know them, and tests).
-    pub fn inertia(&self) -> &CarInertia {
-        &self.inertia
-    }
-
-    /// The disturbance d(t).
-    pub fn disturbance(&self) -> &SinusoidalDisturbance {
-        &self.disturbance
-    }
-
-    /// Viscous friction coefficients [d1, d2].
-    pub fn friction(&self) -> Vector2<f64> {
-        self.friction
-    }
-
-    /// The torque limit, if any.
-    pub fn torque_limit(&self) -> Option<f64> {
-        self.torque_limit
-    }
-
-    /// The torque really applied for a command `tau` (after saturation).
-    #[inline(always)]
-    pub fn saturate(&self, tau: &Vector2<f64>) -> Vector2<f64> {
-        super::saturate(self.torque_limit, tau)
+        self.system()
     }
 
     /// The kinetic energy 1/2 v^T M1(q) v of the state `x`.
-    pub fn kinetic_energy(&self, x: &PlantState<4>) -> f64 {
-        0.5 * x.v.dot(&(self.car.m1(&self.inertia, &x.q) * x.v))
-    }
-}
-
-impl Plant<4> for CarDynamics {
-    /// q' = S(q) v with `trig` for cos/sin(theta); v' = M1^-1 (B1 tau - C1 v - d(t) - D v),
-    /// the 2x2 system solved in closed form (M1 is symmetric positive definite:
-    /// det M1 = I_s (m + I tan^2(phi) / l^2) > 0 wherever tan(phi) is finite).
-    #[inline(always)]
-    fn derivative(
-        &self,
-        t: f64,
-        x: &PlantState<4>,
-        trig: HeadingTrig,
-        tau: &Vector2<f64>,
-        dx: &mut PlantState<4>,
-    ) {
-        let (v, w) = (x.v[0], x.v[1]);
-        let tan_phi = x.q[3].tan();
-        dx.q = Vector4::new(
-            v * trig.cos,
-            v * trig.sin,
-            v * tan_phi * self.inv_wheelbase,
-            w,
-        );
-        let m1 = self.car.m1(&self.inertia, &x.q);
-        let c1 = self.car.c1(&self.inertia, &x.q, &x.v);
-        let b1 = self.car.b1(&x.q);
-        let rhs = b1 * tau - c1 * x.v - self.disturbance.at(t) - self.friction.component_mul(&x.v);
-        let (a, b, c, d) = (m1[(0, 0)], m1[(0, 1)], m1[(1, 0)], m1[(1, 1)]);
-        let inv_det = 1.0 / (a * d - b * c);
-        dx.v = Vector2::new(
-            (d * rhs[0] - b * rhs[1]) * inv_det,
-            (a * rhs[1] - c * rhs[0]) * inv_det,
-        );
-    }
-
-    /// The command clipped to the torque limit, if any ([`CarDynamics::saturate`]).
-    #[inline(always)]
-    fn applied_torque(&self, tau: &Vector2<f64>) -> Vector2<f64> {
-        self.saturate(tau)
+    pub fn kinetic_energy(&self, x: &super::PlantState<4>) -> f64 {
+        0.5 * x.v.dot(&(self.system().m1(self.inertia(), &x.q) * x.v))
     }
 }
 
 #[cfg(test)]
 mod tests {
+    use nalgebra::{Vector2, Vector4};
+
     use super::*;
+    use crate::chained::car::CarInertia;
+    use crate::chained::unicycle::HeadingTrig;
     use crate::error::Error;
+    use crate::plant::{Plant, PlantState, SinusoidalDisturbance};
 
     fn car() -> Car {
         Car::new(0.8, 0.15).unwrap()

@@ -7,12 +7,14 @@ pub mod car;
 mod disturbance;
 mod noise;
 pub mod random;
+mod system;
 pub mod traction;
 mod unicycle;
 
 pub use car::CarDynamics;
 pub use disturbance::SinusoidalDisturbance;
 pub use noise::{BandLimitedNoise, SensorNoise, NOISE_TERMS};
+pub use system::SystemDynamics;
 pub use unicycle::UnicycleDynamics;
 
 use nalgebra::{SVector, Vector2};

@@ -28,7 +28,7 @@ const KEYWORDS: [(&str, &str); 25] = [
     ("ki", "controller.ki"),
     ("gamma", "controller.gamma"),
     ("leakage", "controller.leakage"),
-    ("boundary_layer", "controller.boundary"),
+    ("boundary", "controller.boundary"),
     ("centers", "controller.network.centers"),
     ("width", "controller.network.width"),
     ("input_map", "controller.network.input"),
@@ -69,7 +69,15 @@ pub(crate) fn with_keywords(
             .find(|(name, _)| *name == kw)
             .map(|(_, key)| *key)
             .ok_or_else(|| {
-                PyTypeError::new_err(format!("{who}() got an unexpected keyword argument '{kw}'"))
+                // the boundary layer's width has one name, the scenario's
+                let hint = if kw == "boundary_layer" {
+                    " (the boundary layer's width is `boundary`, as controller.boundary)"
+                } else {
+                    ""
+                };
+                PyTypeError::new_err(format!(
+                    "{who}() got an unexpected keyword argument '{kw}'{hint}"
+                ))
             })?;
         if x.is_none() {
             continue; // None leaves the scenario's value
@@ -111,7 +119,7 @@ pub(crate) fn with_keywords(
             })?;
             toml::Value::Float(v)
         };
-        if kw == "boundary_layer" {
+        if kw == "boundary" {
             items.push((
                 "controller.switching".to_string(),
                 toml::Value::String("boundary".into()),
@@ -123,7 +131,7 @@ pub(crate) fn with_keywords(
 }
 
 /// Name the keyword next to the scenario key in a message, e.g.
-/// "boundary_layer (controller.boundary) must be > 0".
+/// "q0 (initial.q): expected 3 values".
 pub(crate) fn name_keyword(msg: String) -> PyErr {
     for (kw, key) in KEYWORDS {
         if !key.ends_with(kw) && msg.starts_with(key) {

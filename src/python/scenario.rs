@@ -16,7 +16,8 @@ pub struct PyScenario {
 }
 
 pub(crate) fn scenario_value(s: &Scenario) -> PyResult<toml::Value> {
-    toml::Value::try_from(s).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    s.to_value()
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 
 pub(crate) fn scenario_from_value(v: toml::Value) -> PyResult<Scenario> {

@@ -45,7 +45,7 @@ macro_rules! each_loop {
 /// Keywords (the scenario key each sets): mass (robot.mass), inertia (robot.inertia),
 /// wheel_radius (robot.wheel_radius), half_axle (robot.half_axle), radius (reference.radius),
 /// rate (reference.rate), q1, q2, r1, r2 (planner.*), k1, k2, ki, gamma, leakage (controller.*),
-/// boundary_layer (controller.boundary, and switching = "boundary"), centers, width
+/// boundary (controller.boundary, and switching = "boundary"), centers, width
 /// (controller.network.*), input_map (controller.network.input), q0 (initial.q), v0
 /// (initial.v), integrator (simulation.integrator), disturbance_amplitude,
 /// disturbance_frequency, disturbance_phase (robot.disturbance.*). Scalars must be real

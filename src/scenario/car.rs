@@ -171,6 +171,14 @@ impl Scenario {
                 ))
             }
         };
+        // which keys make a reference that steers past the chart's edge
+        let sharper = match output {
+            AnyFlatOutput::LaneChange(_) => "lengthen reference.duration or narrow reference.width",
+            AnyFlatOutput::SineRoad(_) => {
+                "lengthen reference.wavelength or lower reference.amplitude"
+            }
+            _ => "widen reference.radius",
+        };
         // the reference in chained form and the chart are the controller's: its wheelbase
         CarReference::with_chart(
             self.nominal_car()?,
@@ -178,6 +186,17 @@ impl Scenario {
             f64::INFINITY,
             self.car_chart()?,
         )
+        .map_err(|e| match e {
+            Error::Invalid { field, reason }
+                if field == "reference" && reason.contains("phi_d") =>
+            {
+                Error::Invalid {
+                    field,
+                    reason: format!("{reason}: the car cannot steer that sharply; {sharper}"),
+                }
+            }
+            other => other,
+        })
     }
 
     /// The car's planner: (17)-(18) for n = 4 (`planner.q2` of 3 entries) in the car's world

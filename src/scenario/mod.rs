@@ -1078,12 +1078,37 @@ impl Scenario {
         Self::from_toml_str(&text)
     }
 
-    /// The scenario as TOML.
+    /// The scenario as TOML ([`Scenario::to_value`]'s keys).
     pub fn to_toml(&self) -> Result<String> {
-        toml::to_string(self).map_err(|e| Error::Invalid {
+        toml::to_string(&self.to_value()?).map_err(|e| Error::Invalid {
             field: "scenario".into(),
             reason: e.to_string(),
         })
+    }
+
+    /// The scenario as a TOML value, every key its robot reads: a car's leaves out the
+    /// unicycle's `robot.half_axle`, `robot.sensor` and the disturbance's noise (which it
+    /// refuses when set).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Invalid`] naming `scenario` if it cannot be written (a NaN in a key holds).
+    pub fn to_value(&self) -> Result<toml::Value> {
+        let mut v = toml::Value::try_from(self).map_err(|e| Error::Invalid {
+            field: "scenario".into(),
+            reason: e.to_string(),
+        })?;
+        if self.is_car() {
+            if let Some(robot) = v.get_mut("robot").and_then(|r| r.as_table_mut()) {
+                robot.remove("half_axle");
+                robot.remove("sensor");
+                if let Some(d) = robot.get_mut("disturbance").and_then(|d| d.as_table_mut()) {
+                    d.remove("noise_amplitude");
+                    d.remove("noise_bandwidth");
+                }
+            }
+        }
+        Ok(v)
     }
 
     /// The true plant (the unicycle's; [`Scenario::car_plant`] for the car).
@@ -1306,12 +1331,18 @@ impl Scenario {
                 "switching = \"boundary\"",
             ),
         ];
-        match unused.into_iter().find(|(_, unused, _)| *unused) {
-            Some((key, _, user)) => Err(Error::Invalid {
+        if let Some((key, _, user)) = unused.into_iter().find(|(_, unused, _)| *unused) {
+            return Err(Error::Invalid {
                 field: format!("controller.{key}"),
                 reason: format!("is set but only {user} uses it; remove it"),
-            }),
-            None => Ok(()),
+            });
+        }
+        // `[controller.network]` is checked whichever kind runs (a typo there is an error
+        // even while the network is unused)
+        if self.is_car() {
+            self.car_network().map(|_| ())
+        } else {
+            self.network().map(|_| ())
         }
     }
 

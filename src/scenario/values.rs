@@ -65,11 +65,7 @@ impl Scenario {
             .and_then(|k| RobotKind::deserialize(k).ok())
             .filter(|k| *k != self.robot.kind);
         let base = new_kind.map(Scenario::default_for);
-        let mut v =
-            toml::Value::try_from(base.as_ref().unwrap_or(self)).map_err(|e| Error::Invalid {
-                field: "scenario".into(),
-                reason: e.to_string(),
-            })?;
+        let mut v = base.as_ref().unwrap_or(self).to_value()?;
         // a section whose keys depend on its kind starts afresh with a new kind (an arc has no
         // radius of its own, Kanayama's law no r1); so its kind goes first, its keys after it
         let fresh_section = |key: &str| {

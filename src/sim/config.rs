@@ -58,7 +58,7 @@ pub struct SimConfig {
     /// sigma-modification (0)
     pub leakage: f64,
     /// `None`: sgn as written; `Some(eps)`: tanh(u_e / eps)
-    pub boundary_layer: Option<f64>,
+    pub boundary: Option<f64>,
     /// Center values, one node each, all coordinates equal (the nine of Section 4)
     pub centers: Vec<f64>,
     /// eta (1)
@@ -96,7 +96,7 @@ impl SimConfig {
             k2: g.k2[0],
             gamma: g.gamma,
             leakage: g.leakage,
-            boundary_layer: None,
+            boundary: None,
             centers: PAPER_CENTERS.to_vec(),
             width: RbfNetwork::PAPER_WIDTH,
             input_map: InputMap::Paper,
@@ -108,7 +108,7 @@ impl SimConfig {
 
     /// The controller's gains.
     pub fn gains(&self) -> Result<NeuralGains> {
-        let switching = match self.boundary_layer {
+        let switching = match self.boundary {
             None => Switching::Sign,
             Some(eps) => Switching::boundary_layer(eps)?,
         };

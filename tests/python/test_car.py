@@ -216,3 +216,17 @@ def test_the_cars_reference_runs_past_the_scenarios_end(car, car_traj):
     c = nhtrack.Controller(car)
     tau = c.update(50.0, [50.0, 1.0, 0.0, 0.0], [1.0, 0.0])
     assert np.all(np.isfinite(tau))
+
+
+def test_cli_writes_what_a_diverging_run_recorded(tmp_path):
+    # the paper's k1 = 10 on the light steering channel: out of the chart within the lane change
+    stiff = tmp_path / "stiff.toml"
+    stiff.write_text('[robot]\nkind = "car"\n[controller]\nk1 = 10.0\n')
+    out = tmp_path / "out"
+    ran = subprocess.run([sys.executable, "-m", "nhtrack", "run", str(stiff), "--out", str(out)],
+                         capture_output=True, text=True)
+    assert ran.returncode == 2 and "diverged at t = " in ran.stderr, ran.stderr
+    result = json.loads((out / "metrics.json").read_text())
+    assert 2.0 < result["diverged"]["time"] < 10.0
+    with np.load(out / "trajectory.npz") as z:
+        assert z["t"][-1] <= result["diverged"]["time"] and np.isfinite(z["q"]).all()

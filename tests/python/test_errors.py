@@ -24,7 +24,7 @@ CONSTRUCTOR_CASES = [
     ("k2", -1.0),
     ("gamma", 0.0),
     ("leakage", -1.0),
-    ("boundary_layer", 0.0),
+    ("boundary", 0.0),
     ("width", 0.0),
     ("width", math.nan),
 ]

@@ -40,7 +40,7 @@ anything = st.one_of(
 )
 
 KWARGS = ["mass", "inertia", "wheel_radius", "half_axle", "radius", "rate", "q1", "q2", "r1", "r2", "k1",
-          "k2", "gamma", "leakage", "boundary_layer", "centers", "width", "input_map", "q0", "v0",
+          "k2", "gamma", "leakage", "boundary", "centers", "width", "input_map", "q0", "v0",
           "integrator", "disturbance_amplitude", "disturbance_frequency", "disturbance_phase"]
 
 

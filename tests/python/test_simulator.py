@@ -106,7 +106,7 @@ def test_keyword_overrides_change_one_number():
 
 
 def test_boundary_layer_gives_smooth_torque():
-    traj = nhtrack.Simulator(boundary_layer=0.05).run(t_end=10.0)
+    traj = nhtrack.Simulator(boundary=0.05).run(t_end=10.0)
     assert np.linalg.norm(traj.q[-1] - traj.q_ref[-1]) < 1e-3
     # in steady state the stage-1 and applied torques agree when nothing switches
     late = slice(8000, -1)
@@ -214,3 +214,10 @@ def test_a_finished_trajectorys_memory_serves_the_next_run():
 
     faults_of_one_run()  # whatever the pool held before, it now holds this run's log
     assert faults_of_one_run() < 200
+
+
+def test_the_boundary_layer_has_the_scenarios_name():
+    s = nhtrack.Simulator(boundary=0.05).scenario
+    assert s.get("controller.boundary") == 0.05 and s.get("controller.switching") == "boundary"
+    with pytest.raises(TypeError, match="unexpected keyword argument 'boundary_layer'.*`boundary`"):
+        nhtrack.Simulator(boundary_layer=0.05)

@@ -144,8 +144,8 @@ def test_sweep_tables_with_strings_and_lists_write_csv(tmp_path):
 def test_infinite_bounds_and_widths_say_so():
     with pytest.raises(ValueError, match=r"sample\['robot.mass'\]: the range must be finite"):
         nhtrack.sweep(nhtrack.Scenario.paper(), sample={"robot.mass": (1, float("inf"))}, n=2)
-    with pytest.raises(ValueError, match=r"^boundary_layer \(controller.boundary\) must be finite, got inf"):
-        nhtrack.Simulator(boundary_layer=float("inf"))
+    with pytest.raises(ValueError, match=r"^controller.boundary must be finite, got inf"):
+        nhtrack.Simulator(boundary=float("inf"))
 
 
 def test_runs_that_fail_in_their_first_step_are_flagged_in_a_batch():
@@ -193,7 +193,7 @@ def test_tolerances_belong_to_the_adaptive_integrator():
 
 
 def test_the_divergence_hint_fits_the_integrator():
-    far = {"q0": [20.0, 0.0, 0.0], "boundary_layer": 0.05}
+    far = {"q0": [20.0, 0.0, 0.0], "boundary": 0.05}
     with pytest.raises(nhtrack.DivergenceError) as fixed:
         nhtrack.Simulator(**far).run(t_end=2.0, dt=1e-2)
     assert "a smaller step may help" in str(fixed.value) and "rtol" not in str(fixed.value)
