@@ -30,6 +30,7 @@ from pathlib import Path as _Path
 # skips) to the "nhtrack" logger; silent unless the application configures logging.
 _logging.getLogger(__name__).addHandler(_logging.NullHandler())
 
+from .animate import animate
 from .batch import Table, run_batch, sweep
 from .metrics import friction_needed, improvement_factor, metrics, settling_time, summary, tracking_error
 
@@ -49,6 +50,7 @@ __all__ = [
     "State",
     "Trajectory",
     "__version__",
+    "animate",
     "friction_needed",
     "improvement_factor",
     "memory_budget",

@@ -97,6 +97,16 @@ def _ablation(args: argparse.Namespace) -> int:
     return 0
 
 
+def _animate(args: argparse.Namespace) -> int:
+    from . import Scenario, animate, run_scenario
+
+    scenario = Scenario.from_toml(shipped_or_given(args.file))
+    traj = run_scenario(scenario)
+    out = animate(traj, Path(args.out), scenario=scenario, fps=args.fps, speed=args.speed)
+    print(f"wrote {out}")
+    return 0
+
+
 def _scenarios(args: argparse.Namespace) -> int:
     from . import SCENARIOS
 
@@ -119,6 +129,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     run.add_argument("file", help="scenario TOML file, or the name of a shipped one (see `scenarios`)")
     run.add_argument("--out", required=True, help="output directory")
     run.set_defaults(func=_run)
+    an = sub.add_parser("animate", help="run a scenario file and write a GIF of the robot")
+    an.add_argument("file", help="scenario TOML file, or the name of a shipped one (see `scenarios`)")
+    an.add_argument("--out", default="run.gif", help="GIF file (default run.gif)")
+    an.add_argument("--fps", type=float, default=25.0, help="frames per second (default 25)")
+    an.add_argument("--speed", type=float, default=1.0, help="times real time (default 1)")
+    an.set_defaults(func=_animate)
     sc = sub.add_parser("scenarios", help="list the shipped scenario files")
     sc.set_defaults(func=_scenarios)
     sw = sub.add_parser("sweep", help="run a sweep file; write results.csv, results.npz, sweep.png")

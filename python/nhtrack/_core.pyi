@@ -48,6 +48,8 @@ class Trajectory:
     """A recorded run; one row per record (n = 3 entries of q for the unicycle, 4 for the car:
     x, y, theta, phi)."""
 
+    def plot(self) -> Any:
+        """One matplotlib ``Figure`` of the run: errors, torques, the x-y path, the weights."""
     @property
     def t(self) -> npt.NDArray[np.float64]:
         """(N,) time [s]"""

@@ -121,3 +121,43 @@ def write_xy_figure(traj: Trajectory, out: Path, name: str = "xy.png") -> Path:
     path = out / name
     fig.savefig(path, bbox_inches="tight")
     return path
+
+
+def plot_trajectory(traj: Trajectory) -> Any:
+    """One figure of a run (a ``matplotlib.figure.Figure``, outside pyplot): the tracking
+    errors q - q_d, the applied torques, the x-y path of the robot and the reference, and the
+    network's weights (or "no network"). ``Trajectory.plot()`` returns it; ``fig.savefig(...)``
+    writes it, and in a notebook it shows itself."""
+    t = np.asarray(traj.t)
+    e = np.asarray(traj.q) - np.asarray(traj.q_ref)
+    e[:, 2] = np.angle(np.exp(1j * e[:, 2]))  # the heading error wrapped, as the metrics do
+    tau = np.asarray(traj.tau_applied)
+    w = np.asarray(traj.weights)
+    car = e.shape[1] > 3
+    fig = new_figure(figsize=(10.0, 7.0), dpi=100)
+    (ax_e, ax_xy), (ax_tau, ax_w) = fig.subplots(2, 2)
+    names = ["x", "y", r"\theta", r"\phi"][: e.shape[1]]
+    for i, name in enumerate(names):
+        ax_e.plot(t, e[:, i], lw=0.9, label=rf"${name} - {name}_d$")
+    ax_e.set_title("tracking errors q - q_d [m, rad]")
+    ax_e.set_xlabel("time t [s]")
+    ax_e.legend(fontsize="small")
+    labels = ("drive", "steering") if car else (r"$\tau_1$", r"$\tau_2$")
+    for i in range(2):
+        ax_tau.plot(t[:-1], tau[:-1, i], lw=0.8, label=labels[i])
+    ax_tau.set_title("applied torques [N m]")
+    ax_tau.set_xlabel("time t [s]")
+    ax_tau.legend(fontsize="small")
+    plot_xy(ax_xy, traj, "x-y path")
+    ax_xy.legend(fontsize="small")
+    if w.shape[1] == 0:
+        ax_w.text(0.5, 0.5, "this controller has no network", ha="center", va="center",
+                  transform=ax_w.transAxes)
+    else:
+        ax_w.plot(t, w.reshape(len(t), -1), lw=0.6)
+    ax_w.set_title("network weights W")
+    ax_w.set_xlabel("time t [s]")
+    for ax in (ax_e, ax_tau, ax_w):
+        ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return fig

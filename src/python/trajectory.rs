@@ -135,6 +135,15 @@ impl Trajectory {
         format!("Trajectory({} records)", self.len)
     }
 
+    /// One figure of the run (`nhtrack.plotting.plot_trajectory`): errors, torques, the x-y
+    /// path and the weights, a matplotlib `Figure` outside pyplot (needs matplotlib).
+    fn plot<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        slf.py()
+            .import("nhtrack.plotting")?
+            .getattr("plot_trajectory")?
+            .call1((slf,))
+    }
+
     /// Pickle (and deep-copy) as its arrays.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py, (Vec<Py<PyAny>>,)>> {
         let restore = py.import("nhtrack._core")?.getattr("_restore_trajectory")?;
