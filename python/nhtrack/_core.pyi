@@ -41,6 +41,7 @@ class DivergenceError(RuntimeError):
     time: float
     step: int
     last_state: npt.NDArray[np.float64]
+    """[q, v, W]: the last finite state (n + 2 numbers, then the weights row by row)."""
     trajectory: Optional["Trajectory"]
 
 @final
@@ -135,6 +136,8 @@ class _Overrides(TypedDict, total=False):
     inertia: Optional[float]
     wheel_radius: Optional[float]
     half_axle: Optional[float]
+    wheelbase: Optional[float]
+    steering_inertia: Optional[float]
     radius: Optional[float]
     rate: Optional[float]
     q1: Optional[float]
@@ -168,6 +171,9 @@ class Simulator:
     def __new__(cls, scenario: _ScenarioArg = None, **overrides: Unpack[_Overrides]) -> Simulator: ...
     @staticmethod
     def paper() -> "Simulator": ...
+    @staticmethod
+    def car() -> "Simulator":
+        """The car-like robot's default loop (``Scenario.car()``)."""
     def run(
         self, t_end: Optional[float] = None, dt: Optional[float] = None, log_every: Optional[int] = None
     ) -> Trajectory: ...

@@ -18,9 +18,15 @@ def _flat(a: Any) -> np.ndarray:
 
 
 def tracking_error(traj: Trajectory) -> np.ndarray:
-    """(N, n) q - q_d per record: x - q_d1 [m], y - q_d2 [m], theta - q_d3 [rad] (unwrapped),
-    and for the car phi - q_d4 [rad]."""
-    return np.asarray(traj.q) - np.asarray(traj.q_ref)
+    """(N, n) q - q_d per record: x - q_d1 [m], y - q_d2 [m], theta - q_d3 [rad] (wrapped to
+    (-pi, pi] where it is outside, as the metrics wrap it: a heading that winds against one
+    reported in (-pi, pi] is no 2 pi error), and for the car phi - q_d4 [rad]."""
+    e = np.asarray(traj.q) - np.asarray(traj.q_ref)
+    heading = e[:, 2]
+    outside = np.abs(heading) > np.pi
+    if outside.any():
+        e[outside, 2] = np.angle(np.exp(1j * heading[outside]))
+    return e
 
 
 def settling_time(t: np.ndarray, err: np.ndarray, threshold: float) -> Optional[float]:
@@ -137,7 +143,7 @@ def summary(
     traj: Trajectory, thresholds: tuple[float, ...] = (0.1, 0.01), scenario: Optional[Scenario] = None
 ) -> dict[str, Any]:
     """Final errors, settling times of ||q - q_d||, peak torques, largest RBF activation (the
-    numbers `reproduce` reports; the heading error here is not wrapped, as in Figure 1)."""
+    numbers `reproduce` reports; the heading error wrapped as in :func:`tracking_error`)."""
     if len(traj) == 0:
         raise ValueError("traj: the trajectory is empty")
     e = tracking_error(traj)

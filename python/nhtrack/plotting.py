@@ -44,8 +44,10 @@ def write_figures(traj: Trajectory, out: Path) -> list[Path]:
     """Write fig1.png ... fig4.png into ``out``; returns their paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    from .metrics import tracking_error
+
     t = np.asarray(traj.t)
-    e = np.asarray(traj.q) - np.asarray(traj.q_ref)
+    e = tracking_error(traj)
     ue = np.asarray(traj.u) - np.asarray(traj.u_star)
     tau = np.asarray(traj.tau_applied)
     w = np.asarray(traj.weights)
@@ -128,9 +130,10 @@ def plot_trajectory(traj: Trajectory) -> Any:
     errors q - q_d, the applied torques, the x-y path of the robot and the reference, and the
     network's weights (or "no network"). ``Trajectory.plot()`` returns it; ``fig.savefig(...)``
     writes it, and in a notebook it shows itself."""
+    from .metrics import tracking_error
+
     t = np.asarray(traj.t)
-    e = np.asarray(traj.q) - np.asarray(traj.q_ref)
-    e[:, 2] = np.angle(np.exp(1j * e[:, 2]))  # the heading error wrapped, as the metrics do
+    e = tracking_error(traj)
     tau = np.asarray(traj.tau_applied)
     w = np.asarray(traj.weights)
     car = e.shape[1] > 3

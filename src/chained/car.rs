@@ -218,10 +218,18 @@ fn check_angle(field: &str, what: &str, symbol: &str, why: &str, angle: f64) -> 
     })
 }
 
-/// `theta` if it is inside the chart |theta| < pi/2.
+/// `theta` if it is inside the chart |theta| < pi/2 up to whole turns (T1 and T2 depend on
+/// theta through tan, cos and sin only, so theta + 2 pi k is the same chart point).
 fn check_heading(theta: f64) -> Result<f64> {
     let why = "tied to the world x axis: x3 = tan(theta)";
-    check_angle(HEADING, "heading", "theta", why, theta)
+    check_angle(
+        HEADING,
+        "heading",
+        "theta",
+        why,
+        crate::metrics::wrap_angle(validate::finite(HEADING, theta)?),
+    )?;
+    Ok(theta)
 }
 
 /// `phi` if it is inside the chart |phi| < pi/2.

@@ -148,10 +148,15 @@ impl RbfNetwork {
             return Err(Error::Invalid {
                 field: "network.grid_points".into(),
                 reason: format!(
-                    "{points}^{dim} = {nodes} nodes is more than {MAX_GRID_NODES} (every step \
-                     evaluates every node: the car's 12 inputs on 3 points are 531441 nodes, \
-                     about half an hour per 10 s run); grid fewer inputs (network.signals) or \
-                     use layout = \"diagonal\""
+                    "{points}^{dim} = {} nodes is more than {MAX_GRID_NODES} (every step \
+                     evaluates every node: 3 points on 12 inputs, 531441 nodes, take about half \
+                     an hour per 10 s run); grid fewer inputs (network.signals), fewer points, \
+                     or use layout = \"diagonal\"",
+                    if nodes < 1e15 {
+                        format!("{nodes}")
+                    } else {
+                        format!("{nodes:.3e}")
+                    }
                 ),
             });
         }

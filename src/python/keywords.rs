@@ -12,11 +12,13 @@ use crate::error::Error;
 use crate::scenario::Scenario;
 
 /// The keyword arguments of `Simulator`, `Plant` and `Controller` and the scenario keys they set.
-const KEYWORDS: [(&str, &str); 25] = [
+const KEYWORDS: [(&str, &str); 27] = [
     ("mass", "robot.mass"),
     ("inertia", "robot.inertia"),
     ("wheel_radius", "robot.wheel_radius"),
     ("half_axle", "robot.half_axle"),
+    ("wheelbase", "robot.wheelbase"),
+    ("steering_inertia", "robot.steering_inertia"),
     ("radius", "reference.radius"),
     ("rate", "reference.rate"),
     ("q1", "planner.q1"),

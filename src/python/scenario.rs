@@ -94,7 +94,9 @@ impl PyScenario {
     /// `controller.kind` keeps the gains and drops `ki` and `model`, a new
     /// `controller.switching` drops `boundary`, a new `simulation.integrator` drops `rtol` and
     /// `atol`, unless the same call sets them. A section given as a whole table
-    /// (`{"reference": {"rate": 0.5}}`) is merged into it key by key.
+    /// (`{"reference": {"rate": 0.5}}`) is merged into it key by key. A new `robot.kind`
+    /// starts from that robot's defaults (`Scenario.paper()`, `Scenario.car()`), the other keys
+    /// of the same call set on them: the old scenario's other edits do not carry over.
     fn with_values(&self, values: &Bound<'_, PyDict>) -> PyResult<Self> {
         let mut items = Vec::new();
         for (k, x) in values.iter() {

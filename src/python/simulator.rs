@@ -43,7 +43,8 @@ macro_rules! each_loop {
 /// single numbers of it.
 ///
 /// Keywords (the scenario key each sets): mass (robot.mass), inertia (robot.inertia),
-/// wheel_radius (robot.wheel_radius), half_axle (robot.half_axle), radius (reference.radius),
+/// wheel_radius (robot.wheel_radius), half_axle (robot.half_axle; the unicycle's), wheelbase,
+/// steering_inertia (robot.*; the car's), radius (reference.radius),
 /// rate (reference.rate), q1, q2, r1, r2 (planner.*), k1, k2, ki, gamma, leakage (controller.*),
 /// boundary (controller.boundary, and switching = "boundary"), centers, width
 /// (controller.network.*), input_map (controller.network.input), q0 (initial.q), v0
@@ -105,6 +106,12 @@ impl Simulator {
     #[staticmethod]
     fn paper() -> PyResult<Self> {
         build(Scenario::paper())
+    }
+
+    /// The car-like robot's default loop (`Scenario.car()`: the shipped lane change).
+    #[staticmethod]
+    fn car() -> PyResult<Self> {
+        build(Scenario::car())
     }
 
     /// Simulate from the current time to `t_end` [s] with step `dt`, recording the start, the
@@ -273,6 +280,20 @@ impl Simulator {
             }
             Loop::Car(sim) => {
                 let q = fixed::<4>("q", q)?;
+                // inside the chart about the reference at `t` (a state outside it would fail
+                // the next step as a divergence); the check leaves the chart's memory as it was
+                let reference = &sim.system().tracker.reference;
+                let projection = reference.projection();
+                let m = crate::plant::Measurement {
+                    q: q.into(),
+                    v: v.into(),
+                };
+                let inside =
+                    reference.chart_point(t, &m, crate::chained::unicycle::HeadingTrig::of(q[2]));
+                reference.set_projection(projection);
+                if let Err(e) = inside {
+                    return Err(PyValueError::new_err(format!("q: {e}")));
+                }
                 sim.set_state(PlantState::new(q.into(), v.into()), &w, t)
             }
         }

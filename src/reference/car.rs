@@ -74,6 +74,13 @@ pub trait FlatOutput {
     fn fast_window(&self) -> Option<(f64, f64)> {
         None
     }
+
+    /// The heading theta_d(t) as a continuous angle, for an output that turns past pi (a
+    /// circle's w t): the reference's q_d then winds as the robot's heading does. `None` (the
+    /// default): atan2(y', x') in (-pi, pi].
+    fn heading(&self, _t: f64) -> Option<f64> {
+        None
+    }
 }
 
 /// Points of the finer check across [`FlatOutput::fast_window`].
@@ -233,6 +240,12 @@ impl FlatOutput for Circle {
     /// Periodic with period 2 pi / |w|.
     fn settles_after(&self) -> Option<f64> {
         Some(2.0 * PI / self.rate().abs())
+    }
+
+    /// w t (and pi more clockwise), winding with the circle.
+    fn heading(&self, t: f64) -> Option<f64> {
+        let w = self.rate();
+        Some(w * t + if w < 0.0 { PI } else { 0.0 })
     }
 
     #[inline]
@@ -590,7 +603,11 @@ impl<F: FlatOutput> ChainedReference<4> for CarReference<F> {
     #[inline]
     fn sample(&self, t: f64) -> RefSample<4> {
         let (x, y) = self.output.at(t);
-        sample_of(self.car.wheelbase, &x, &y)
+        let mut s = sample_of(self.car.wheelbase, &x, &y);
+        if let Some(heading) = self.output.heading(t) {
+            s.q[2] = heading;
+        }
+        s
     }
 
     fn horizon(&self) -> f64 {

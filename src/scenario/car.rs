@@ -28,7 +28,7 @@ use crate::sim::dispatch::car::{
     AnyCarController, AnyFlatOutput, CarSampledSimulator, CarScenarioController,
     CarScenarioSimulator,
 };
-use crate::sim::sampled::{PlantSimulator, SampledController, SampledSimulator};
+use crate::sim::sampled::{PlantSimulator, SampledController};
 
 fn refuse(field: &str, reason: impl Into<String>) -> Error {
     Error::Invalid {
@@ -388,21 +388,11 @@ impl Scenario {
     /// Any invalid key, named.
     pub fn build_car_sampled(&self) -> Result<CarSampledSimulator> {
         self.check_simulation()?;
-        let s = &self.simulation;
-        SampledSimulator::new(
+        self.sampled(
             self.car_plant()?,
             self.build_car_controller()?,
             self.car_initial_state()?,
-            0.0,
-            self.method()?,
-            s.control_period,
-            self.substeps(),
         )
-        .and_then(|mut sim| {
-            sim.set_tolerance(self.tolerance()?)?;
-            Ok(sim)
-        })
-        .map_err(|e| within("simulation", e))
     }
 
     /// Validate everything and build the car's continuous closed loop (whatever

@@ -21,10 +21,17 @@ pub const CAR_K1: [f64; 2] = [5.0, 2.0];
 /// channel's makes the steering torque chatter).
 pub const CAR_K2: [f64; 2] = [0.5, 0.2];
 
+/// The car's boundary layer (both channels). Measured on the lane change and the circle: 0.05
+/// tracks best in the continuous loop (3.7e-4 m, 1.6e-5 m over the last second) but makes the
+/// steering torque held over 1 ms flip sign on every tick (total variation 1.9e3 and 3.4e4 N m
+/// against 5 and 3 continuous); 0.2 tracks alike in both loops (6.7e-4 m, 5.5e-5 m) without
+/// that chatter.
+pub const CAR_BOUNDARY: f64 = 0.2;
+
 impl Scenario {
     /// The car's default scenario: a 1 m lane change at 1 m/s from 0.2 m and 0.1 rad off, the
     /// planner's Q2 = I (3 entries) with q1 = 1 and r = 0.1, the neural law with gains
-    /// per channel ([`CAR_K1`], [`CAR_K2`]), a boundary layer of 0.05 and the network on the
+    /// per channel ([`CAR_K1`], [`CAR_K2`]), a boundary layer of 0.2 ([`CAR_BOUNDARY`]) and the network on the
     /// error map (the car's x1 = x grows with time), RK4 at 1 ms for 10 s, every 10th step
     /// logged. Equal to `scenarios/car_lane_change.toml` (tested).
     pub fn car() -> Self {
@@ -64,7 +71,7 @@ impl Scenario {
                 k1: ChannelGain::PerChannel(CAR_K1),
                 k2: ChannelGain::PerChannel(CAR_K2),
                 switching: SwitchingSpec::Boundary,
-                boundary: Some(ControllerSpec::BOUNDARY),
+                boundary: Some(CAR_BOUNDARY),
                 network: NetworkSpec {
                     input: "error".into(),
                     ..NetworkSpec::default()

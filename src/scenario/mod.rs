@@ -1562,13 +1562,36 @@ impl Scenario {
     pub fn build_sampled(&self) -> Result<SampledScenarioSimulator> {
         self.unicycle_only()?;
         self.check_simulation()?;
-        let s = &self.simulation;
-        SampledSimulator::new(
+        self.sampled(
             self.plant()?,
             self.build_controller()?,
             self.initial_state()?,
+        )
+    }
+
+    /// The sampled-data loop of `plant` and `controller` from `initial` at t = 0, as
+    /// `[simulation]` says (control period, substeps, integrator and its tolerance): either
+    /// robot's.
+    pub(crate) fn sampled<P, R, K, C, const N: usize>(
+        &self,
+        plant: P,
+        controller: SampledController<R, K, C, N>,
+        initial: PlantState<N>,
+    ) -> Result<SampledSimulator<P, R, K, C, N>>
+    where
+        P: crate::plant::Plant<N>,
+        R: crate::reference::ChainedReference<N>,
+        K: crate::planner::KinematicPlanner<N>,
+        C: crate::control::AdaptiveController<N>,
+    {
+        let s = &self.simulation;
+        let method = self.method()?;
+        SampledSimulator::new(
+            plant,
+            controller,
+            initial,
             0.0,
-            self.method()?,
+            method,
             s.control_period,
             self.substeps(),
         )
@@ -1616,9 +1639,9 @@ impl Scenario {
             return Err(Error::Invalid {
                 field: "robot.kind".into(),
                 reason: "\"car\": this builds the unicycle's parts; the car's are \
-                         Scenario::build_car, build_car_sampled, build_car_controller and \
-                         build_car_plant (in Python every class takes a car scenario but \
-                         Reference)"
+                         Scenario::build_car, build_car_sampled, build_car_controller, \
+                         build_car_plant and car_reference (in Python every class takes \
+                         either robot)"
                     .into(),
             });
         }

@@ -22,6 +22,25 @@ const SELECTED_KEYS: [(&str, &str, &[&str]); 3] = [
     ("controller", "switching", &["boundary"]),
 ];
 
+/// The unicycle's keys that a car does not have: its half axle, sensor model and noise.
+const UNICYCLE_ONLY: [&str; 5] = [
+    "robot.half_axle",
+    "nominal.half_axle",
+    "robot.sensor",
+    "robot.disturbance.noise_amplitude",
+    "robot.disturbance.noise_bandwidth",
+];
+
+/// Whether the dotted `key` is (in) one of the [`UNICYCLE_ONLY`] keys.
+fn unicycle_only(key: &str) -> bool {
+    UNICYCLE_ONLY.iter().any(|u| {
+        key == *u
+            || key
+                .strip_prefix(u)
+                .is_some_and(|rest| rest.starts_with('.'))
+    })
+}
+
 /// The keys that a new value at `key` drops, with their section.
 fn selected_keys(key: &str) -> Option<(&'static str, &'static str, &'static [&'static str])> {
     SELECTED_KEYS
@@ -65,6 +84,27 @@ impl Scenario {
             .and_then(|k| RobotKind::deserialize(k).ok())
             .filter(|k| *k != self.robot.kind);
         let base = new_kind.map(Scenario::default_for);
+        // what only the unicycle has is refused on a car whatever its value (the car's own
+        // value of a scenario leaves these keys out, so one given here is the user's)
+        if new_kind.unwrap_or(self.robot.kind) == RobotKind::Car {
+            for (key, value) in &items {
+                let mut keys = vec![key.clone()];
+                if let toml::Value::Table(t) = value {
+                    keys.extend(
+                        super::defaults::leaves(t.clone())
+                            .into_iter()
+                            .map(|(k, _)| format!("{key}.{k}")),
+                    );
+                }
+                if let Some(k) = keys.iter().find(|k| unicycle_only(k)) {
+                    return Err(Error::Invalid {
+                        field: k.clone(),
+                        reason: "is the unicycle's (the car has no such model yet); remove it"
+                            .into(),
+                    });
+                }
+            }
+        }
         let mut v = base.as_ref().unwrap_or(self).to_value()?;
         // a section whose keys depend on its kind starts afresh with a new kind (an arc has no
         // radius of its own, Kanayama's law no r1); so its kind goes first, its keys after it

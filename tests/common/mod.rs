@@ -46,12 +46,17 @@ pub fn test_car() -> (nhtrack::chained::Car, nhtrack::chained::CarInertia) {
 
 /// The gains of the car's tests: `k1`, `k2` per channel, a boundary layer of 0.05, `gamma`.
 pub fn car_gains(k1: [f64; 2], k2: [f64; 2], gamma: f64) -> nhtrack::NeuralGains {
+    car_gains_layer(k1, k2, gamma, 0.05)
+}
+
+/// As [`car_gains`] with a boundary layer of width `layer`.
+pub fn car_gains_layer(k1: [f64; 2], k2: [f64; 2], gamma: f64, layer: f64) -> nhtrack::NeuralGains {
     nhtrack::NeuralGains {
         k1,
         k2,
         gamma,
         leakage: 0.0,
-        switching: nhtrack::Switching::boundary_layer(0.05).unwrap(),
+        switching: nhtrack::Switching::boundary_layer(layer).unwrap(),
     }
 }
 

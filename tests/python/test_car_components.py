@@ -138,3 +138,35 @@ def test_components_take_a_shipped_scenario_by_name():
         nhtrack.Scenario.from_toml("nosuch")
     with pytest.raises(ValueError, match="no shipped scenario of that name"):
         nhtrack.Simulator("nosuch")
+
+
+def test_the_circles_heading_winds_with_the_robots():
+    traj = nhtrack.run_scenario(nhtrack.Scenario.from_toml("car_circle"))
+    assert traj.q_ref[-1, 2] > 2 * math.pi  # not atan2's (-pi, pi]
+    assert abs(nhtrack.summary(traj)["final_error"]["theta"]) < 1e-3
+    assert nhtrack.summary(traj)["settling_time"]["0.01"] is not None
+    np.testing.assert_allclose(nhtrack.Reference("car_circle").poses([0.0, 10.0])[:, 2], [0.0, 4.0])
+
+
+def test_the_unicycles_keys_are_refused_on_a_car_whatever_their_value(car):
+    for values in ({"robot.half_axle": 1.0}, {"robot.sensor.rate": 1000.0}, {"robot": {"half_axle": 0.5}}):
+        with pytest.raises(ValueError, match="^robot.(half_axle|sensor).*unicycle"):
+            car.with_values(values)
+    with pytest.raises(ValueError, match="^robot.half_axle"):
+        nhtrack.Scenario.from_toml_str('[robot]\nkind = "car"\nhalf_axle = 1.0\n')
+    # and the car's keyword overrides
+    s = nhtrack.Simulator(car, wheelbase=0.6, steering_inertia=0.03).scenario
+    assert s.get("robot.wheelbase") == 0.6 and s.get("robot.steering_inertia") == 0.03
+    assert nhtrack.Simulator.car().scenario == car
+
+
+def test_a_heading_a_whole_turn_on_is_the_same_start_and_set_state_checks_the_chart(car):
+    turned = car.with_values({"initial.q": [0.0, 0.2, 0.1 + 2 * math.pi, 0.0]})
+    a = nhtrack.run_scenario(turned.with_values({"simulation.t_end": 1.0}))
+    b = nhtrack.run_scenario(car.with_values({"simulation.t_end": 1.0}))
+    np.testing.assert_allclose(a.q[:, :2], b.q[:, :2], atol=1e-9)
+    sim = nhtrack.Simulator(car)
+    with pytest.raises(ValueError, match="^q: .*robot.phi"):
+        sim.set_state([0.0, 0.2, 0.1, 1.6], [1.0, 0.0])
+    sim.step()  # the failed set_state left the simulator as it was
+    assert sim.time == pytest.approx(1e-3)

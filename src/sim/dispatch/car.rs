@@ -66,6 +66,14 @@ impl FlatOutput for AnyFlatOutput {
         }
     }
 
+    fn heading(&self, t: f64) -> Option<f64> {
+        match self {
+            AnyFlatOutput::LaneChange(o) => o.heading(t),
+            AnyFlatOutput::SineRoad(o) => o.heading(t),
+            AnyFlatOutput::Circle(o) => o.heading(t),
+        }
+    }
+
     #[inline]
     fn at(&self, t: f64) -> ([f64; 5], [f64; 5]) {
         match self {
