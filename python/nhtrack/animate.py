@@ -16,7 +16,7 @@ import numpy as np
 from ._core import Scenario, Trajectory
 from .drawing import draw_frame
 
-__all__ = ["animate"]
+__all__ = ["animate", "frame_records"]
 
 
 def _geometry(q_dim: int, scenario: Optional[Scenario]) -> dict[str, Any]:
@@ -31,6 +31,17 @@ def _geometry(q_dim: int, scenario: Optional[Scenario]) -> dict[str, Any]:
         wheelbase = float(s.get("robot.wheelbase"))
         return {"half_axle": 0.3 * wheelbase, "wheelbase": wheelbase, "wheel_radius": radius}
     return {"half_axle": float(s.get("robot.half_axle")), "wheel_radius": radius}
+
+
+def frame_records(t: np.ndarray, fps: float, speed: float = 1.0) -> np.ndarray:
+    """The records an animation of the record times ``t`` shows: the first at or after each
+    frame time t0 + k speed / fps, each once (every record when they are sparser than the
+    frames)."""
+    step = speed / fps  # simulated seconds per frame
+    count = int(math.floor((t[-1] - t[0]) / step + 1e-9)) + 1
+    # a record within rounding of a frame time is that frame's (0.6 is 0.6000000000000001 s)
+    times = t[0] + step * np.arange(count) - 1e-9 * max(1.0, abs(float(t[-1])))
+    return np.unique(np.minimum(np.searchsorted(t, times), len(t) - 1))
 
 
 def animate(
@@ -61,9 +72,7 @@ def animate(
     if len(t) == 0:
         raise ValueError("the trajectory has no records")
     geometry = _geometry(q.shape[1], scenario)
-    step = speed / fps  # simulated seconds per frame
-    count = int(math.floor((t[-1] - t[0]) / step + 1e-9)) + 1
-    index = np.unique(np.minimum(np.searchsorted(t, t[0] + step * np.arange(count)), len(t) - 1))
+    index = frame_records(t, fps, speed)
     frames = [Image.fromarray(draw_frame(qd, q[k], qd[k], size=size, **geometry)) for k in index]
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)

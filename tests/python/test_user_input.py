@@ -128,7 +128,7 @@ def _stub_keywords():
 
 def test_every_simulator_keyword_is_documented_and_accepted():
     keywords = _stub_keywords()
-    assert len(keywords) == 25
+    assert len(keywords) == 27
     import re
 
     for kw in keywords:
