@@ -103,7 +103,7 @@ impl Scenario {
     ///
     /// # Errors
     ///
-    /// Any invalid `robot.*` key, named; a unicycle's key set ([`Scenario::check_robot_keys`]).
+    /// Any invalid `robot.*` key, named; a unicycle's key set.
     pub fn car_plant(&self) -> Result<CarDynamics> {
         self.check_robot_keys()?;
         let (car, inertia) = self.car_model()?;

@@ -19,6 +19,7 @@ mod built;
 mod car;
 mod default_kind;
 mod defaults;
+pub use defaults::{CAR_BOUNDARY, CAR_K1, CAR_K2};
 mod exact_array;
 mod values;
 
