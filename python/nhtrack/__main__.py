@@ -155,9 +155,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
     try:
         return int(args.func(args))
-    except (ValueError, TypeError, DivergenceError, OSError) as exc:
-        # bad settings (of the wrong value or type), a run that diverged, a missing file or
-        # an output directory that cannot be made: a message, not a traceback
+    except (ValueError, TypeError, DivergenceError, OSError, ImportError) as exc:
+        # bad settings (of the wrong value or type), a run that diverged, a missing file, an
+        # output directory that cannot be made or an optional package not installed (Pillow
+        # for animate): a message, not a traceback
         parser.exit(2, f"error: {exc}\n")
     return 1
 
