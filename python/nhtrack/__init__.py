@@ -30,9 +30,12 @@ from pathlib import Path as _Path
 # skips) to the "nhtrack" logger; silent unless the application configures logging.
 _logging.getLogger(__name__).addHandler(_logging.NullHandler())
 
+from . import results
 from .animate import animate
-from .batch import Table, run_batch, sweep
-from .metrics import friction_needed, improvement_factor, metrics, settling_time, summary, tracking_error
+from .batch import run_batch, sweep
+from .measures import friction_needed, improvement_factor, metrics, settling_time, summary, tracking_error
+from .results import Metrics, Summary
+from .table import Table
 
 SCENARIOS = _Path(__file__).with_name("scenarios")
 """The folder of the shipped scenario files: ``Scenario.from_toml(nhtrack.SCENARIOS / "feasible.toml")``."""
@@ -42,12 +45,14 @@ __all__ = [
     "SCENARIOS",
     "Controller",
     "DivergenceError",
+    "Metrics",
     "Plant",
     "Reference",
     "Scenario",
     "Simulator",
     "Table",
     "State",
+    "Summary",
     "Trajectory",
     "__version__",
     "animate",
@@ -55,6 +60,7 @@ __all__ = [
     "improvement_factor",
     "memory_budget",
     "metrics",
+    "results",
     "run_batch",
     "run_scenario",
     "set_memory_budget",

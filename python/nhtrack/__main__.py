@@ -25,7 +25,7 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def _warn_traction(m: dict[str, Any]) -> None:
-    from .metrics import traction_warning
+    from .measures import traction_warning
 
     warning = traction_warning(m)
     if warning:
@@ -74,7 +74,7 @@ def _sweep(args: argparse.Namespace) -> int:
     table, files = run_sweep_file(Path(args.file), Path(args.out), progress=not args.quiet,
                                   engine=args.engine, scheduler=args.scheduler)
     elapsed = time.perf_counter() - start
-    print(f"{len(table)} runs in {elapsed:.2f} s ({len(table) / elapsed:.1f} runs/s)")
+    print(f"{table.rows} runs in {elapsed:.2f} s ({table.rows / elapsed:.1f} runs/s)")
     print("wrote:")
     for f in files:
         print(f"  {f}")

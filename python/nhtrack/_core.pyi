@@ -8,6 +8,8 @@ from typing_extensions import Unpack
 import numpy as np
 import numpy.typing as npt
 
+from .results import ControlStep, Evaluation
+
 __all__ = [
     "__version__",
     "PAPER_CENTERS",
@@ -196,7 +198,8 @@ class Simulator:
     ) -> None:
         """Overwrite the state: q (n,: 3, the car's 4), v (2,), and optionally the weights
         (l, 2) and the time [s]."""
-    def evaluate(self) -> dict[str, Any]: ...
+    def evaluate(self) -> Evaluation:
+        """The control law at the current state, without stepping."""
 
 def run_scenario(scenario: Scenario) -> Trajectory:
     """Run a scenario as its [simulation] section says (continuous or sampled-data)."""
@@ -284,7 +287,7 @@ class Controller:
     @property
     def scenario(self) -> Scenario: ...
     @property
-    def last(self) -> Optional[dict[str, Any]]:
+    def last(self) -> Optional[ControlStep]:
         """Every signal of the last update (t, q, v, q_ref, x, x_dot, u, u_star, u_star_dot,
         x_e, u_e, p_xe, cross, psi, psi_max, tau_law, tau, weight_rate), None before the first."""
 

@@ -39,7 +39,7 @@ import numpy as np
 
 from ._core import Scenario
 from .batch import run_batch
-from .metrics import improvement_factor
+from .measures import improvement_factor
 
 logger = logging.getLogger(__name__)
 

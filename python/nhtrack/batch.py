@@ -11,60 +11,10 @@ from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, Union
 import numpy as np
 
 from . import _core
-from ._core import Scenario, Trajectory
+from ._core import Scenario
+from .table import TRAJECTORY_FIELDS, Table
 
 logger = logging.getLogger(__name__)
-
-
-class Table(dict[str, Any]):
-    """Results as a dict of equal-length numpy arrays (one entry per run).
-
-    ``trajectories``: the runs' trajectories when :func:`run_batch` kept them (``keep=
-    "decimated"`` or ``"full"``), else None; ``arrays``: each trajectory field stacked into one
-    (runs, records, ...) array when every run has the same shapes, else None.
-    """
-
-    trajectories: Optional[list[Trajectory]] = None
-    arrays: Optional[dict[str, np.ndarray]] = None
-
-    def __len__(self) -> int:  # number of rows, not of columns
-        for v in self.values():
-            return len(v)
-        return 0
-
-    @property
-    def columns(self) -> list[str]:
-        return list(self.keys())
-
-    def to_pandas(self) -> Any:
-        """A pandas DataFrame (needs pandas)."""
-        try:
-            import pandas as pd  # type: ignore[import-untyped, unused-ignore]
-        except ImportError as exc:  # pragma: no cover - depends on the environment
-            raise ImportError("to_pandas() needs pandas: pip install pandas") from exc
-        # a column of lists (a grid over initial.q or over gains per channel) as one object each
-        return pd.DataFrame({k: (list(v) if np.ndim(v) != 1 else v) for k, v in self.items()})
-
-    def to_csv(self, path: Any) -> None:
-        """Write the table as CSV (csv module quoting): a header line, then one row per run;
-        numbers in their shortest round-trip form, strings as they are, list values (a grid
-        over ``initial.q``, say) as JSON lists."""
-        import csv
-        import json
-
-        def cell(v: Any) -> Any:
-            if np.ndim(v) > 0:
-                return json.dumps(np.asarray(v).tolist())
-            v = v.item() if hasattr(v, "item") else v
-            return repr(v) if isinstance(v, float) else v
-
-        names = self.columns
-        cols = [self[k] for k in names]
-        with open(path, "w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(names)
-            for i in range(len(self)):
-                w.writerow([cell(c[i]) for c in cols])
 
 
 def _progress_bar(total: int, enabled: bool) -> tuple[Optional[Callable[[int, int], None]], Any]:
@@ -122,24 +72,19 @@ def run_batch(
             bar.close()
     trajectories = raw.pop("trajectories", None)
     raw.pop("n", None)
-    table = Table(raw)
-    if trajectories is not None:
-        table.trajectories = trajectories
-        # stacked (runs, records, ...) arrays when every run has the same shape of every field
-        # (the same number of records and of network nodes); otherwise None, and the
-        # trajectories are still there
-        fields = ("t", "q", "q_ref", "v", "u", "u_star", "tau", "tau_applied", "weights", "psi_max")
-        shapes = {tuple(np.shape(getattr(tr, f)) for f in fields) for tr in trajectories}
-        if trajectories and len(shapes) == 1:
-            table.arrays = {
-                f: np.stack([np.asarray(getattr(tr, f)) for tr in trajectories]) for f in fields
-            }
-        else:
-            table.arrays = None
-            if trajectories:
-                logger.info("run_batch: the runs' trajectories differ in shape (records or network "
-                            "nodes), so table.arrays is None; table.trajectories holds them")
-    return table
+    if trajectories is None:
+        return Table(raw)
+    # stacked (runs, records, ...) arrays when every run has the same shape of every field
+    # (the same number of records and of network nodes); otherwise None, and the
+    # trajectories are still there
+    shapes = {tuple(np.shape(getattr(tr, f)) for f in TRAJECTORY_FIELDS) for tr in trajectories}
+    arrays = None
+    if trajectories and len(shapes) == 1:
+        arrays = {f: np.stack([np.asarray(getattr(tr, f)) for tr in trajectories]) for f in TRAJECTORY_FIELDS}
+    elif trajectories:
+        logger.info("run_batch: the runs' trajectories differ in shape (records or network "
+                    "nodes), so table.arrays is None; table.trajectories holds them")
+    return Table(raw, trajectories=trajectories, arrays=arrays)
 
 
 Value = Union[float, int, str, bool, Sequence[float]]  # a list: per-channel gains, a pose
@@ -262,11 +207,9 @@ def sweep(
         result = run_batch_dask(scenarios, scheduler=scheduler, chunk=chunk, thresholds=thresholds, progress=progress)
     else:
         raise ValueError(f"engine must be 'local' or 'dask', got {engine!r}")
-    table = Table()
-    for k in points[0]:
-        table[k] = _column([p[k] for p in points])
-    table.update(result)
-    return table
+    columns: dict[str, Any] = {k: _column([p[k] for p in points]) for k in points[0]}
+    columns.update(result)
+    return Table(columns)
 
 
 def _column(values: list[Any]) -> np.ndarray:

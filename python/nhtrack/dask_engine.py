@@ -7,15 +7,15 @@ from typing import Any, Optional, Sequence
 
 import numpy as np
 
+from . import _core
 from ._core import Scenario
+from .table import Table
 
 logger = logging.getLogger(__name__)
 
 
 def _run_chunk(tomls: list[str], thresholds: Sequence[float]) -> dict[str, Any]:
     # runs on a worker: one thread per task, dask provides the parallelism
-    from . import _core
-
     scenarios = [_core.Scenario.from_toml_str(t) for t in tomls]
     raw = _core.run_batch(scenarios, 1, "metrics", None, thresholds, None)
     raw.pop("n", None)
@@ -28,7 +28,7 @@ def run_batch_dask(
     chunk: int = 16,
     thresholds: Sequence[float] = (0.1, 0.01),
     progress: bool = False,
-) -> dict[str, np.ndarray]:
+) -> Table:
     """Like :func:`nhtrack.run_batch` (metrics only), with chunks of ``chunk`` scenarios sent to
     the dask scheduler at ``scheduler`` (None: a LocalCluster on this machine)."""
     try:
@@ -37,12 +37,10 @@ def run_batch_dask(
         raise ImportError('engine="dask" needs dask.distributed: pip install "nhtrack[dask]"') from exc
     if chunk < 1:
         raise ValueError(f"chunk must be >= 1, got {chunk}")
-    from .batch import run_batch
-
     dd: Any = distributed  # untyped: its calls are Any to the type checker
 
     # validate everything here first, so a bad scenario is named by its index before any work
-    run_batch([], thresholds=thresholds)
+    _core.run_batch([], 1, "metrics", None, thresholds, None)
     for i, s in enumerate(scenarios):
         try:
             s.validate()
@@ -68,4 +66,4 @@ def run_batch_dask(
         if cluster is not None:
             cluster.close()
     keys = list(parts[0]) if parts else []
-    return {k: np.concatenate([np.asarray(p[k]) for p in parts]) for k in keys}
+    return Table({k: np.concatenate([np.asarray(p[k]) for p in parts]) for k in keys})

@@ -141,8 +141,8 @@ def run(
         assert last is not None  # set by the update just made
         rot = data.xmat[1].reshape(3, 3)
         rows["t"].append(t)
-        rows["q"].append(last["q"])
-        rows["q_ref"].append(last["q_ref"])
+        rows["q"].append(last.q)
+        rows["q_ref"].append(last.q_ref)
         rows["tau"].append(tau)
         rows["tilt"].append(math.degrees(math.acos(max(-1.0, min(1.0, rot[2, 2])))))
         rows["height"].append(float(data.qpos[2]))

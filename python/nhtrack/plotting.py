@@ -44,7 +44,7 @@ def write_figures(traj: Trajectory, out: Path) -> list[Path]:
     """Write fig1.png ... fig4.png into ``out``; returns their paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    from .metrics import tracking_error
+    from .measures import tracking_error
 
     t = np.asarray(traj.t)
     e = tracking_error(traj)
@@ -130,7 +130,7 @@ def plot_trajectory(traj: Trajectory) -> Any:
     errors q - q_d, the applied torques, the x-y path of the robot and the reference, and the
     network's weights (or "no network"). ``Trajectory.plot()`` returns it; ``fig.savefig(...)``
     writes it, and in a notebook it shows itself."""
-    from .metrics import tracking_error
+    from .measures import tracking_error
 
     t = np.asarray(traj.t)
     e = tracking_error(traj)

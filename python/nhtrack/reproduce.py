@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ._core import Simulator
-from .metrics import summary
+from .measures import summary
 
 
 def reproduce(out: Path, t_end: float = 10.0, dt: float = 1e-3, figures: bool = True) -> dict[str, Any]:
@@ -29,7 +29,7 @@ def reproduce(out: Path, t_end: float = 10.0, dt: float = 1e-3, figures: bool = 
     start = time.perf_counter()
     traj = sim.run(t_end=t_end, dt=dt, log_every=1)
     elapsed = time.perf_counter() - start
-    result = summary(traj, scenario=sim.scenario)
+    result: dict[str, Any] = summary(traj, scenario=sim.scenario).to_dict()
     result["dt"] = dt
     result["integrator"] = "rk4"
     result["wall_time_s"] = elapsed

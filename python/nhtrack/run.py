@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from ._core import DivergenceError, Scenario, Trajectory, run_scenario
-from .metrics import metrics, summary
+from .measures import metrics, summary
 
 FIELDS = ("t", "q", "q_ref", "v", "u", "u_star", "tau", "tau_applied", "weights", "psi_max")
 
@@ -44,8 +44,8 @@ def run_file(path: Path, out: Path, figures: bool = True) -> dict[str, Any]:
         "scenario_file": str(path),
         "wall_time_s": elapsed,
         "diverged": diverged,
-        "metrics": metrics(traj, scenario=scenario),
-        "summary": summary(traj, scenario=scenario),
+        "metrics": metrics(traj, scenario=scenario).to_dict(),
+        "summary": summary(traj, scenario=scenario).to_dict(),
         "scenario": scenario.to_dict(),
     }
     save_npz(traj, out / "trajectory.npz")

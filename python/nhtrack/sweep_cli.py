@@ -18,7 +18,8 @@ from typing import Any
 import numpy as np
 
 from ._core import Scenario
-from .batch import Table, sweep
+from .batch import sweep
+from .table import Table
 
 KNOWN = {"base", "metric", "threads", "grid", "sample", "n", "seed", "engine", "scheduler", "chunk"}
 

@@ -6,7 +6,7 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::convert::{array, real, real_vec, rows, vector};
+use super::convert::{array, real, real_vec, rows, typed_result, vector};
 use super::errors::to_py;
 use super::keywords::{name_keyword, scenario_arg};
 use super::scenario::PyScenario;
@@ -180,14 +180,16 @@ impl Controller {
         }
     }
 
-    /// Every signal of the last update, or None before the first: a dict with t, q (the
-    /// measured q with the lifted heading), v, q_ref, x, x_dot, u, u_star, u_star_dot, x_e,
+    /// Every signal of the last update, or None before the first: an
+    /// `nhtrack.results.ControlStep` with t, q (the measured q with the lifted heading), v, q_ref, x, x_dot, u, u_star, u_star_dot, x_e,
     /// u_e, p_xe, cross, psi, psi_max, tau_law (the law's torque (22) before the limit), tau
     /// (the command) and weight_rate (l, 2).
     #[getter]
-    fn last<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+    fn last<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
         let nodes = self.node_count();
-        each_law!(&self.inner, c => last(py, c, nodes))
+        each_law!(&self.inner, c => last(py, c, nodes))?
+            .map(|fields| typed_result("ControlStep", fields))
+            .transpose()
     }
 
     /// Pickle as (scenario, weights, weight rate, time and heading of the last update): the

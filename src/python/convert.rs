@@ -265,3 +265,16 @@ pub(crate) fn real(name: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
 pub(crate) fn array<'py>(py: Python<'py>, x: &[f64]) -> Bound<'py, PyArray1<f64>> {
     PyArray1::from_slice(py, x)
 }
+
+/// A typed result of the Python package (`nhtrack.results.<class>`), built from the keyword
+/// arguments in `fields`.
+pub(crate) fn typed_result<'py>(
+    class: &str,
+    fields: Bound<'py, PyDict>,
+) -> PyResult<Bound<'py, PyAny>> {
+    fields
+        .py()
+        .import("nhtrack.results")?
+        .getattr(class)?
+        .call((), Some(&fields))
+}

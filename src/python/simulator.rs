@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::batch::SIGNAL_CHECK_EVERY;
-use super::convert::{fixed, positive_int, real, real_vec, rows, type_name};
+use super::convert::{fixed, positive_int, real, real_vec, rows, type_name, typed_result};
 use super::errors::{divergence_with_trajectory, to_py};
 use super::keywords::{name_keyword, scenario_arg};
 use super::scenario::PyScenario;
@@ -300,15 +300,16 @@ impl Simulator {
         .map_err(to_py)
     }
 
-    /// Evaluate the control law at the current state without stepping: a dict with tau,
-    /// weight_rate (l, 2), state_rate (5,), u, u_star, u_star_dot, x, x_dot, x_e, p_xe, cross,
-    /// q_ref, psi, psi_max.
-    fn evaluate<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    /// Evaluate the control law at the current state without stepping: an
+    /// `nhtrack.results.Evaluation` (tau, weight_rate (l, 2), state_rate (n + 2,), u, u_star,
+    /// u_star_dot, x, x_dot, x_e, p_xe, cross, q_ref, psi, psi_max).
+    fn evaluate<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let nodes = self.nodes();
-        match &mut self.inner {
+        let fields = match &mut self.inner {
             Loop::Unicycle(sim) => evaluate(py, sim, nodes),
             Loop::Car(sim) => evaluate(py, sim, nodes),
-        }
+        }?;
+        typed_result("Evaluation", fields)
     }
 
     /// Pickle as (scenario, time, joint state): the copy continues where this one is.

@@ -12,13 +12,13 @@ pub struct Trajectory {
     /// time of each record [s], (N,)
     #[pyo3(get)]
     t: Py<PyAny>,
-    /// configuration q = [x, y, theta] [m, m, rad], (N, 3)
+    /// configuration q = [x, y, theta] (m, m, rad), (N, 3)
     #[pyo3(get)]
     q: Py<PyAny>,
     /// reference q_d at each record, (N, 3)
     #[pyo3(get)]
     q_ref: Py<PyAny>,
-    /// velocities v = [v1, v2] [m/s, rad/s], (N, 2)
+    /// velocities v = [v1, v2] (m/s, rad/s), (N, 2)
     #[pyo3(get)]
     v: Py<PyAny>,
     /// chained-form inputs u = T2^-1 v, (N, 2)
@@ -194,10 +194,10 @@ pub(crate) fn _restore_trajectory(py: Python<'_>, fields: Vec<Py<PyAny>>) -> PyR
 /// The state of a simulator: q, v and the weights W (l x 2).
 #[pyclass(module = "nhtrack._core", frozen)]
 pub struct State {
-    /// q = [x, y, theta] [m, m, rad], (3,)
+    /// q = [x, y, theta] (m, m, rad), (3,)
     #[pyo3(get)]
     pub(crate) q: Py<PyAny>,
-    /// v = [v1, v2] [m/s, rad/s], (2,)
+    /// v = [v1, v2] (m/s, rad/s), (2,)
     #[pyo3(get)]
     pub(crate) v: Py<PyAny>,
     /// weights W, (l, 2)

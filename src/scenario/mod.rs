@@ -874,7 +874,7 @@ pub struct Simulation {
     pub t_end: f64,
     /// integration step \[s\]
     pub dt: f64,
-    /// rk4 | euler
+    /// rk4 | euler | rk45 (adaptive Dormand-Prince; `dt` is then the output interval)
     pub integrator: String,
     /// record every this many steps (continuous) or ticks (sampled)
     pub log_every: u64,

@@ -44,10 +44,10 @@ def test_the_numbers_are_single_runs_numbers(quick):
         assert (run["controller"], run["mass_x"], run["k2"]) == (rec["controller"], rec["mass_x"], rec["k2"])
         traj = nhtrack.run_scenario(run["scenario"])
         m = nhtrack.metrics(traj)
-        assert m["last_third"]["position_rms"] == rec["tail_position_rms"]
-        assert m["last_third"]["heading_max"] == rec["tail_heading_max"]
-        assert m["last_third"]["torque_variation"] == rec["tail_torque_variation"]
-        assert m["control_energy"] == rec["control_energy"]
+        assert m.last_third.position_rms == rec["tail_position_rms"]
+        assert m.last_third.heading_max == rec["tail_heading_max"]
+        assert m.last_third.torque_variation == rec["tail_torque_variation"]
+        assert m.control_energy == rec["control_energy"]
         # the torque's total variation, independently
         assert np.abs(np.diff(traj.tau_applied[:-1], axis=0)).sum() == pytest.approx(rec["torque_variation"], rel=1e-12)
 

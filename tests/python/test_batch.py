@@ -35,11 +35,11 @@ def test_batch_is_bit_identical_to_one_by_one_for_any_thread_count():
     one_by_one = [nhtrack.metrics(nhtrack.run_scenario(s)) for s in ss]
     for threads in (1, 2, None):
         table = nhtrack.run_batch(ss, threads=threads, keep="full")
-        assert len(table) == len(ss)
+        assert table.rows == len(ss)
         for i, m in enumerate(one_by_one):
-            assert table["position_rms"][i] == m["position"]["rms"]
-            assert table["control_energy"][i] == m["control_energy"]
-            ts = m["settling_time"]["0.1"]  # None (never settled) is NaN in the table
+            assert table["position_rms"][i] == m.position.rms
+            assert table["control_energy"][i] == m.control_energy
+            ts = m.settling_time[0.1]  # None (never settled) is NaN in the table
             assert (np.isnan(table["settling_0.1"][i]) and ts is None) or table["settling_0.1"][i] == ts
         traj = table.trajectories
         assert np.array_equal(traj[3].q, nhtrack.run_scenario(ss[3]).q)
@@ -81,12 +81,12 @@ def test_divergence_is_a_flag_not_an_exception():
 def test_grid_sweep_covers_every_combination():
     base = nhtrack.Scenario.paper().with_values({"simulation.t_end": 1.0, "simulation.log_every": 100})
     table = nhtrack.sweep(base, grid={"robot.mass": [0.5, 1.0, 2.0], "controller.k1": [5.0, 10.0]})
-    assert len(table) == 6
+    assert table.rows == 6
     pairs = set(zip(table["robot.mass"], table["controller.k1"]))
     assert pairs == {(m, k) for m in (0.5, 1.0, 2.0) for k in (5.0, 10.0)}
     i = int(np.flatnonzero((table["robot.mass"] == 2.0) & (table["controller.k1"] == 5.0))[0])
     direct = nhtrack.metrics(nhtrack.run_scenario(base.with_values({"robot.mass": 2.0, "controller.k1": 5.0})))
-    assert table["position_rms"][i] == direct["position"]["rms"]
+    assert table["position_rms"][i] == direct.position.rms
 
 
 def test_random_sweep_is_seeded_and_in_range():
@@ -188,7 +188,7 @@ def test_a_sweep_over_gains_per_channel_or_poses_keeps_the_values_and_plots(tmp_
     table = nhtrack.sweep(base, grid={"controller.k1": [[10.0, 1.0], [10.0, 2.0], 5.0]})
     assert list(table["controller.k1"]) == [[10.0, 1.0], [10.0, 2.0], 5.0]
     alone = nhtrack.run_scenario(base.with_values({"controller.k1": [10.0, 2.0]}))
-    assert table["position_rms"][1] == nhtrack.metrics(alone)["position"]["rms"]
+    assert table["position_rms"][1] == nhtrack.metrics(alone).position.rms
     if importlib.util.find_spec("pandas"):
         assert len(table.to_pandas()) == 3
     spec = tmp_path / "sweep.toml"

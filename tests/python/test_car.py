@@ -44,17 +44,17 @@ def test_car_metrics_in_rust_equal_numpy_and_have_no_traction(car, car_traj):
     m = nhtrack.metrics(car_traj, scenario=car)
     e = car_traj.q - car_traj.q_ref
     pos = np.hypot(e[:, 0], e[:, 1])
-    assert m["position"]["iae"] == pytest.approx(np.trapezoid(pos, car_traj.t), rel=1e-12)
-    assert m["position"]["final"] == pytest.approx(pos[-1], rel=1e-12)
-    assert "friction_needed" not in m
+    assert m.position.iae == pytest.approx(np.trapezoid(pos, car_traj.t), rel=1e-12)
+    assert m.position.final == pytest.approx(pos[-1], rel=1e-12)
+    assert m.friction_needed is None
     with pytest.raises(ValueError, match="car"):
         nhtrack.friction_needed(car_traj, car)
     s = nhtrack.summary(car_traj, scenario=car)
-    assert s["final_error"]["phi"] == pytest.approx(e[-1, 3], rel=1e-12)
+    assert s.final_error.phi == pytest.approx(e[-1, 3], rel=1e-12)
     # the batch's streamed metrics are the same numbers
     table = nhtrack.run_batch([car, car], threads=2)
     assert list(table["diverged"]) == [False, False]
-    assert table["position_iae"][0] == pytest.approx(m["position"]["iae"], rel=1e-12)
+    assert table["position_iae"][0] == pytest.approx(m.position.iae, rel=1e-12)
     assert table["position_iae"][0] == table["position_iae"][1]
 
 
@@ -108,8 +108,8 @@ def test_the_simulator_steps_the_car_as_run_scenario_runs_it(car, car_traj):
     assert sim.time == pytest.approx(0.1, abs=1e-12)
     np.testing.assert_array_equal(sim.state.q, car_traj.q[10])
     e = sim.evaluate()
-    assert e["x"].shape == (4,) and e["q_ref"].shape == (4,) and e["state_rate"].shape == (6,)
-    np.testing.assert_array_equal(e["q_ref"], car_traj.q_ref[10])
+    assert e.x.shape == (4,) and e.q_ref.shape == (4,) and e.state_rate.shape == (6,)
+    np.testing.assert_array_equal(e.q_ref, car_traj.q_ref[10])
     # a pickled simulator goes on where it was
     copy = pickle.loads(pickle.dumps(sim))
     copy.step()
@@ -128,7 +128,7 @@ def test_the_controller_runs_the_car_on_a_robot_loop(car, car_traj):
     assert c.nodes == 9 and "car" in repr(c)
     tau = c.update(0.0, car_traj.q[0], car_traj.v[0])
     np.testing.assert_array_equal(tau, car_traj.tau[0])
-    assert c.last["q_ref"].shape == (4,) and c.last["x"].shape == (4,)
+    assert c.last.q_ref.shape == (4,) and c.last.x.shape == (4,)
     with pytest.raises(ValueError, match="q.*4"):
         c.update(0.001, car_traj.q[0][:3], car_traj.v[0])
     copy = pickle.loads(pickle.dumps(c))
@@ -189,7 +189,7 @@ def test_a_new_robot_kind_drops_the_cars_keys(car):
                          "initial.q": [2.0, -1.0, 0.5], "planner.q2": [1.0, 1.0]})
     assert s.get("robot.kind") == "unicycle"
     assert np.isfinite(nhtrack.metrics(nhtrack.run_scenario(s.with_values({"simulation.t_end": 1.0})))
-                       ["position"]["final"])
+                       .position.final)
 
 
 def test_a_start_outside_the_cars_chart_is_refused_naming_initial_q(car):
@@ -204,7 +204,7 @@ def test_car_results_do_not_mix_with_the_unicycles(car, car_traj):
         nhtrack.metrics(car_traj, scenario=nhtrack.Scenario.paper())
     # the run's summary and metrics agree on the settling times (the same norm for both robots)
     m, s = nhtrack.metrics(car_traj), nhtrack.summary(car_traj)
-    assert m["settling_time"] == pytest.approx(s["settling_time"])
+    assert m.settling_time == pytest.approx(s.settling_time)
 
 
 def test_the_cars_reference_runs_past_the_scenarios_end(car, car_traj):

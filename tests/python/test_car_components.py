@@ -35,14 +35,14 @@ def test_a_users_loop_of_plant_and_controller_is_sampled_mode_bit_for_bit(car):
         q, v = plant.measure()
         tau = ctrl.update(t, q, v)
         q_log.append(plant.state[0])
-        tau_log.append(ctrl.last["tau_law"])
+        tau_log.append(ctrl.last.tau_law)
         if k < 2000:
             plant.step(tau, 1e-3)
     np.testing.assert_array_equal(np.array(q_log), traj.q)
     np.testing.assert_array_equal(np.array(tau_log), traj.tau)
     # it tracks: after the lane change the offset of 0.2 m is gone
     whole = nhtrack.metrics(nhtrack.run_scenario(sampled(car, 10.0)))
-    assert whole["position"]["final"] < 5e-3
+    assert whole.position.final < 5e-3
     # and it is not the continuous run: the torque is held between ticks
     continuous = nhtrack.run_scenario(s.with_values({"simulation.mode": "continuous"}))
     assert not np.array_equal(continuous.q, traj.q)
@@ -125,7 +125,7 @@ def test_the_car_follows_a_circle_in_its_path_chart():
     traj = nhtrack.run_scenario(s)
     assert traj.q[-1, 2] > 2 * math.pi  # once round
     m = nhtrack.metrics(traj)
-    assert m["position"]["final"] < 1e-3 and m["heading"]["final"] < 1e-3
+    assert m.position.final < 1e-3 and m.heading.final < 1e-3
     # the world chart cannot hold it, and says which chart can
     with pytest.raises(ValueError, match='^reference.*theta_d.*chart = "path"'):
         s.with_values({"planner.chart": "world"})
@@ -143,8 +143,8 @@ def test_components_take_a_shipped_scenario_by_name():
 def test_the_circles_heading_winds_with_the_robots():
     traj = nhtrack.run_scenario(nhtrack.Scenario.from_toml("car_circle"))
     assert traj.q_ref[-1, 2] > 2 * math.pi  # not atan2's (-pi, pi]
-    assert abs(nhtrack.summary(traj)["final_error"]["theta"]) < 1e-3
-    assert nhtrack.summary(traj)["settling_time"]["0.01"] is not None
+    assert abs(nhtrack.summary(traj).final_error.theta) < 1e-3
+    assert nhtrack.summary(traj).settling_time[0.01] is not None
     np.testing.assert_allclose(nhtrack.Reference("car_circle").poses([0.0, 10.0])[:, 2], [0.0, 4.0])
 
 

@@ -188,16 +188,16 @@ def test_a_path_chart_run_resumes_where_it_was():
     whole.run(t_end=5.0)
     a = nhtrack.Simulator(s)
     a.run(t_end=0.3)
-    projection = a.evaluate()["x"][0]
+    projection = a.evaluate().x[0]
     b = pickle.loads(pickle.dumps(a))
-    assert b.evaluate()["x"][0] == projection  # the same lap of the closed path
+    assert b.evaluate().x[0] == projection  # the same lap of the closed path
     b.run(t_end=5.0)
     np.testing.assert_allclose(b.state.q, whole.state.q, atol=1e-9)
     # a restart from a state (no projection to start from) finds the lap nearest in time
     c = nhtrack.Simulator(s)
     st = a.state
     c.set_state(st.q, st.v, weights=st.weights, time=a.time)
-    assert c.evaluate()["x"][0] == pytest.approx(projection, abs=1e-9)
+    assert c.evaluate().x[0] == pytest.approx(projection, abs=1e-9)
 
 
 def test_leaving_the_path_chart_is_a_divergence_a_batch_survives():

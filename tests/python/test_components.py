@@ -43,10 +43,10 @@ def loop(scenario, n, period):
         state = plant.state
         rec["q"].append(state[0])
         rec["v"].append(state[1])
-        rec["tau"].append(last["tau_law"])
+        rec["tau"].append(last.tau_law)
         rec["tau_applied"].append(plant.applied_torque(tau))
         rec["weights"].append(ctrl.weights)
-        rec["u_star"].append(last["u_star"])
+        rec["u_star"].append(last.u_star)
         if k < n:
             plant.step(tau, period)
     return {k: np.array(v) for k, v in rec.items()}, plant, ctrl
@@ -63,7 +63,7 @@ def test_plant_and_controller_reproduce_sampled_mode_bit_for_bit():
     assert np.abs(traj.tau).max() > 20.0
     assert np.abs(traj.tau_applied).max() == 20.0
     assert np.abs(traj.weights[-1]).max() > 0.0
-    assert ctrl.last["tau"].tolist() == np.clip(ctrl.last["tau_law"], -20, 20).tolist()
+    assert ctrl.last.tau.tolist() == np.clip(ctrl.last.tau_law, -20, 20).tolist()
 
 
 @pytest.mark.parametrize("kind", ["regressor", "integral"])
@@ -174,7 +174,7 @@ def test_a_wrapped_heading_is_never_a_two_pi_error():
         tau = raw.update(t, q, v)
         tau_w = lifted.update(t, wrapped, v)
         worst = max(worst, float(np.abs(tau_w - tau).max()))
-        assert abs(lifted.last["q"][2] - q[2]) < 1e-9
+        assert abs(lifted.last.q[2] - q[2]) < 1e-9
         if k < 9000:
             plant.step(tau, 1e-3)
     assert worst < 1e-6
@@ -182,7 +182,7 @@ def test_a_wrapped_heading_is_never_a_two_pi_error():
     # the first update lifts towards the reference's heading (0 at t = 0), not 2 pi away
     c = nhtrack.Controller()
     c.update(0.0, [3.0, 0.0, 0.5 + 2 * math.pi], [0, 0])
-    assert c.last["q"][2] == pytest.approx(0.5)
+    assert c.last.q[2] == pytest.approx(0.5)
 
 
 def test_controller_weights_advance_over_the_elapsed_time():
@@ -192,7 +192,7 @@ def test_controller_weights_advance_over_the_elapsed_time():
     q, v = np.array([0.1, -1.9, 0.05]), np.array([2.0, 1.0])
     c.update(0.0, q, v)
     assert np.all(c.weights == 0.0)  # the first update only evaluates
-    rate = c.last["weight_rate"]
+    rate = c.last.weight_rate
     assert np.abs(rate).max() > 1e-6
     c.update(0.0037, q, v)  # a jittering clock
     np.testing.assert_array_equal(c.weights, 0.0037 * rate)
@@ -225,7 +225,7 @@ def test_controller_bad_measurements_name_the_argument(args, message):
     last = c.last
     with pytest.raises(ValueError, match=message):
         c.update(*args)
-    np.testing.assert_array_equal(c.last["tau"], last["tau"])
+    np.testing.assert_array_equal(c.last.tau, last.tau)
     assert c.time == 0.0
 
 
@@ -383,7 +383,7 @@ def test_a_simulator_of_a_classical_baseline_has_state_pickles_and_resumes(kind,
     sim.run(t_end=0.5)
     again = pickle.loads(pickle.dumps(sim))
     np.testing.assert_array_equal(again.state.weights, sim.state.weights)
-    assert np.isfinite(sim.evaluate()["tau"]).all()
+    assert np.isfinite(sim.evaluate().tau).all()
     fresh = nhtrack.Simulator(s)
     st = sim.state
     fresh.set_state(st.q, st.v, weights=st.weights, time=sim.time)

@@ -65,7 +65,7 @@ def test_derivative_matches_numpy(seed):
     w = rng.normal(0, 1.0, (9, 2))
     sim = nhtrack.Simulator.paper()
     sim.set_state(q=q, v=v, weights=w, time=t)
-    got = sim.evaluate()
+    got = sim.evaluate().to_dict()
     ref = numpy_closed_loop(t, q, v, w)
     for key in ("u", "x_e", "u_star", "u_star_dot", "psi"):
         assert np.max(np.abs(got[key] - ref[key])) <= 1e-12 * max(1.0, np.abs(ref[key]).max()), key

@@ -125,7 +125,7 @@ def test_run_batch(points, threads, keep):
     try:
         ss = [base.with_values(p) for p in points]
         table = nhtrack.run_batch(ss, threads=threads, keep=keep)
-        assert len(table) == len(ss) or len(ss) == 0
+        assert table.rows == len(ss) or len(ss) == 0
     except ALLOWED:
         pass
 

@@ -37,13 +37,14 @@ def test_writes_four_valid_pngs(reproduced):
 def test_summary_agrees_with_run(reproduced, paper_traj):
     out, stdout = reproduced
     s = json.loads((out / "summary.json").read_text())
-    direct = nhtrack.summary(paper_traj)
-    assert s["final_error"] == direct["final_error"]
-    assert s["settling_time"] == direct["settling_time"]
-    assert s["max_abs_tau"] == direct["max_abs_tau"]
+    direct = nhtrack.summary(paper_traj, scenario=nhtrack.Scenario.paper())
+    assert nhtrack.Summary.from_dict(s) == direct  # the file reads back as the typed result
+    assert s["final_error"] == direct.final_error.to_dict()
+    assert s["settling_time"] == {"0.1": direct.settling_time[0.1], "0.01": direct.settling_time[0.01]}
+    assert s["max_abs_tau"] == direct.max_abs_tau
     assert s["max_rbf_activation"] == pytest.approx(1.326e-3, rel=1e-3)
-    assert s["final_error"]["norm"] < 1e-3
-    assert s["settling_time"]["0.1"] < s["settling_time"]["0.01"] < 10.0
+    assert direct.final_error.norm < 1e-3
+    assert direct.settling_time[0.1] < direct.settling_time[0.01] < 10.0
     # the printed table carries the same numbers
     assert f"{s['max_abs_tau']:.3f}" in stdout
     assert f"{s['final_error']['norm']:.3e}" in stdout

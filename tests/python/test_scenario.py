@@ -64,8 +64,8 @@ def test_shipped_scenarios_run_and_converge(path):
     s = nhtrack.Scenario.from_toml(path)
     traj = nhtrack.run_scenario(s)
     m = nhtrack.metrics(traj)
-    assert m["position"]["final"] < 5e-3, path.name
-    assert abs(m["duration"] - s.get("simulation.t_end")) < 1e-9
+    assert m.position.final < 5e-3, path.name
+    assert abs(m.duration - s.get("simulation.t_end")) < 1e-9
 
 
 def test_sampled_mode_is_refused_by_the_continuous_simulator():
@@ -80,16 +80,16 @@ def test_metrics_against_numpy(paper_traj):
     e = paper_traj.q - paper_traj.q_ref
     pos = np.hypot(e[:, 0], e[:, 1])
     head = np.angle(np.exp(1j * e[:, 2]))
-    assert m["position"]["iae"] == pytest.approx(np.trapezoid(pos, t), rel=1e-12)
-    assert m["position"]["ise"] == pytest.approx(np.trapezoid(pos**2, t), rel=1e-12)
-    assert m["position"]["itae"] == pytest.approx(np.trapezoid(t * pos, t), rel=1e-12)
-    assert m["position"]["rms"] == pytest.approx(math.sqrt(np.trapezoid(pos**2, t) / 10.0), rel=1e-12)
-    assert m["heading"]["iae"] == pytest.approx(np.trapezoid(np.abs(head), t), rel=1e-12)
+    assert m.position.iae == pytest.approx(np.trapezoid(pos, t), rel=1e-12)
+    assert m.position.ise == pytest.approx(np.trapezoid(pos**2, t), rel=1e-12)
+    assert m.position.itae == pytest.approx(np.trapezoid(t * pos, t), rel=1e-12)
+    assert m.position.rms == pytest.approx(math.sqrt(np.trapezoid(pos**2, t) / 10.0), rel=1e-12)
+    assert m.heading.iae == pytest.approx(np.trapezoid(np.abs(head), t), rel=1e-12)
     ta = paper_traj.tau_applied[:-1]
-    assert m["control_energy"] == pytest.approx(np.sum((ta**2).sum(axis=1) * np.diff(t)), rel=1e-12)
-    assert m["peak_torque"] == np.abs(paper_traj.tau).max()
+    assert m.control_energy == pytest.approx(np.sum((ta**2).sum(axis=1) * np.diff(t)), rel=1e-12)
+    assert m.peak_torque == np.abs(paper_traj.tau).max()
     norm = np.sqrt(pos**2 + head**2)
-    assert m["settling_time"]["0.1"] == nhtrack.settling_time(t, norm, 0.1)
+    assert m.settling_time[0.1] == nhtrack.settling_time(t, norm, 0.1)
 
 
 def test_cli_run_writes_npz_metrics_and_figures(tmp_path):
@@ -103,7 +103,7 @@ def test_cli_run_writes_npz_metrics_and_figures(tmp_path):
     out = json.loads((tmp_path / "metrics.json").read_text())
     scenario = nhtrack.Scenario.from_toml(src)
     direct = nhtrack.metrics(nhtrack.run_scenario(scenario), scenario=scenario)
-    assert out["metrics"] == json.loads(json.dumps(direct))
+    assert out["metrics"] == json.loads(json.dumps(direct.to_dict()))
     for i in range(1, 5):
         assert (tmp_path / f"fig{i}.png").read_bytes()[:4] == b"\x89PNG"
     assert "IAE" in proc.stdout

@@ -132,14 +132,14 @@ def test_activations_match_a_numpy_rbf(paper_traj):
     for k in (0, 500, 2350, 4000):
         sim.set_state(paper_traj.q[k], paper_traj.v[k], weights=paper_traj.weights[k], time=paper_traj.t[k])
         e = sim.evaluate()
-        z = np.concatenate([e["x"], e["x_dot"], e["u_star"], e["u_star_dot"]])
+        z = np.concatenate([e.x, e.x_dot, e.u_star, e.u_star_dot])
         psi = np.exp(-np.sum((z[None, :] - centres[:, None]) ** 2, axis=1) / 1.0**2)
-        np.testing.assert_allclose(e["psi"], psi, rtol=1e-12, atol=1e-300)
-        assert e["psi_max"] == pytest.approx(psi.max(), rel=1e-12, abs=1e-300)
+        np.testing.assert_allclose(e.psi, psi, rtol=1e-12, atol=1e-300)
+        assert e.psi_max == pytest.approx(psi.max(), rel=1e-12, abs=1e-300)
         assert paper_traj.psi_max[k] == pytest.approx(psi.max(), rel=1e-12, abs=1e-300)
     # the summary's largest activation is the largest over the run (1.3e-3 at t = 2.35 s)
     s = nhtrack.summary(paper_traj)
-    assert s["max_rbf_activation"] == pytest.approx(1.326e-3, rel=1e-3)
+    assert s.max_rbf_activation == pytest.approx(1.326e-3, rel=1e-3)
 
 
 def test_ctrl_c_stops_a_long_run():

@@ -28,21 +28,21 @@ def test_friction_needed_matches_numpy(scenario):
     f = nhtrack.friction_needed(traj, scenario)
     peaks, times = numpy_need(traj, scenario.get("robot.mass"), scenario.get("robot.wheel_radius"))
     for i in range(2):
-        assert f["wheels"][i]["peak"] == pytest.approx(peaks[i], rel=1e-12)
-        assert f["wheels"][i]["time"] == times[i]
-    assert f["peak"] == max(peaks)
+        assert f.wheels[i].peak == pytest.approx(peaks[i], rel=1e-12)
+        assert f.wheels[i].time == times[i]
+    assert f.peak == max(peaks)
     # the same numbers from the metrics and from a batch
-    assert nhtrack.metrics(traj, scenario=scenario)["friction_needed"] == f
+    assert nhtrack.metrics(traj, scenario=scenario).friction_needed == f
     rows = nhtrack.run_batch([scenario])
     assert rows["friction_needed_1"][0] == pytest.approx(peaks[0], rel=1e-12)
 
 
 def test_the_paper_needs_hundreds_and_feasible_less_than_one():
     paper = nhtrack.friction_needed(nhtrack.run_scenario(nhtrack.Scenario.paper()), nhtrack.Scenario.paper())
-    assert 250 < paper["peak"] < 350
+    assert 250 < paper.peak < 350
     feasible = nhtrack.Scenario.from_toml(ROOT / "scenarios" / "feasible.toml")
     f = nhtrack.friction_needed(nhtrack.run_scenario(feasible), feasible)
-    assert f["peak"] < 0.5
+    assert f.peak < 0.5
 
 
 def test_the_cli_warns_when_a_run_needs_more_than_one(tmp_path):

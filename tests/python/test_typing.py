@@ -73,7 +73,17 @@ USER_CODE = """
                               keep="full")
     if table.trajectories is not None and table.arrays is not None:
         rows: int = len(table.trajectories[0]) + table.arrays["q"].shape[1]
-    print(final, tau, len(table), table.columns)
+    print(final, tau, table.rows, table.columns)
+
+    m: nhtrack.Metrics = nhtrack.metrics(traj)
+    settled: float | None = m.settling_time[0.1]
+    rms: float = m.position.rms + m.last_third.heading_rms
+    x: npt.NDArray[np.float64] = sim.evaluate().x
+    step = controller.last
+    if step is not None:
+        held: npt.NDArray[np.float64] = step.tau
+    s: nhtrack.Summary = nhtrack.summary(traj)
+    print(settled, rms, x, s.final_error.norm, m.to_dict()["position"])
 """
 
 

@@ -50,8 +50,8 @@ def test_numpy_integers_are_integers():
         nhtrack.Scenario.paper().with_values({"simulation.log_every": 2.5})
     tr = nhtrack.Simulator.paper().run(t_end=0.01, log_every=np.int64(5))
     assert len(tr.t) == 3
-    assert len(nhtrack.run_batch([nhtrack.Scenario.paper().with_values({"simulation.t_end": 0.01})],
-                                 threads=np.int64(1))) == 1
+    assert nhtrack.run_batch([nhtrack.Scenario.paper().with_values({"simulation.t_end": 0.01})],
+                             threads=np.int64(1)).rows == 1
     with pytest.raises(TypeError, match="log_every"):
         nhtrack.Simulator.paper().run(t_end=0.01, log_every=np.float64(5.0))
     with pytest.raises(TypeError, match="log_every"):
@@ -61,7 +61,7 @@ def test_numpy_integers_are_integers():
 def test_sweeps_over_integer_settings():
     base = nhtrack.Scenario.paper().with_values({"simulation.t_end": 0.02, "simulation.log_every": 10})
     table = nhtrack.sweep(base, grid={"simulation.seed": np.arange(2)})
-    assert len(table) == 2
+    assert table.rows == 2
     points, scenarios = nhtrack.batch.sweep_scenarios(base, sample={"simulation.seed": (0, 10)}, n=20, seed=1)
     seeds = [p["simulation.seed"] for p in points]
     assert all(isinstance(v, int) and 0 <= v <= 10 for v in seeds) and len(set(seeds)) > 1

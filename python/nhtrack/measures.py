@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from typing import Any, Optional, Sequence
 
@@ -9,6 +10,7 @@ import numpy as np
 
 from . import _core
 from ._core import Scenario, Trajectory
+from .results import FinalError, FrictionNeeded, Metrics, Summary
 
 logger = logging.getLogger(__name__)
 
@@ -45,7 +47,7 @@ def settling_time(t: np.ndarray, err: np.ndarray, threshold: float) -> Optional[
 
 def metrics(
     traj: Trajectory, thresholds: Sequence[float] = (0.1, 0.01), scenario: Optional[Scenario] = None
-) -> dict[str, Any]:
+) -> Metrics:
     """IAE, ISE, ITAE, RMS, final and max of the position error sqrt(ex^2 + ey^2) [m] and of the
     heading error (wrapped to (-pi, pi]) [rad]; settling times of the tracking norm
     sqrt(position^2 + heading^2) to each threshold; peak commanded torque [N m]; control energy
@@ -53,7 +55,8 @@ def metrics(
     of tau_applied over the records [N m] (chattering); ``last_third``: the RMS and max of the
     position and heading errors and the torque variation over the last third of the run; with
     the run's ``scenario``, also ``friction_needed`` (see :func:`friction_needed`; not for the
-    car, whose tyres are not modelled). Computed in Rust.
+    car, whose tyres are not modelled). Computed in Rust; a :class:`nhtrack.results.Metrics`
+    (``.to_dict()`` for the JSON form).
     """
     if len(traj) == 0:
         raise ValueError("traj: the trajectory is empty")
@@ -66,12 +69,13 @@ def metrics(
         thresholds,
         dim=int(np.shape(traj.q)[1]),
     )
+    friction = None
     if scenario is not None:
         if _is_car(scenario):
             logger.debug("metrics: robot.kind = \"car\": no friction_needed (the car's tyres are not modelled)")
         else:
-            m["friction_needed"] = friction_needed(traj, scenario)
-    return m
+            friction = friction_needed(traj, scenario)
+    return dataclasses.replace(Metrics.from_dict(m), friction_needed=friction)
 
 
 def _is_car(scenario: Scenario) -> bool:
@@ -102,12 +106,12 @@ def improvement_factor(without: float, with_: float, without_diverged: bool = Fa
     return float(without / with_)
 
 
-def friction_needed(traj: Trajectory, scenario: Scenario) -> dict[str, Any]:
+def friction_needed(traj: Trajectory, scenario: Scenario) -> FrictionNeeded:
     """The tyre friction coefficient each wheel needs for the run ``traj`` of ``scenario``'s robot:
     mu_i(t) = sqrt((tau_i / R)^2 + (m v1 v2 / 2)^2) / (m g / 2) (wheel i's longitudinal force
     tau_i / R and half the lateral force m v1 v2 over its normal load, the centre of mass on the
-    axle). Returns ``{"peak": max over wheels, "wheels": [{"peak", "time"}, ...]}`` (wheel 1
-    is tau1's, the right one). A run is feasible on a floor of friction mu only if the peak
+    axle). Returns a :class:`nhtrack.results.FrictionNeeded` (``.peak``: the max over the wheels;
+    ``.wheels``: each wheel's peak and its time; wheel 1 is tau1's, the right one). A run is feasible on a floor of friction mu only if the peak
     is below mu; the paper's preset needs about 300."""
     if len(traj) == 0:
         raise ValueError("traj: the trajectory is empty")
@@ -120,14 +124,15 @@ def friction_needed(traj: Trajectory, scenario: Scenario) -> dict[str, Any]:
     if _is_car(scenario):
         raise ValueError("scenario: robot.kind = \"car\": the car's tyres are not modelled, so "
                          "the friction it needs is not computed")
-    return _core.friction_needed(
+    return FrictionNeeded.from_dict(_core.friction_needed(
         _flat(traj.t), _flat(traj.v), _flat(traj.tau_applied),
         float(scenario.get("robot.mass")), float(scenario.get("robot.wheel_radius")),
-    )
+    ))
 
 
 def traction_warning(m: dict[str, Any]) -> Optional[str]:
-    """A warning when the run needs a tyre friction above 1 (no real floor gives that)."""
+    """A warning when the run needs a tyre friction above 1 (no real floor gives that); ``m``
+    is the JSON form of a Metrics or Summary (``to_dict()``)."""
     f = m.get("friction_needed")
     if f is None or f["peak"] <= 1.0:
         return None
@@ -140,10 +145,11 @@ def traction_warning(m: dict[str, Any]) -> Optional[str]:
 
 
 def summary(
-    traj: Trajectory, thresholds: tuple[float, ...] = (0.1, 0.01), scenario: Optional[Scenario] = None
-) -> dict[str, Any]:
+    traj: Trajectory, thresholds: Sequence[float] = (0.1, 0.01), scenario: Optional[Scenario] = None
+) -> Summary:
     """Final errors, settling times of ||q - q_d||, peak torques, largest RBF activation (the
-    numbers `reproduce` reports; the heading error wrapped as in :func:`tracking_error`)."""
+    numbers `reproduce` reports; the heading error wrapped as in :func:`tracking_error`), as a
+    :class:`nhtrack.results.Summary` (``.to_dict()`` for the JSON form)."""
     if len(traj) == 0:
         raise ValueError("traj: the trajectory is empty")
     e = tracking_error(traj)
@@ -151,23 +157,18 @@ def summary(
     norm = np.linalg.norm(e[:, :3], axis=1)
     tau = np.asarray(traj.tau)
     w = np.asarray(traj.weights)
-    out = {
-        "t_end": float(traj.t[-1]),
-        "records": len(traj),
-        "final_error": {
-            "x": float(e[-1, 0]),
-            "y": float(e[-1, 1]),
-            "theta": float(e[-1, 2]),
-            **({"phi": float(e[-1, 3])} if e.shape[1] > 3 else {}),
-            "norm": float(norm[-1]),
-        },
-        "settling_time": {str(thr): settling_time(traj.t, norm, thr) for thr in thresholds},
-        "max_abs_tau": float(np.abs(tau).max()),
-        "max_abs_tau_per_wheel": [float(x) for x in np.abs(tau).max(axis=0)],
-        "max_rbf_activation": float(np.max(traj.psi_max)),
-        "max_abs_weight": float(np.abs(w).max()) if w.size else 0.0,
-        "final_weight_norm": float(np.linalg.norm(w[-1])) if w.size else 0.0,
-    }
-    if scenario is not None and not _is_car(scenario):
-        out["friction_needed"] = friction_needed(traj, scenario)
-    return out
+    return Summary(
+        t_end=float(traj.t[-1]),
+        records=len(traj),
+        final_error=FinalError(
+            x=float(e[-1, 0]), y=float(e[-1, 1]), theta=float(e[-1, 2]), norm=float(norm[-1]),
+            phi=float(e[-1, 3]) if e.shape[1] > 3 else None,
+        ),
+        settling_time={float(thr): settling_time(traj.t, norm, thr) for thr in thresholds},
+        max_abs_tau=float(np.abs(tau).max()),
+        max_abs_tau_per_wheel=tuple(float(x) for x in np.abs(tau).max(axis=0)),
+        max_rbf_activation=float(np.max(traj.psi_max)),
+        max_abs_weight=float(np.abs(w).max()) if w.size else 0.0,
+        final_weight_norm=float(np.linalg.norm(w[-1])) if w.size else 0.0,
+        friction_needed=friction_needed(traj, scenario) if scenario is not None and not _is_car(scenario) else None,
+    )
