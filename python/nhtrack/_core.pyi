@@ -26,6 +26,7 @@ __all__ = [
     "Trajectory",
     "State",
     "Plant",
+    "PlantBatch",
     "Controller",
     "Reference",
     "_restore_plant",
@@ -261,6 +262,64 @@ class Plant:
         """(q', v') under the command ``tau`` (the torque limit applied)."""
     def applied_torque(self, tau: _Vec) -> npt.NDArray[np.float64]:
         """(2,) the command clipped to the torque limit."""
+
+@final
+class PlantBatch:
+    """``num_envs`` copies of a scenario's robot (default: the paper's), each with its own noise
+    seed (``seeds``, default the scenario's seed plus i), state and clock, stepped together in
+    one call (the engine of ``nhtrack.gym.TrackingVectorEnv``). Copy i is stepped exactly as a
+    ``Plant`` of the scenario with ``simulation.seed = seeds[i]``, bit for bit."""
+
+    def __new__(
+        cls,
+        scenario: _ScenarioArg = None,
+        num_envs: Optional[int] = None,
+        seeds: Optional[Sequence[int]] = None,
+        **overrides: Unpack[_Overrides],
+    ) -> PlantBatch: ...
+    @property
+    def num_envs(self) -> int: ...
+    @property
+    def observation_size(self) -> int:
+        """7 for the unicycle, 8 for the car."""
+    @property
+    def scenario(self) -> Scenario: ...
+    def step(
+        self,
+        tau: npt.NDArray[np.float64],
+        dt: float,
+        substeps: Optional[int] = None,
+        active: Optional[npt.NDArray[np.bool_]] = None,
+    ) -> None:
+        """Hold row i of ``tau`` (num_envs, 2) on robot i for ``dt`` [s] (only where ``active``);
+        a robot that diverges is flagged in ``diverged`` and the others go on."""
+    def observe(self, out: npt.NDArray[np.float64], times: npt.NDArray[np.float64]) -> None:
+        """Write each robot's tracking observation into the rows of ``out`` (num_envs,
+        observation_size) and its time into ``times`` (num_envs,)."""
+    def reset_env(
+        self, i: int, seed: int, q: Optional[Sequence[float]] = None, v: Optional[Sequence[float]] = None
+    ) -> None:
+        """Start robot ``i`` over with noise seed ``seed`` in (q, v) at time 0."""
+    def set_task(
+        self,
+        torque_limit: float,
+        period: float,
+        substeps: int,
+        weights: Sequence[float],
+        max_error: float,
+        steps_per_episode: int,
+    ) -> None:
+        """Set the tracking task ``step_task`` runs and allocate the arrays it writes into."""
+    def outputs(self) -> dict[str, npt.NDArray[Any]]:
+        """The arrays ``step_task`` writes into (the same objects every step): obs, reward,
+        terminated, truncated, time, position_error, diverged, q, steps."""
+    def step_task(self, actions: npt.NDArray[np.float64], fresh: npt.NDArray[np.bool_]) -> None:
+        """One step of the task on every robot (not stepped where ``fresh``), results into
+        ``outputs()``."""
+    @property
+    def diverged(self) -> npt.NDArray[np.bool_]: ...
+    def states(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """The true (q (num_envs, n), v (num_envs, 2))."""
 
 @final
 class Controller:

@@ -39,6 +39,8 @@ of the scenario's integrator).
 - A run that blows up (``DivergenceError``) ends the episode: ``terminated`` with
   ``info["diverged"] = True``, the robot left at its last finite state.
 - An episode is ``round(t_end / control_period)`` steps long.
+- ``TrackingVectorEnv(num_envs=N, scenario=...)`` (also ``gymnasium.make_vec(ENV_ID, num_envs=N,
+  vectorization_mode="vector_entry_point")``) steps N such robots in one call into Rust.
 - ``render_mode="rgb_array"`` draws the robot (chassis, wheels, heading) and the reference path
   with numpy alone; ``"human"`` shows the same frames with matplotlib.
 """
@@ -65,7 +67,7 @@ ENV_ID = "nhtrack/Tracking-v0"
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["ENV_ID", "PaperPolicy", "TrackingEnv", "register_envs"]
+__all__ = ["ENV_ID", "PaperPolicy", "TrackingEnv", "TrackingVectorEnv", "register_envs"]
 
 
 def _real(name: str, value: Any, positive: bool) -> float:
@@ -194,7 +196,7 @@ class TrackingEnv(gymnasium.Env):
         obs = self._observation()
         if self.render_mode == "human":
             self.render()
-        position = math.hypot(obs[0], obs[1])
+        position = float(np.hypot(obs[0], obs[1]))
         return obs, {"time": 0.0, "q": self.plant.state[0], "position_error": position, "diverged": False}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -216,8 +218,9 @@ class TrackingEnv(gymnasium.Env):
         self._measurement = self.plant.measure()
         obs = self._observation()
         wp, wh, wt = self.reward_weights
-        position = math.hypot(obs[0], obs[1])
-        reward = -(wp * position**2 + wh * obs[2] ** 2 + wt * float(tau @ tau))
+        position = float(np.hypot(obs[0], obs[1]))
+        # written out (no pow, no BLAS dot): the vector env computes the same IEEE operations
+        reward = -(wp * (position * position) + wh * (obs[2] * obs[2]) + wt * float(tau[0] * tau[0] + tau[1] * tau[1]))
         terminated = bool(diverged or position > self.max_error or not np.all(np.isfinite(obs)))
         truncated = self._k >= self.steps_per_episode
         if self.render_mode == "human":
@@ -308,7 +311,10 @@ class PaperPolicy:
 def register_envs() -> None:
     """Register ``nhtrack/Tracking-v0`` with Gymnasium (done on import; idempotent)."""
     if ENV_ID not in gymnasium.envs.registry:
-        gymnasium.register(id=ENV_ID, entry_point="nhtrack.gym:TrackingEnv")
+        gymnasium.register(id=ENV_ID, entry_point="nhtrack.gym:TrackingEnv",
+                           vector_entry_point="nhtrack.vector_env:TrackingVectorEnv")
 
 
 register_envs()
+
+from .vector_env import TrackingVectorEnv  # noqa: E402  (it builds on TrackingEnv)

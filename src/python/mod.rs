@@ -13,6 +13,7 @@ mod reference;
 mod scenario;
 mod simulator;
 mod trajectory;
+mod vector;
 
 use pyo3::prelude::*;
 
@@ -46,6 +47,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Plant>()?;
     m.add_class::<Controller>()?;
     m.add_class::<Reference>()?;
+    m.add_class::<vector::PlantBatch>()?;
     m.add_function(wrap_pyfunction!(_restore_plant, m)?)?;
     m.add_function(wrap_pyfunction!(_restore_controller, m)?)?;
     m.add_function(wrap_pyfunction!(_restore_trajectory, m)?)?;

@@ -12,5 +12,6 @@ pub mod log;
 pub mod memory;
 pub mod pool;
 pub mod sampled;
+pub mod vector;
 
 pub use continuous::Simulator;

@@ -1,0 +1,155 @@
+"""``TrackingVectorEnv``: N robots of one scenario stepped in one call into Rust (Gymnasium's
+``VectorEnv`` API, next-step autoreset): ``pip install "nhtrack[gym]"``.
+
+Sub-env i is what a :class:`nhtrack.gym.TrackingEnv` of the same arguments would be: the same
+action, observation, reward, termination and truncation, and, reset with seed ``s + i``, the
+same episodes bit for bit (a test runs both side by side against Gymnasium's ``SyncVectorEnv``
+of ``TrackingEnv``). Actions and observations are (num_envs, ...) numpy arrays; there is no
+Python object per env::
+
+    from nhtrack.gym import TrackingVectorEnv
+
+    env = TrackingVectorEnv(num_envs=1024)
+    obs, info = env.reset(seed=0)                       # (1024, 7)
+    for _ in range(1000):
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+
+Autoreset is Gymnasium's default, next-step: the step after sub-env i terminates or truncates
+resets it (its action ignored, reward 0, not done) and returns its first observation.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Optional, Sequence, Union
+
+import numpy as np
+import numpy.typing as npt
+
+import gymnasium
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import batch_space
+
+from ._core import PlantBatch
+from .gym import TrackingEnv
+
+__all__ = ["TrackingVectorEnv"]
+
+_Seed = Union[None, int, Sequence[Optional[int]]]
+
+
+class TrackingVectorEnv(gymnasium.vector.VectorEnv):  # type: ignore[type-arg]
+    """``num_envs`` copies of ``TrackingEnv(scenario, ...)`` (the keyword arguments are
+    TrackingEnv's; ``render_mode`` is not supported) stepped together by
+    :class:`nhtrack.PlantBatch`.
+
+    ``copy`` (default True): return copies of the observation array, as Gymnasium's vector
+    envs do; with False the same preallocated array is returned (and overwritten) each step.
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(
+        self,
+        num_envs: int,
+        scenario: Any = None,
+        *,
+        torque_limit: float = 100.0,
+        max_error: float = 10.0,
+        initial_noise: float = 0.0,
+        reward_weights: tuple[float, float, float] = (1.0, 0.1, 1e-4),
+        copy: bool = True,
+    ) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
+            raise TypeError(f"num_envs must be an integer, got {type(num_envs).__name__}")
+        if num_envs < 1:
+            raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+        # one env validates the arguments and defines the spaces, the period and the episode
+        self.template = TrackingEnv(scenario, torque_limit=torque_limit, max_error=max_error,
+                                    initial_noise=initial_noise, reward_weights=reward_weights)
+        t = self.template
+        self.num_envs = int(num_envs)
+        self.copy = bool(copy)
+        self.single_observation_space = t.observation_space
+        self.single_action_space = t.action_space
+        self.observation_space = batch_space(t.observation_space, self.num_envs)
+        self.action_space = batch_space(t.action_space, self.num_envs)
+        self.render_mode = None
+        self.batch = PlantBatch(t.scenario, num_envs=self.num_envs)
+        self.batch.set_task(t.torque_limit, t.period, t.substeps, list(t.reward_weights), t.max_error,
+                            t.steps_per_episode)
+        # the arrays Rust writes every step (the same objects each time)
+        self._out: dict[str, Any] = self.batch.outputs()
+        n = self.num_envs
+        self._autoreset = np.zeros(n, dtype=np.bool_)
+        self._masks = {f"_{k}": np.ones(n, dtype=np.bool_) for k in ("time", "q", "position_error", "diverged")}
+        self._rngs: list[Optional[np.random.Generator]] = [None] * n
+
+    # -- seeding and resets, per sub-env as TrackingEnv does them -----------------------------
+    def _seeds(self, seed: _Seed) -> list[Optional[int]]:
+        if seed is None:
+            return [None] * self.num_envs
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            return [int(seed) + i for i in range(self.num_envs)]
+        seeds = list(seed)
+        if len(seeds) != self.num_envs:
+            raise ValueError(f"seed: a list of num_envs = {self.num_envs} seeds, got {len(seeds)}")
+        return seeds
+
+    def _reset_one(self, i: int, seed: Optional[int] = None) -> None:
+        if seed is not None or self._rngs[i] is None:
+            self._rngs[i] = seeding.np_random(seed)[0]
+        rng = self._rngs[i]
+        assert rng is not None
+        noise_seed = int(rng.integers(0, 2**63 - 1))
+        q0 = self.template._q0.copy()
+        if self.template.initial_noise > 0:
+            noise = self.template.initial_noise
+            q0[:3] += rng.uniform(-noise, noise, size=3)
+        self.batch.reset_env(i, noise_seed, q0.tolist(), self.template._v0.tolist())
+
+    def reset(
+        self, *, seed: _Seed = None, options: Optional[dict[str, Any]] = None
+    ) -> tuple[npt.NDArray[np.float64], dict[str, Any]]:
+        """Reset every sub-env (seed: an int s seeds sub-env i with s + i; a list, one each)."""
+        for i, s in enumerate(self._seeds(seed)):
+            self._reset_one(i, s)
+        # every robot is fresh: observed, not stepped
+        self._autoreset[:] = True
+        self.batch.step_task(np.zeros((self.num_envs, 2)), self._autoreset)
+        self._autoreset[:] = False
+        return self._result()[0], self._info()
+
+    def step(
+        self, actions: Any
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.bool_],
+               npt.NDArray[np.bool_], dict[str, Any]]:
+        """One control period of every sub-env under ``actions`` (num_envs, 2) [N m]."""
+        try:
+            a = np.ascontiguousarray(actions, dtype=np.float64)
+        except (TypeError, ValueError) as e:
+            raise TypeError(f"actions must be (num_envs, 2) wheel torques, got {actions!r}") from e
+        if a.shape != (self.num_envs, 2):
+            raise ValueError(f"actions must have shape ({self.num_envs}, 2), got {a.shape}")
+        fresh = self._autoreset
+        if fresh.any():
+            for i in np.flatnonzero(fresh):
+                self._reset_one(int(i))
+        # clip, hold for one period, observe, reward, done: one call for every robot
+        self.batch.step_task(a, fresh)
+        out = self._out
+        np.logical_or(out["terminated"], out["truncated"], out=self._autoreset)
+        return (*self._result(), self._info())
+
+    def _result(self) -> tuple[Any, Any, Any, Any]:
+        out = self._out
+        arrays = (out["obs"], out["reward"], out["terminated"], out["truncated"])
+        return tuple(x.copy() for x in arrays) if self.copy else arrays  # type: ignore[return-value]
+
+    def _info(self) -> dict[str, Any]:
+        out = self._out
+        info = {key: out[key] for key in ("time", "q", "position_error", "diverged")}
+        if self.copy:
+            info = {k: v.copy() for k, v in info.items()}
+        info.update(self._masks)
+        return info

@@ -1,0 +1,446 @@
+//! Many copies of one robot stepped together under a batch of held torques: the engine of a
+//! vector environment (one call advances every copy; nothing is allocated per step).
+//!
+//! Each copy is a [`PlantSimulator`] of its own (its own noise seed, state and clock), stepped
+//! exactly as alone: copy i of a batch and the same plant stepped by itself with the same
+//! torques are equal bit for bit (tested). A copy that diverges is flagged and left at its last
+//! finite state; the others go on.
+
+use nalgebra::Vector2;
+
+use crate::error::{Error, Result};
+use crate::plant::Plant;
+use crate::reference::RefSample;
+use crate::sim::sampled::PlantSimulator;
+
+/// The tracking observation of a measured state against a reference sample, written into
+/// `out` (length N + 4): the position error q_d - q rotated by -theta_d (along and across the
+/// reference's heading) \[m\], the heading error theta_d - theta wrapped to (-pi, pi] \[rad\],
+/// for the car the steering error phi_d - phi \[rad\], then the measured v and the reference's
+/// v_d.
+///
+/// # Panics
+///
+/// When `out` is not N + 4 long.
+pub fn tracking_observation<const N: usize>(
+    q: &[f64],
+    v: &[f64],
+    reference: &RefSample<N>,
+    out: &mut [f64],
+) {
+    assert_eq!(out.len(), N + 4, "an observation of N + 4 numbers");
+    let qd = &reference.q;
+    let (dx, dy) = (qd[0] - q[0], qd[1] - q[1]);
+    let (c, s) = (qd[2].cos(), qd[2].sin());
+    out[0] = c * dx + s * dy;
+    out[1] = -s * dx + c * dy;
+    let heading = qd[2] - q[2];
+    out[2] = heading.sin().atan2(heading.cos());
+    for i in 3..N {
+        out[i] = qd[i] - q[i];
+    }
+    out[N] = v[0];
+    out[N + 1] = v[1];
+    out[N + 2] = reference.v[0];
+    out[N + 3] = reference.v[1];
+}
+
+/// `len` copies of one robot, each with its own state and clock.
+#[derive(Debug, Clone)]
+pub struct PlantBatch<P, const N: usize = 3> {
+    plants: Vec<PlantSimulator<P, N>>,
+    diverged: Vec<bool>,
+}
+
+impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
+    /// A batch of the given plants (at least one).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Invalid`] naming `num_envs` when `plants` is empty.
+    pub fn new(plants: Vec<PlantSimulator<P, N>>) -> Result<Self> {
+        if plants.is_empty() {
+            return Err(Error::Invalid {
+                field: "num_envs".into(),
+                reason: "a batch needs at least one robot".into(),
+            });
+        }
+        let diverged = vec![false; plants.len()];
+        Ok(PlantBatch { plants, diverged })
+    }
+
+    /// Refuse a batch of `n` copies that would not fit in the memory budget
+    /// ([`crate::sim::memory::budget`]), before any is built: each copy holds its state
+    /// buffers and its integrator's stages on the heap (16 (N + 2) numbers, an upper bound).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Memory`] naming `num_envs`.
+    pub fn check_memory(n: usize) -> Result<()> {
+        let per_copy = std::mem::size_of::<PlantSimulator<P, N>>() + 16 * (N + 2) * 8 + 1;
+        crate::sim::memory::check(
+            "num_envs",
+            n as f64 * per_copy as f64,
+            &format!("{n} robots"),
+        )
+    }
+
+    /// The number of copies.
+    pub fn len(&self) -> usize {
+        self.plants.len()
+    }
+
+    /// Always false: a batch holds at least one copy.
+    pub fn is_empty(&self) -> bool {
+        self.plants.is_empty()
+    }
+
+    /// Copy `i`.
+    ///
+    /// # Panics
+    ///
+    /// When `i >= len()`.
+    pub fn plant(&self, i: usize) -> &PlantSimulator<P, N> {
+        &self.plants[i]
+    }
+
+    /// Copy `i`, to set its state or reset it; its divergence flag is cleared.
+    ///
+    /// # Panics
+    ///
+    /// When `i >= len()`.
+    pub fn plant_mut(&mut self, i: usize) -> &mut PlantSimulator<P, N> {
+        self.diverged[i] = false;
+        &mut self.plants[i]
+    }
+
+    /// Put `plant` in place of copy `i` (a new episode with a new seed, say); its divergence
+    /// flag is cleared.
+    ///
+    /// # Panics
+    ///
+    /// When `i >= len()`.
+    pub fn replace(&mut self, i: usize, plant: PlantSimulator<P, N>) {
+        self.plants[i] = plant;
+        self.diverged[i] = false;
+    }
+
+    /// Which copies have diverged (flagged by [`PlantBatch::step`], cleared by
+    /// [`PlantBatch::replace`] and [`PlantBatch::plant_mut`]).
+    pub fn diverged(&self) -> &[bool] {
+        &self.diverged
+    }
+
+    /// Hold torque i (`tau[2 i]`, `tau[2 i + 1]`, after the torque limit) on copy i for `dt`
+    /// \[s\] in `substeps` equal steps, for every copy where `active` is true (None: all). A
+    /// copy that diverges is flagged and left at the state before the step; a copy flagged
+    /// before is not stepped.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Length`] naming `tau` when it is not 2 len() long (or `active` when it is not
+    /// len() long), [`Error::NonFinite`] naming `tau[i]` (nothing is stepped then), and the
+    /// step's own errors naming `dt` or `substeps`.
+    pub fn step(
+        &mut self,
+        tau: &[f64],
+        dt: f64,
+        substeps: usize,
+        active: Option<&[bool]>,
+    ) -> Result<()> {
+        if let Some(a) = active {
+            if a.len() != self.plants.len() {
+                return Err(Error::Length {
+                    field: "active".into(),
+                    expected: self.plants.len(),
+                    got: a.len(),
+                });
+            }
+        }
+        if tau.len() != 2 * self.plants.len() {
+            return Err(Error::Length {
+                field: "tau".into(),
+                expected: 2 * self.plants.len(),
+                got: tau.len(),
+            });
+        }
+        if let Some(i) = tau.iter().position(|x| !x.is_finite()) {
+            return Err(Error::NonFinite {
+                field: format!("tau[{}, {}]", i / 2, i % 2),
+                value: tau[i],
+            });
+        }
+        for (i, (plant, diverged)) in self.plants.iter_mut().zip(&mut self.diverged).enumerate() {
+            if *diverged || active.is_some_and(|a| !a[i]) {
+                continue;
+            }
+            match plant.step(&Vector2::new(tau[2 * i], tau[2 * i + 1]), dt, substeps) {
+                Ok(()) => {}
+                Err(Error::Divergence { .. }) => *diverged = true,
+                Err(e) => return Err(e),
+            }
+        }
+        Ok(())
+    }
+
+    /// Each copy's measurement (its sensor model) and the reference sampled at its time,
+    /// written as one tracking observation (see [`tracking_observation`]) per row of `out`
+    /// (len() rows of N + 4), and each copy's time into `times`.
+    ///
+    /// # Panics
+    ///
+    /// When `out` is not len() (N + 4) long or `times` not len() long.
+    pub fn observe(
+        &self,
+        reference: impl Fn(f64) -> RefSample<N>,
+        out: &mut [f64],
+        times: &mut [f64],
+    ) {
+        assert_eq!(
+            out.len(),
+            self.plants.len() * (N + 4),
+            "one observation per copy"
+        );
+        assert_eq!(times.len(), self.plants.len(), "one time per copy");
+        for ((plant, row), t) in self
+            .plants
+            .iter()
+            .zip(out.chunks_exact_mut(N + 4))
+            .zip(times)
+        {
+            let m = plant.measure();
+            *t = plant.time();
+            tracking_observation(m.q.as_slice(), m.v.as_slice(), &reference(*t), row);
+        }
+    }
+}
+
+/// What a tracking task asks of each step of a vector environment (Gymnasium's
+/// `TrackingEnv`, one control period per step).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackingTask {
+    /// The action box: each torque is clipped to +-this \[N m\].
+    pub torque_limit: f64,
+    /// One step's duration (the control period) \[s\].
+    pub period: f64,
+    /// Integrator steps per env step.
+    pub substeps: usize,
+    /// Reward weights (position, heading, torque): reward = -(w0 p^2 + w1 e_theta^2 + w2
+    /// |tau|^2), p the position error.
+    pub weights: [f64; 3],
+    /// An episode terminates when the position error exceeds this \[m\].
+    pub max_error: f64,
+    /// An episode is truncated after this many steps.
+    pub steps_per_episode: u64,
+}
+
+/// Where [`PlantBatch::step_task`] writes, one entry (or row) per copy.
+#[derive(Debug)]
+pub struct TaskOutputs<'a> {
+    /// Observations, len() rows of N + 4 ([`tracking_observation`]).
+    pub obs: &'a mut [f64],
+    /// Rewards.
+    pub reward: &'a mut [f64],
+    /// Terminated: diverged, past `max_error`, or a non-finite observation.
+    pub terminated: &'a mut [bool],
+    /// Truncated: `steps_per_episode` steps reached.
+    pub truncated: &'a mut [bool],
+    /// Each copy's time \[s\].
+    pub times: &'a mut [f64],
+    /// Each copy's position error \[m\] (the observation's first two entries' norm).
+    pub position: &'a mut [f64],
+    /// Whether the copy diverged in this step.
+    pub diverged: &'a mut [bool],
+    /// The true configurations, len() rows of N.
+    pub q: &'a mut [f64],
+    /// Steps since each copy's reset (read and advanced).
+    pub steps: &'a mut [u64],
+}
+
+impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
+    /// One step of a tracking task on every copy: the action of copy i (`actions[2 i..]`)
+    /// clipped to the action box and held for one period, then its observation, reward,
+    /// termination and truncation. A copy with `fresh[i]` (just reset) is not stepped: its
+    /// reward is 0, it is neither terminated nor truncated, its step count is 0, and its
+    /// observation is its first.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Length`] naming `actions` or `fresh`, [`Error::NonFinite`] naming
+    /// `actions[i, j]` (nothing is stepped then).
+    ///
+    /// # Panics
+    ///
+    /// When an output is not of the batch's size.
+    pub fn step_task(
+        &mut self,
+        task: &TrackingTask,
+        actions: &[f64],
+        fresh: &[bool],
+        reference: impl Fn(f64) -> RefSample<N>,
+        out: TaskOutputs<'_>,
+    ) -> Result<()> {
+        let n = self.plants.len();
+        for (field, len, want) in [("actions", actions.len(), 2 * n), ("fresh", fresh.len(), n)] {
+            if len != want {
+                return Err(Error::Length {
+                    field: field.into(),
+                    expected: want,
+                    got: len,
+                });
+            }
+        }
+        if let Some(i) = actions.iter().position(|x| !x.is_finite()) {
+            return Err(Error::NonFinite {
+                field: format!("actions[{}, {}]", i / 2, i % 2),
+                value: actions[i],
+            });
+        }
+        let limit = task.torque_limit;
+        for i in 0..n {
+            let tau = Vector2::new(
+                actions[2 * i].clamp(-limit, limit),
+                actions[2 * i + 1].clamp(-limit, limit),
+            );
+            let stepped = !fresh[i] && !self.diverged[i];
+            if stepped {
+                match self.plants[i].step(&tau, task.period, task.substeps) {
+                    Ok(()) => {}
+                    Err(Error::Divergence { .. }) => self.diverged[i] = true,
+                    Err(e) => return Err(e),
+                }
+                out.steps[i] += 1;
+            } else if fresh[i] {
+                out.steps[i] = 0;
+            }
+            let plant = &self.plants[i];
+            let m = plant.measure();
+            let t = plant.time();
+            let row = &mut out.obs[i * (N + 4)..(i + 1) * (N + 4)];
+            tracking_observation(m.q.as_slice(), m.v.as_slice(), &reference(t), row);
+            let p = row[0].hypot(row[1]);
+            let [wp, wh, wt] = task.weights;
+            let torque = tau[0] * tau[0] + tau[1] * tau[1];
+            out.times[i] = t;
+            out.position[i] = p;
+            out.diverged[i] = stepped && self.diverged[i];
+            out.q[i * N..(i + 1) * N].copy_from_slice(plant.state().q.as_slice());
+            if fresh[i] {
+                out.reward[i] = 0.0;
+                out.terminated[i] = false;
+                out.truncated[i] = false;
+            } else {
+                out.reward[i] = -(wp * (p * p) + wh * (row[2] * row[2]) + wt * torque);
+                out.terminated[i] =
+                    out.diverged[i] || p > task.max_error || !row.iter().all(|x| x.is_finite());
+                out.truncated[i] = out.steps[i] >= task.steps_per_episode;
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{Vector2, Vector3};
+
+    use super::*;
+    use crate::chained::model::{Geometry, Inertia};
+    use crate::plant::{PlantState, SinusoidalDisturbance, UnicycleDynamics};
+    use crate::reference::Circle;
+    use crate::reference::Reference;
+    use crate::sim::integrate::Method;
+
+    fn plant(x0: f64) -> PlantSimulator<UnicycleDynamics> {
+        let d = SinusoidalDisturbance::new([0.3, 0.1], [1.0, 2.0], [0.0, 0.5]).unwrap();
+        let dynamics = UnicycleDynamics::new(
+            Inertia::new(0.5, 1.0).unwrap(),
+            Geometry::new(0.1, 0.5).unwrap(),
+            d,
+        )
+        .with_torque_limit(5.0)
+        .unwrap();
+        let start = PlantState::new(Vector3::new(x0, 0.0, 0.5), Vector2::zeros());
+        PlantSimulator::new(dynamics, start, 0.0, Method::Rk4).unwrap()
+    }
+
+    /// Copy i of a batch is the same plant stepped alone, bit for bit; a diverging copy is
+    /// flagged and the others go on.
+    #[test]
+    fn a_copy_in_a_batch_is_the_plant_alone() {
+        let mut batch = PlantBatch::new((0..5).map(|i| plant(i as f64)).collect()).unwrap();
+        let mut alone = plant(3.0);
+        let circle = Circle::new(2.0, 1.0).unwrap();
+        let (mut obs, mut times) = (vec![0.0; 5 * 7], vec![0.0; 5]);
+        for k in 0..200 {
+            let tau: Vec<f64> = (0..10)
+                .map(|j| ((k * 10 + j) as f64 * 0.37).sin() * 4.0)
+                .collect();
+            batch.step(&tau, 1e-3, 2, None).unwrap();
+            alone.step(&Vector2::new(tau[6], tau[7]), 1e-3, 2).unwrap();
+        }
+        assert_eq!(batch.plant(3).state(), alone.state());
+        assert_eq!(batch.plant(3).time(), alone.time());
+        batch.observe(|t| circle.sample(t), &mut obs, &mut times);
+        let mut one = [0.0; 7];
+        let m = alone.measure();
+        tracking_observation(
+            m.q.as_slice(),
+            m.v.as_slice(),
+            &circle.sample(alone.time()),
+            &mut one,
+        );
+        assert_eq!(&obs[21..28], &one);
+        assert_eq!(times[3], alone.time());
+        // the observation against an independent computation
+        let (q, qd) = (m.q, circle.sample(alone.time()).q);
+        let along = qd[2].cos() * (qd[0] - q[0]) + qd[2].sin() * (qd[1] - q[1]);
+        assert_eq!(one[0], along);
+        let pi = std::f64::consts::PI;
+        let wrapped = (qd[2] - q[2] + pi).rem_euclid(2.0 * pi) - pi;
+        assert!((one[2] - wrapped).abs() < 1e-12, "{} vs {wrapped}", one[2]);
+        assert_eq!(&one[3..5], m.v.as_slice());
+
+        // copy 1 blows up; the others step on, copy 1 stays where it was
+        let now = batch.plant(1).time();
+        batch
+            .plant_mut(1)
+            .set_state(
+                PlantState::new(Vector3::new(1.0, 0.0, 0.5), Vector2::new(1e300, 0.0)),
+                now,
+            )
+            .unwrap();
+        let before = batch.plant(1).state();
+        let tau = vec![1.0; 10];
+        batch.step(&tau, 1e-3, 1, None).unwrap();
+        assert_eq!(batch.diverged(), &[false, true, false, false, false]);
+        assert_eq!(batch.plant(1).state(), before);
+        alone.step(&Vector2::new(1.0, 1.0), 1e-3, 1).unwrap();
+        assert_eq!(batch.plant(3).state(), alone.state());
+        batch.replace(1, plant(1.0));
+        assert_eq!(batch.diverged(), &[false; 5]);
+        // a copy left out of a step keeps its state and clock
+        let (t0, t3) = (batch.plant(0).time(), batch.plant(3).time());
+        let active = [false, true, true, true, true];
+        batch.step(&tau, 1e-3, 1, Some(&active)).unwrap();
+        assert_eq!((batch.plant(0).time(), batch.plant(1).time()), (t0, 1e-3));
+        assert!(batch.plant(3).time() > t3);
+        assert!(batch.step(&tau, 1e-3, 1, Some(&active[..4])).is_err());
+    }
+
+    #[test]
+    fn bad_torques_are_named_and_step_nothing() {
+        let mut batch = PlantBatch::new(vec![plant(0.0), plant(1.0)]).unwrap();
+        let err = batch
+            .step(&[0.0, 1.0, f64::NAN, 0.0], 1e-3, 1, None)
+            .unwrap_err();
+        assert!(err.to_string().starts_with("tau[1, 0]"), "{err}");
+        assert_eq!(batch.plant(0).time(), 0.0);
+        let err = batch.step(&[0.0; 3], 1e-3, 1, None).unwrap_err();
+        assert!(err.to_string().contains("tau"), "{err}");
+        assert!(PlantBatch::<UnicycleDynamics>::new(vec![])
+            .unwrap_err()
+            .to_string()
+            .starts_with("num_envs"));
+    }
+}

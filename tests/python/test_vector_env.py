@@ -1,0 +1,108 @@
+"""TrackingVectorEnv: N robots in one call, each sub-env the single TrackingEnv bit for bit."""
+
+import numpy as np
+import pytest
+
+gymnasium = pytest.importorskip("gymnasium")
+
+import nhtrack  # noqa: E402
+from nhtrack.gym import ENV_ID, TrackingEnv, TrackingVectorEnv  # noqa: E402
+
+
+def short(name, t_end):
+    s = nhtrack.Scenario.from_toml(name) if name else nhtrack.Scenario.paper()
+    return s.with_values({"simulation.t_end": t_end})
+
+
+@pytest.mark.parametrize("name", [None, "uncertain_robot", "car_lane_change"])
+def test_each_sub_env_is_the_single_env_bit_for_bit(name):
+    # episodes of 40 steps and 100 steps: truncations, autoresets, new noise seeds per episode
+    scenario = short(name, 0.04)
+    n = 3
+    kwargs = dict(initial_noise=0.05, max_error=5.0)
+    vec = TrackingVectorEnv(n, scenario, **kwargs)
+    ref = gymnasium.vector.SyncVectorEnv([lambda: TrackingEnv(scenario, **kwargs) for _ in range(n)])
+    obs_v, info_v = vec.reset(seed=7)
+    obs_r, info_r = ref.reset(seed=7)
+    np.testing.assert_array_equal(obs_v, obs_r)
+    np.testing.assert_array_equal(info_v["q"], info_r["q"])
+    rng = np.random.default_rng(0)
+    limit = vec.template.torque_limit
+    dones = 0
+    for _ in range(100):
+        a = rng.uniform(-0.3 * limit, 0.3 * limit, (n, 2))
+        out_v, out_r = vec.step(a), ref.step(a)
+        for name_, x, y in zip(("obs", "reward", "terminated", "truncated"), out_v[:4], out_r[:4]):
+            np.testing.assert_array_equal(x, y, err_msg=name_)
+        for key in ("time", "q", "position_error", "diverged"):
+            np.testing.assert_array_equal(out_v[4][key], out_r[4][key], err_msg=key)
+        dones += int((out_v[2] | out_v[3]).sum())
+    assert dones >= 2 * n  # the episodes ended and restarted
+    assert vec.observation_space.shape == (n, 8 if name == "car_lane_change" else 7)
+
+
+def test_a_diverging_sub_env_terminates_alone_and_restarts():
+    vec = TrackingVectorEnv(4, short(None, 1.0), torque_limit=1e6)
+    vec.reset(seed=0)
+    a = np.zeros((4, 2))
+    a[2] = [1e6, 1e6]  # drives off: past max_error within milliseconds
+    terminated = np.zeros(4, dtype=bool)
+    for _ in range(300):
+        obs, reward, terminated, truncated, info = vec.step(a)
+        if terminated[2]:
+            break
+    assert terminated.tolist() == [False, False, True, False]
+    assert np.isfinite(obs).all()
+    obs, reward, terminated, truncated, info = vec.step(np.zeros((4, 2)))
+    assert reward[2] == 0.0 and not terminated.any()  # the next step restarted it
+    assert info["time"][2] == 0.0 and info["time"][0] > 0.0
+
+
+def test_make_vec_and_bad_input():
+    env = gymnasium.make_vec(ENV_ID, num_envs=5, vectorization_mode="vector_entry_point")
+    obs, _ = env.reset(seed=1)
+    assert obs.shape == (5, 7)
+    vec = TrackingVectorEnv(2)
+    vec.reset(seed=0)
+    with pytest.raises(ValueError, match=r"actions must have shape \(2, 2\), got \(2,\)"):
+        vec.step(np.zeros(2))
+    with pytest.raises(ValueError, match=r"actions\[1, 0\] must be finite"):
+        vec.step(np.array([[0.0, 0.0], [np.nan, 0.0]]))
+    with pytest.raises(ValueError, match="num_envs must be >= 1"):
+        TrackingVectorEnv(0)
+    with pytest.raises(TypeError, match="num_envs must be an integer"):
+        TrackingVectorEnv(2.0)
+    with pytest.raises(ValueError, match="seed: a list of num_envs = 2 seeds, got 3"):
+        vec.reset(seed=[1, 2, 3])
+    with pytest.raises(ValueError, match="max_error"):
+        TrackingVectorEnv(2, max_error=-1.0)
+
+
+def test_plant_batch_errors_name_the_argument():
+    b = nhtrack.PlantBatch(num_envs=2)
+    with pytest.raises(ValueError, match=r"tau must have shape \(2, 2\)"):
+        b.step(np.zeros((3, 2)), 1e-3)
+    with pytest.raises(ValueError, match=r"^tau\[0, 1\]"):
+        b.step(np.array([[0.0, np.inf], [0.0, 0.0]]), 1e-3)
+    with pytest.raises(ValueError, match="^dt"):
+        b.step(np.zeros((2, 2)), -1.0)
+    with pytest.raises(ValueError, match=r"out must have shape \(2, 7\)"):
+        b.observe(np.zeros((2, 8)), np.zeros(2))
+    with pytest.raises(IndexError, match="index 2: the batch has 2 robots"):
+        b.reset_env(2, 0)
+    with pytest.raises(ValueError, match="seeds must have num_envs = 2 entries"):
+        nhtrack.PlantBatch(num_envs=2, seeds=[1])
+    with pytest.raises(MemoryError, match="^num_envs: 1000000000000 robots would need"):
+        nhtrack.PlantBatch(num_envs=10**12)
+    with pytest.raises(ValueError, match="^q must have length 3"):
+        b.reset_env(0, 1, q=[0.0, 0.0])
+    # a robot of the batch is the Plant of the same seed, bit for bit
+    p = nhtrack.Plant(nhtrack.Scenario.paper().with_values({"simulation.seed": 11}))
+    b = nhtrack.PlantBatch(num_envs=3, seeds=[5, 11, 6])
+    tau = np.array([[1.0, -1.0], [0.5, 2.0], [0.0, 0.0]])
+    for _ in range(50):
+        b.step(tau, 1e-3, 2)
+        p.step(tau[1], 1e-3, 2)
+    q, v = b.states()
+    np.testing.assert_array_equal(q[1], p.state[0])
+    np.testing.assert_array_equal(v[1], p.state[1])
