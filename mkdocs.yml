@@ -39,6 +39,8 @@ plugins:
           paths: [python]
           options:
             docstring_style: null
+            show_if_no_docstring: true
+            allow_inspection: false
             show_source: false
             show_root_heading: true
             members_order: source

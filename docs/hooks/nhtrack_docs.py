@@ -33,6 +33,8 @@ def readme_section(title: str) -> str:
 
 def _rust_doc(lines: list[str]) -> str:
     text = " ".join(ln.strip()[3:].strip() for ln in lines)
+    text = re.sub(r" \(default \[`[A-Za-z_:]+`\]\)", "", text)  # the defaults column shows it
+    text = re.sub(r", \[`[A-Za-z_:]+`\]", "", text)  # "(unset: 1e-6, [`Tolerance::default`])"
     text = re.sub(r"\[`([^`]+)`\]", r"`\1`", text)  # a rustdoc link is code here
     return text.replace("\\[", "[").replace("\\]", "]").replace("|", "\\|")
 
@@ -105,16 +107,32 @@ def _shown(v: Any) -> str:
     if v is None:
         return ""
     text = repr(v) if isinstance(v, str) else str(v).replace("'", '"')
-    if len(text) > 40:
-        text = text[:37] + "..."
+    if len(text) > 90:
+        text = text[:87] + "..."
     return f"`{text}`"
+
+
+def _defaults(base: Any, section: str, kind: str) -> dict[str, Any]:
+    """The flattened defaults of ``base`` with ``section.kind = kind`` (empty when that kind
+    needs keys of its own, a road's segments, say, or is not the robot's)."""
+    try:
+        s = base.with_values({f"{section}.kind": kind}) if kind else base
+    except ValueError:
+        return {}
+    return _flat(s.to_dict())
 
 
 def scenario_reference() -> str:
     import nhtrack
 
-    paper = _flat(nhtrack.Scenario.paper().to_dict())
-    car = _flat(nhtrack.Scenario.car().to_dict())
+    robots = (nhtrack.Scenario.paper(), nhtrack.Scenario.car())
+    cache: dict[tuple[int, str, str], dict[str, Any]] = {}
+
+    def default(robot: int, section: str, kind: str, key: str) -> Any:
+        if (robot, section, kind) not in cache:
+            cache[robot, section, kind] = _defaults(robots[robot], section, kind)
+        return cache[robot, section, kind].get(f"{section}.{key}")
+
     rows: dict[str, list[str]] = {}
     kinds: dict[str, list[str]] = {}
     order: list[str] = []
@@ -124,15 +142,16 @@ def scenario_reference() -> str:
         if not key:  # a kind of a tagged table
             kinds.setdefault(section, []).append(f"- `kind = \"{kind}\"`: {doc}")
             continue
-        full = f"{section}.{key}"
         where = f" (`kind = \"{kind}\"`)" if kind else ""
         rows.setdefault(section, []).append(
-            f"| `{key}`{where} | {doc} | {_shown(paper.get(full))} | {_shown(car.get(full))} |")
+            f"| `{key}`{where} | {doc} | {_shown(default(0, section, kind, key))} | "
+            f"{_shown(default(1, section, kind, key))} |")
     out = []
     for section in order:
         out.append(f"## `[{section}]`\n")
         if section in kinds:
-            out.append("Selected by `kind`:\n")
+            out.append("Selected by `kind` (default: paper "
+                       f"{_shown(default(0, section, '', 'kind'))}, car {_shown(default(1, section, '', 'kind'))}):\n")
             out.extend(kinds[section])
             out.append("")
         if section in rows:
@@ -140,7 +159,19 @@ def scenario_reference() -> str:
             out.append("|---|---|---|---|")
             out.extend(rows[section])
             out.append("")
+    out.append("A blank default is a key that is unset unless given (its meaning says what unset "
+               "means), or one of a kind that needs keys of its own (a road's `segments`, a "
+               "profile's `v` and `w`, a path's samples): see the shipped scenarios "
+               "(`python -m nhtrack scenarios`) for complete examples.")
     return "\n".join(out)
+
+
+SPHINX_ROLE = re.compile(r":(?:func|class|meth|attr|mod|data):(<code>)")
+
+
+def on_page_content(html: str, page: Any, config: Any, files: Any) -> str:
+    """The docstrings are written for Sphinx as well: a role before a code span is dropped."""
+    return SPHINX_ROLE.sub(r"\1", html)
 
 
 def on_page_markdown(markdown: str, page: Any, config: Any, files: Any) -> str:

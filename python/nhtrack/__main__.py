@@ -107,12 +107,24 @@ def _animate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _first_sentence(text: str, width: int = 100) -> str:
+    """The first sentence of a file's leading comment block, shortened to ``width``."""
+    words: list[str] = []
+    for line in text.splitlines():
+        if not line.startswith("#"):
+            break
+        words += line[1:].split()
+    sentence = " ".join(words)
+    end = sentence.find(". ")
+    sentence = sentence if end < 0 else sentence[: end + 1]
+    return sentence if len(sentence) <= width else sentence[: width - 3].rstrip() + "..."
+
+
 def _scenarios(args: argparse.Namespace) -> int:
     from . import SCENARIOS
 
     for p in sorted(SCENARIOS.glob("*.toml")):
-        first = next((line[1:].strip() for line in p.read_text().splitlines() if line.startswith("#")), "")
-        print(f"{p.stem:<22} {first}")
+        print(f"{p.stem:<22} {_first_sentence(p.read_text())}")
     print(f"(in {SCENARIOS}; `python -m nhtrack run NAME --out DIR` runs one)")
     return 0
 

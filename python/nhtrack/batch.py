@@ -161,6 +161,10 @@ def sweep_scenarios(
     seed: int = 0,
 ) -> tuple[list[dict[str, Value]], list[Scenario]]:
     """The parameter points and scenarios of a sweep (see :func:`sweep`)."""
+    if not isinstance(base, Scenario):
+        raise TypeError(f"base must be an nhtrack.Scenario, got {type(base).__name__}")
+    if n is not None and (isinstance(n, bool) or not isinstance(n, (int, np.integer))):
+        raise TypeError(f"n must be an integer, got {type(n).__name__}")
     if (grid is None) == (sample is None):
         raise ValueError("give exactly one of grid= or sample=")
     if grid is not None and len(grid) == 0:
@@ -207,20 +211,6 @@ def sweep(
         result = run_batch_dask(scenarios, scheduler=scheduler, chunk=chunk, thresholds=thresholds, progress=progress)
     else:
         raise ValueError(f"engine must be 'local' or 'dask', got {engine!r}")
-    columns: dict[str, Any] = {k: _column([p[k] for p in points]) for k in points[0]}
+    columns: dict[str, Any] = {k: [p[k] for p in points] for k in points[0]}
     columns.update(result)
     return Table(columns)
-
-
-def _column(values: list[Any]) -> np.ndarray:
-    """A swept key's values as an array: numbers as numbers, lists of one length as rows, a mix
-    (``[[10, 1], 5]`` for a gain per channel or not) as an object array of the values."""
-    try:
-        a = np.asarray(values)
-        if a.dtype != object:
-            return a
-    except ValueError:
-        pass
-    out = np.empty(len(values), dtype=object)
-    out[:] = [np.asarray(v).tolist() for v in values]
-    return out

@@ -19,10 +19,46 @@ def _flat(a: Any) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float64).ravel()
 
 
+def _trajectory(traj: Any) -> Trajectory:
+    """``traj`` if it is a non-empty Trajectory, else a clear error naming it."""
+    if not isinstance(traj, Trajectory):
+        raise TypeError(f"traj must be an nhtrack.Trajectory (what run() returns), got {type(traj).__name__}")
+    if len(traj) == 0:
+        raise ValueError("traj: the trajectory is empty")
+    return traj
+
+
+def _run_scenario(traj: Trajectory, scenario: Any) -> Optional[Scenario]:
+    """``scenario`` if it is None or the Scenario ``traj`` can have been run from."""
+    if scenario is None:
+        return None
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario must be the run's Scenario or None, got {type(scenario).__name__}")
+    want = 4 if _is_car(scenario) else 3
+    if np.shape(traj.q)[1] != want:
+        raise ValueError(f"traj: q has {np.shape(traj.q)[1]} columns, but scenario's robot "
+                         f"({scenario.get('robot.kind')}) has {want}: pass the scenario the "
+                         "trajectory was run from")
+    return scenario
+
+
+def _rust_metrics(traj: Trajectory, thresholds: Sequence[float]) -> dict[str, Any]:
+    return _core.metrics(
+        _flat(traj.t),
+        _flat(traj.q),
+        _flat(traj.q_ref),
+        _flat(traj.tau),
+        _flat(traj.tau_applied),
+        thresholds,
+        dim=int(np.shape(traj.q)[1]),
+    )
+
+
 def tracking_error(traj: Trajectory) -> np.ndarray:
     """(N, n) q - q_d per record: x - q_d1 [m], y - q_d2 [m], theta - q_d3 [rad] (wrapped to
     (-pi, pi] where it is outside, as the metrics wrap it: a heading that winds against one
     reported in (-pi, pi] is no 2 pi error), and for the car phi - q_d4 [rad]."""
+    traj = _trajectory(traj)
     e = np.asarray(traj.q) - np.asarray(traj.q_ref)
     heading = e[:, 2]
     outside = np.abs(heading) > np.pi
@@ -58,17 +94,9 @@ def metrics(
     car, whose tyres are not modelled). Computed in Rust; a :class:`nhtrack.results.Metrics`
     (``.to_dict()`` for the JSON form).
     """
-    if len(traj) == 0:
-        raise ValueError("traj: the trajectory is empty")
-    m = _core.metrics(
-        _flat(traj.t),
-        _flat(traj.q),
-        _flat(traj.q_ref),
-        _flat(traj.tau),
-        _flat(traj.tau_applied),
-        thresholds,
-        dim=int(np.shape(traj.q)[1]),
-    )
+    traj = _trajectory(traj)
+    scenario = _run_scenario(traj, scenario)
+    m = _rust_metrics(traj, thresholds)
     friction = None
     if scenario is not None:
         if _is_car(scenario):
@@ -113,14 +141,10 @@ def friction_needed(traj: Trajectory, scenario: Scenario) -> FrictionNeeded:
     axle). Returns a :class:`nhtrack.results.FrictionNeeded` (``.peak``: the max over the wheels;
     ``.wheels``: each wheel's peak and its time; wheel 1 is tau1's, the right one). A run is feasible on a floor of friction mu only if the peak
     is below mu; the paper's preset needs about 300."""
-    if len(traj) == 0:
-        raise ValueError("traj: the trajectory is empty")
+    traj = _trajectory(traj)
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario must be the run's Scenario, got {type(scenario).__name__}")
-    if np.shape(traj.q)[1] != (4 if _is_car(scenario) else 3):
-        raise ValueError(f"traj: q has {np.shape(traj.q)[1]} columns, but scenario's robot "
-                         f"({scenario.get('robot.kind')}) has {4 if _is_car(scenario) else 3}: "
-                         "pass the scenario the trajectory was run from")
+    _run_scenario(traj, scenario)
     if _is_car(scenario):
         raise ValueError("scenario: robot.kind = \"car\": the car's tyres are not modelled, so "
                          "the friction it needs is not computed")
@@ -150,8 +174,10 @@ def summary(
     """Final errors, settling times of ||q - q_d||, peak torques, largest RBF activation (the
     numbers `reproduce` reports; the heading error wrapped as in :func:`tracking_error`), as a
     :class:`nhtrack.results.Summary` (``.to_dict()`` for the JSON form)."""
-    if len(traj) == 0:
-        raise ValueError("traj: the trajectory is empty")
+    traj = _trajectory(traj)
+    scenario = _run_scenario(traj, scenario)
+    # the settling times are the metrics' (Rust's, of the same norm), thresholds checked there
+    settling = Metrics.from_dict(_rust_metrics(traj, thresholds)).settling_time
     e = tracking_error(traj)
     # ||(x, y, theta) - q_d||: the same norm for both robots (the car's phi is reported apart)
     norm = np.linalg.norm(e[:, :3], axis=1)
@@ -164,7 +190,7 @@ def summary(
             x=float(e[-1, 0]), y=float(e[-1, 1]), theta=float(e[-1, 2]), norm=float(norm[-1]),
             phi=float(e[-1, 3]) if e.shape[1] > 3 else None,
         ),
-        settling_time={float(thr): settling_time(traj.t, norm, thr) for thr in thresholds},
+        settling_time=settling,
         max_abs_tau=float(np.abs(tau).max()),
         max_abs_tau_per_wheel=tuple(float(x) for x in np.abs(tau).max(axis=0)),
         max_rbf_activation=float(np.max(traj.psi_max)),

@@ -1,10 +1,14 @@
 """Typed results: what ``metrics``, ``summary``, ``friction_needed``, ``Simulator.evaluate`` and
 ``Controller.last`` return.
 
-Each is a frozen dataclass (fields with types and units, compared by value, hashable where its
-fields are) with ``to_dict()``: the plain, JSON-ready form (the one ``metrics.json`` and
-``summary.json`` hold), read back by ``from_dict``. A settling time is keyed by its threshold
-(``m.settling_time[0.01]``); in the dict form by the threshold's text (``"0.01"``), as JSON needs.
+Each is a frozen dataclass (fields with types and units) with ``to_dict()``. ``Metrics``,
+``Summary`` and ``FrictionNeeded`` compare by value and their ``to_dict()`` is the plain,
+JSON-ready form (the ``"metrics"`` and ``"summary"`` entries of the CLI's ``metrics.json``, and
+``summary.json``), read back by ``from_dict``. A settling time is keyed by its threshold
+(``m.settling_time[0.01]``, a read-only mapping); in the dict form by the threshold's text
+(``"0.01"``), as JSON needs. ``Evaluation`` and ``ControlStep`` hold read-only numpy arrays,
+compare by identity (each ``evaluate()`` or ``Controller.last`` is a new object), and their
+``to_dict()`` holds the arrays (``{k: v.tolist() ...}`` for JSON).
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "Thresholds",
     "ControlStep",
     "ErrorStats",
     "Evaluation",
@@ -40,8 +45,60 @@ def _threshold_text(threshold: float) -> str:
     return np.format_float_positional(float(threshold), trim="-")
 
 
-def _settling_from(d: Mapping[str, Optional[float]]) -> dict[float, Optional[float]]:
-    return {float(k): (None if v is None else float(v)) for k, v in d.items()}
+def _settling_from(d: Any, path: str) -> Mapping[float, Optional[float]]:
+    d = _mapping(d, path)
+    out: dict[float, Optional[float]] = {}
+    for k, v in d.items():
+        try:
+            key = float(k)
+        except (TypeError, ValueError):
+            raise ValueError(f"{path}: a key is a threshold, got {k!r}") from None
+        out[key] = None if v is None else _number(v, f"{path}.{k}")
+    return Thresholds(out)
+
+
+class Thresholds(dict[float, Optional[float]]):
+    """A settling-time table: threshold -> time [s] (None: never settled), read-only and
+    hashable (so the results that hold one are too)."""
+
+    def _refuse(self, *args: Any, **kwargs: Any) -> Any:
+        raise TypeError("settling times are read-only")
+
+    __setitem__ = __delitem__ = clear = pop = popitem = setdefault = update = __ior__ = _refuse
+
+    def __hash__(self) -> int:  # type: ignore[override]
+        return hash(frozenset(self.items()))
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (Thresholds, (dict(self),))
+
+
+def _mapping(d: Any, path: str) -> Mapping[str, Any]:
+    if not isinstance(d, Mapping):
+        raise TypeError(f"{path or 'd'} must be a mapping (the to_dict() form), got {type(d).__name__}")
+    return d
+
+
+def _number(v: Any, path: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise TypeError(f"{path} must be a number, got {type(v).__name__}")
+    return float(v)
+
+
+def _numbers(d: Any, path: str, names: tuple[str, ...]) -> dict[str, float]:
+    """The entries ``names`` of the mapping ``d`` as floats; a missing, extra or non-numeric
+    entry is an error naming its path."""
+    d = _mapping(d, path)
+    missing = [n for n in names if n not in d]
+    extra = [k for k in d if k not in names]
+    if missing or extra:
+        raise ValueError(f"{path}: " + "; ".join(
+            ([f"missing {missing}"] if missing else []) + ([f"unknown {extra}"] if extra else [])))
+    return {n: _number(d[n], f"{path}.{n}" if path else n) for n in names}
+
+
+def _fields(cls: Any) -> tuple[str, ...]:
+    return tuple(f.name for f in dataclasses.fields(cls))
 
 
 @dataclass(frozen=True)
@@ -62,6 +119,7 @@ class ErrorStats:
     """max of |e| over the records"""
 
     def to_dict(self) -> dict[str, float]:
+        """The fields as a plain dict."""
         return dataclasses.asdict(self)
 
 
@@ -82,6 +140,7 @@ class LastThird:
     """total variation of the applied torque over the tail's records [N m]"""
 
     def to_dict(self) -> dict[str, float]:
+        """The fields as a plain dict."""
         return dataclasses.asdict(self)
 
 
@@ -107,11 +166,17 @@ class FrictionNeeded:
         return max(w.peak for w in self.wheels)
 
     def to_dict(self) -> dict[str, Any]:
+        """``{"peak": ..., "wheels": [{"peak", "time"}, ...]}``."""
         return {"peak": self.peak, "wheels": [dataclasses.asdict(w) for w in self.wheels]}
 
     @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> "FrictionNeeded":
-        return cls(tuple(WheelFriction(float(w["peak"]), float(w["time"])) for w in d["wheels"]))
+    def from_dict(cls, d: Mapping[str, Any], path: str = "friction_needed") -> "FrictionNeeded":
+        """Read the ``to_dict()`` form back (``peak`` is recomputed from the wheels)."""
+        wheels = _mapping(d, path).get("wheels")
+        if not isinstance(wheels, (list, tuple)) or not wheels:
+            raise ValueError(f"{path}.wheels: a list of {{peak, time}} per wheel, got {wheels!r}")
+        return cls(tuple(WheelFriction(**_numbers(w, f"{path}.wheels[{i}]", ("peak", "time")))
+                         for i, w in enumerate(wheels)))
 
 
 @dataclass(frozen=True)
@@ -125,7 +190,8 @@ class Metrics:
     position: ErrorStats
     heading: ErrorStats
     settling_time: Mapping[float, Optional[float]]
-    """threshold -> first time from which the norm stays below it [s], None if it never does"""
+    """threshold -> first time from which the norm stays below it [s], None if it never does
+    (a read-only :class:`Thresholds`)"""
     last_third: LastThird
     peak_torque: float
     """max |tau| commanded [N m]"""
@@ -137,6 +203,7 @@ class Metrics:
     """with the run's scenario (not for the car)"""
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON-ready form (``from_dict`` reads it back)."""
         d: dict[str, Any] = {
             "duration": self.duration,
             "position": self.position.to_dict(),
@@ -153,18 +220,33 @@ class Metrics:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "Metrics":
+        """Read the ``to_dict()`` form back (the ``"metrics"`` entry of ``metrics.json``); a
+        missing, unknown or non-numeric entry is a ValueError or TypeError naming its path."""
+        d = _mapping(d, "")
+        top = ("duration", "position", "heading", "settling_time", "last_third", "peak_torque",
+               "control_energy", "torque_variation")
+        _keys(d, top, ("friction_needed",))
         f = d.get("friction_needed")
+        scalars = _numbers({k: d[k] for k in top if k not in ("position", "heading", "settling_time",
+                                                             "last_third")}, "",
+                           ("duration", "peak_torque", "control_energy", "torque_variation"))
         return cls(
-            duration=float(d["duration"]),
-            position=ErrorStats(**d["position"]),
-            heading=ErrorStats(**d["heading"]),
-            settling_time=_settling_from(d["settling_time"]),
-            last_third=LastThird(**d["last_third"]),
-            peak_torque=float(d["peak_torque"]),
-            control_energy=float(d["control_energy"]),
-            torque_variation=float(d["torque_variation"]),
+            position=ErrorStats(**_numbers(d["position"], "position", _fields(ErrorStats))),
+            heading=ErrorStats(**_numbers(d["heading"], "heading", _fields(ErrorStats))),
+            settling_time=_settling_from(d["settling_time"], "settling_time"),
+            last_third=LastThird(**_numbers(d["last_third"], "last_third", _fields(LastThird))),
             friction_needed=None if f is None else FrictionNeeded.from_dict(f),
+            **scalars,
         )
+
+
+def _keys(d: Mapping[str, Any], required: tuple[str, ...], optional: tuple[str, ...] = (),
+          ignored: tuple[str, ...] = ()) -> None:
+    missing = [k for k in required if k not in d]
+    extra = [k for k in d if k not in required + optional + ignored]
+    if missing or extra:
+        raise ValueError("; ".join(([f"missing {missing}"] if missing else [])
+                                   + ([f"unknown {extra}"] if extra else [])))
 
 
 @dataclass(frozen=True)
@@ -179,6 +261,7 @@ class FinalError:
     phi: Optional[float] = None
 
     def to_dict(self) -> dict[str, float]:
+        """The fields as a plain dict (``phi`` only for the car)."""
         d = {"x": self.x, "y": self.y, "theta": self.theta}
         if self.phi is not None:
             d["phi"] = self.phi
@@ -206,6 +289,7 @@ class Summary:
     friction_needed: Optional[FrictionNeeded] = None
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON-ready form (``from_dict`` reads it back)."""
         d: dict[str, Any] = {
             "t_end": self.t_end,
             "records": self.records,
@@ -223,23 +307,46 @@ class Summary:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "Summary":
+        """Read the ``to_dict()`` form back (``summary.json``, or the ``"summary"`` entry of
+        ``metrics.json``; the extra entries ``reproduce`` writes are ignored); a missing,
+        unknown or non-numeric entry is a ValueError or TypeError naming its path."""
+        d = _mapping(d, "")
+        top = ("t_end", "records", "final_error", "settling_time", "max_abs_tau",
+               "max_abs_tau_per_wheel", "max_rbf_activation", "max_abs_weight", "final_weight_norm")
+        _keys(d, top, ("friction_needed",), ("dt", "integrator", "wall_time_s", "scenario", "files"))
         f = d.get("friction_needed")
+        fe = _mapping(d["final_error"], "final_error")
+        names = ("x", "y", "theta", "norm") + (("phi",) if "phi" in fe else ())
+        per_wheel = d["max_abs_tau_per_wheel"]
+        if not isinstance(per_wheel, (list, tuple)):
+            raise TypeError(f"max_abs_tau_per_wheel must be a list, got {type(per_wheel).__name__}")
+        records = d["records"]
+        if isinstance(records, bool) or not isinstance(records, int):
+            raise TypeError(f"records must be an integer, got {type(records).__name__}")
+        scalars = _numbers({k: d[k] for k in ("t_end", "max_abs_tau", "max_rbf_activation",
+                                               "max_abs_weight", "final_weight_norm")}, "",
+                           ("t_end", "max_abs_tau", "max_rbf_activation", "max_abs_weight",
+                            "final_weight_norm"))
         return cls(
-            t_end=float(d["t_end"]),
-            records=int(d["records"]),
-            final_error=FinalError(**d["final_error"]),
-            settling_time=_settling_from(d["settling_time"]),
-            max_abs_tau=float(d["max_abs_tau"]),
-            max_abs_tau_per_wheel=tuple(float(x) for x in d["max_abs_tau_per_wheel"]),
-            max_rbf_activation=float(d["max_rbf_activation"]),
-            max_abs_weight=float(d["max_abs_weight"]),
-            final_weight_norm=float(d["final_weight_norm"]),
+            records=records,
+            final_error=FinalError(**_numbers(fe, "final_error", names)),
+            settling_time=_settling_from(d["settling_time"], "settling_time"),
+            max_abs_tau_per_wheel=tuple(_number(x, f"max_abs_tau_per_wheel[{i}]")
+                                        for i, x in enumerate(per_wheel)),
             friction_needed=None if f is None else FrictionNeeded.from_dict(f),
+            **scalars,
         )
 
 
 def _arrays_dict(obj: Any) -> dict[str, Any]:
     return {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
+
+
+def _read_only(obj: Any) -> None:
+    for f in dataclasses.fields(obj):
+        v = getattr(obj, f.name)
+        if isinstance(v, np.ndarray):
+            v.flags.writeable = False
 
 
 @dataclass(frozen=True, eq=False)
@@ -276,7 +383,11 @@ class Evaluation:
     psi: _Array
     """(l,) the RBF activations"""
 
+    def __post_init__(self) -> None:
+        _read_only(self)
+
     def to_dict(self) -> dict[str, Any]:
+        """The fields as a dict (numpy arrays, not copies)."""
         return _arrays_dict(self)
 
 
@@ -310,5 +421,9 @@ class ControlStep:
     """(2,) the torque to hold, after the limit [N m]"""
     weight_rate: _Array
 
+    def __post_init__(self) -> None:
+        _read_only(self)
+
     def to_dict(self) -> dict[str, Any]:
+        """The fields as a dict (numpy arrays, not copies)."""
         return _arrays_dict(self)

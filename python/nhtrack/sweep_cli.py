@@ -11,12 +11,15 @@
 
 from __future__ import annotations
 
+import difflib
+import json
 import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from . import _core
 from ._core import Scenario
 from .batch import sweep
 from .table import Table
@@ -50,6 +53,14 @@ def run_sweep_file(path: Path, out: Path, progress: bool = True, engine: str | N
     base = Scenario.paper()
     if "base" in spec:
         base = Scenario.from_toml(path.parent / spec["base"])
+    params = list(spec["grid"] if "grid" in spec else spec["sample"])
+    metric = spec.get("metric", "position_rms")
+    # the columns a sweep gives: its keys and the batch's metrics (an empty batch lists them)
+    known = params + [k for k in _core.run_batch([], 1, "metrics", None, (0.1, 0.01), None) if k != "n"]
+    if metric not in known:
+        close = difflib.get_close_matches(str(metric), known, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise ValueError(f"metric: unknown column {metric!r}{hint}; columns: {known}")
     table = sweep(
         base,
         grid=spec.get("grid"),
@@ -66,12 +77,12 @@ def run_sweep_file(path: Path, out: Path, progress: bool = True, engine: str | N
     out.mkdir(parents=True, exist_ok=True)
     files = [out / "results.csv", out / "results.npz"]
     table.to_csv(files[0])
-    arrays: dict[str, Any] = {k: np.asarray(v) for k, v in table.items()}
+    # a column of values of different lengths (a gain per channel or one) as JSON text, so
+    # that np.load reads the file without allow_pickle
+    arrays: dict[str, Any] = {
+        k: (np.array([json.dumps(x) for x in v]) if v.dtype == object else v) for k, v in table.items()
+    }
     np.savez_compressed(files[1], **arrays)
-    metric = spec.get("metric", "position_rms")
-    if metric not in table:
-        raise ValueError(f"metric: unknown column {metric!r}; columns: {table.columns}")
-    params = list(spec["grid"] if "grid" in spec else spec["sample"])
     try:
         files.append(plot_sweep(table, params, metric, out / "sweep.png", grid="grid" in spec))
     except ImportError as exc:

@@ -34,7 +34,7 @@ _DIMS = {
 
 class Table(Mapping[str, npt.NDArray[Any]]):
     """Columns of equal length, one row per run: a read-only mapping of column name to numpy
-    array (``table["position_rms"]``), in the order of the runs.
+    array (``table["position_rms"]``, a read-only array), in the order of the runs.
 
     ``len(table)`` and iteration are over the columns, as for any mapping; ``table.rows`` is
     the number of runs. ``trajectories``: the runs' trajectories when :func:`nhtrack.run_batch`
@@ -42,7 +42,7 @@ class Table(Mapping[str, npt.NDArray[Any]]):
     stacked into one (runs, records, ...) array when every run has the same shapes, else None.
     """
 
-    __slots__ = ("_columns", "_rows", "trajectories", "arrays")
+    __slots__ = ("_columns", "_rows", "_trajectories", "_arrays")
 
     def __init__(
         self,
@@ -50,17 +50,34 @@ class Table(Mapping[str, npt.NDArray[Any]]):
         trajectories: Optional[Sequence[Trajectory]] = None,
         arrays: Optional[Mapping[str, npt.NDArray[Any]]] = None,
     ) -> None:
-        cols = {str(k): np.asarray(v) for k, v in (columns or {}).items()}
+        cols = {str(k): _column_array(k, v) for k, v in (columns or {}).items()}
         lengths = {k: (len(v) if v.ndim else -1) for k, v in cols.items()}
         for k, n in lengths.items():
             if n < 0:
                 raise ValueError(f"columns[{k!r}]: a column is a sequence of one value per run, got a scalar")
         if len(set(lengths.values())) > 1:
             raise ValueError(f"columns: every column needs one value per run, got lengths {lengths}")
+        for v in cols.values():
+            v.flags.writeable = False
         self._columns: dict[str, npt.NDArray[Any]] = cols
         self._rows = next(iter(lengths.values()), 0)
-        self.trajectories: Optional[list[Trajectory]] = None if trajectories is None else list(trajectories)
-        self.arrays: Optional[dict[str, npt.NDArray[Any]]] = None if arrays is None else dict(arrays)
+        self._trajectories: Optional[tuple[Trajectory, ...]] = None if trajectories is None else tuple(trajectories)
+        self._arrays: Optional[dict[str, npt.NDArray[Any]]] = None
+        if arrays is not None:
+            self._arrays = {k: np.asarray(v) for k, v in arrays.items()}
+            for v in self._arrays.values():
+                v.flags.writeable = False
+
+    @property
+    def trajectories(self) -> Optional[tuple[Trajectory, ...]]:
+        """The runs' trajectories when :func:`nhtrack.run_batch` kept them, else None."""
+        return self._trajectories
+
+    @property
+    def arrays(self) -> Optional[Mapping[str, npt.NDArray[Any]]]:
+        """Each kept trajectory field stacked into one read-only (runs, records, ...) array
+        when every run has the same shapes, else None."""
+        return None if self._arrays is None else dict(self._arrays)
 
     def __getitem__(self, name: str) -> npt.NDArray[Any]:
         try:
@@ -86,6 +103,8 @@ class Table(Mapping[str, npt.NDArray[Any]]):
 
     def row(self, i: int) -> dict[str, Any]:
         """Run ``i``'s values, as Python scalars (lists for a list-valued column)."""
+        if isinstance(i, bool) or not isinstance(i, (int, np.integer)):
+            raise TypeError(f"row index must be an integer, got {type(i).__name__}")
         if not -self._rows <= i < self._rows:
             raise IndexError(f"row {i}: the table has {self._rows} rows")
         return {k: _python(v[i]) for k, v in self._columns.items()}
@@ -145,21 +164,40 @@ class Table(Mapping[str, npt.NDArray[Any]]):
             import xarray as xr  # type: ignore[import-untyped, unused-ignore]
         except ImportError as exc:
             raise ImportError("to_xarray() needs xarray: pip install xarray") from exc
-        if self.arrays is None:
-            why = ("the runs' trajectories differ in shape (records or network nodes)"
-                   if self.trajectories else
-                   'no trajectories were kept: run_batch(..., keep="decimated") or keep="full"')
+        if self._arrays is None:
+            if self._trajectories is None:
+                why = 'no trajectories were kept: run_batch(..., keep="decimated") or keep="full"'
+            elif not self._trajectories:
+                why = "the batch was empty: there are no trajectories"
+            else:
+                why = "the runs' trajectories differ in shape (records or network nodes)"
             raise ValueError(f"to_xarray: {why}; to_pandas() gives the metrics alone")
         data: dict[str, Any] = {}
-        for name, a in self.arrays.items():
+        for name, a in self._arrays.items():
             if name == "t":
                 continue
             data[name] = (("run", "record") + _DIMS.get(name, tuple(f"{name}_{i}" for i in range(a.ndim - 2))), a)
         for name, col in self._columns.items():
             if col.ndim == 1 and col.dtype != object:
                 data[name] = (("run",), col)
-        coords = {"run": np.arange(self._rows), "t": (("run", "record"), self.arrays["t"])}
+        coords = {"run": np.arange(self._rows), "t": (("run", "record"), self._arrays["t"])}
         return xr.Dataset(data, coords=coords)
+
+
+def _column_array(name: Any, values: Any) -> npt.NDArray[Any]:
+    """A column as an array: numbers as numbers, lists of one length as rows, a mix of lengths
+    (``[[10, 1], 5]``: a gain per channel or not) as an object array of the values."""
+    try:
+        a = np.asarray(values)
+        if a.dtype != object:
+            return a.copy() if a is values else a
+    except ValueError:
+        pass
+    if isinstance(values, (str, bytes)) or not hasattr(values, "__len__"):
+        raise ValueError(f"columns[{name!r}]: a column is a sequence of one value per run, got {values!r}")
+    out = np.empty(len(values), dtype=object)
+    out[:] = [np.asarray(v).tolist() for v in values]
+    return out
 
 
 def _python(v: Any) -> Any:

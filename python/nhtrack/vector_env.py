@@ -38,7 +38,7 @@ __all__ = ["TrackingVectorEnv"]
 _Seed = Union[None, int, Sequence[Optional[int]]]
 
 
-class TrackingVectorEnv(gymnasium.vector.VectorEnv):  # type: ignore[type-arg]
+class TrackingVectorEnv(gymnasium.vector.VectorEnv):
     """``num_envs`` copies of ``TrackingEnv(scenario, ...)`` (the keyword arguments are
     TrackingEnv's; ``render_mode`` is not supported) stepped together by
     :class:`nhtrack.PlantBatch`.
@@ -89,7 +89,9 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):  # type: ignore[type-arg]
     def _seeds(self, seed: _Seed) -> list[Optional[int]]:
         if seed is None:
             return [None] * self.num_envs
-        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        if isinstance(seed, bool):
+            raise TypeError("seed must be an integer, a list of num_envs seeds, or None, got bool")
+        if isinstance(seed, (int, np.integer)):
             return [int(seed) + i for i in range(self.num_envs)]
         seeds = list(seed)
         if len(seeds) != self.num_envs:
@@ -144,7 +146,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):  # type: ignore[type-arg]
     def _result(self) -> tuple[Any, Any, Any, Any]:
         out = self._out
         arrays = (out["obs"], out["reward"], out["terminated"], out["truncated"])
-        return tuple(x.copy() for x in arrays) if self.copy else arrays  # type: ignore[return-value]
+        return (tuple(x.copy() for x in arrays) if self.copy else arrays)
 
     def _info(self) -> dict[str, Any]:
         out = self._out

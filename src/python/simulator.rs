@@ -44,10 +44,10 @@ macro_rules! each_loop {
 ///
 /// Keywords (the scenario key each sets): mass (robot.mass), inertia (robot.inertia),
 /// wheel_radius (robot.wheel_radius), half_axle (robot.half_axle; the unicycle's), wheelbase,
-/// steering_inertia (robot.*; the car's), radius (reference.radius),
-/// rate (reference.rate), q1, q2, r1, r2 (planner.*), k1, k2, ki, gamma, leakage (controller.*),
+/// steering_inertia (`robot.*`; the car's), radius (reference.radius),
+/// rate (reference.rate), q1, q2, r1, r2 (`planner.*`), k1, k2, ki, gamma, leakage (`controller.*`),
 /// boundary (controller.boundary, and switching = "boundary"), centers, width
-/// (controller.network.*), input_map (controller.network.input), q0 (initial.q), v0
+/// (`controller.network.*`), input_map (controller.network.input), q0 (initial.q), v0
 /// (initial.v), integrator (simulation.integrator), disturbance_amplitude,
 /// disturbance_frequency, disturbance_phase (robot.disturbance.*). Scalars must be real
 /// numbers; q2, q0, v0 and the disturbance's take 2, 3, 2 and 2 of them; k1 and k2 one number

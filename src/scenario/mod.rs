@@ -884,11 +884,11 @@ pub struct Simulation {
     pub mode: ModeSpec,
     /// control period \[s\] in sampled mode
     pub control_period: f64,
-    /// relative tolerance of `integrator = "rk45"` (unset: [`Tolerance::default`]); set with
+    /// relative tolerance of `integrator = "rk45"` (unset: 1e-6, [`Tolerance::default`]); set with
     /// a fixed-step integrator, it is refused
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rtol: Option<f64>,
-    /// absolute tolerance of `integrator = "rk45"`, as `rtol`
+    /// absolute tolerance of `integrator = "rk45"` (unset: 1e-9), as `rtol`
     #[serde(skip_serializing_if = "Option::is_none")]
     pub atol: Option<f64>,
 }

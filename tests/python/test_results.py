@@ -93,3 +93,72 @@ def test_to_xarray_holds_the_trajectories_and_the_metrics():
     np.testing.assert_array_equal(ds["position_rms"].values, table["position_rms"])
     with pytest.raises(ValueError, match="no trajectories were kept"):
         nhtrack.run_batch(ss).to_xarray()
+
+
+def test_results_are_read_only_hashable_and_checked_when_read_back(short):
+    scenario, traj = short
+    m = nhtrack.metrics(traj, scenario=scenario)
+    with pytest.raises(TypeError, match="read-only"):
+        m.settling_time[0.5] = 1.0  # type: ignore[index]
+    assert hash(m) == hash(Metrics.from_dict(m.to_dict()))
+    d = m.to_dict()
+    with pytest.raises(TypeError, match=r"^position\.rms must be a number, got str"):
+        Metrics.from_dict({**d, "position": {**d["position"], "rms": "0.5"}})
+    with pytest.raises(ValueError, match=r"^position: unknown \['foo'\]"):
+        Metrics.from_dict({**d, "position": {**d["position"], "foo": 1.0}})
+    with pytest.raises(ValueError, match="missing"):
+        Metrics.from_dict({})
+    with pytest.raises(TypeError, match="must be a mapping"):
+        Summary.from_dict(None)  # type: ignore[arg-type]
+    step = nhtrack.Controller()
+    step.update(0.0, [3.0, 0.0, 0.5], [0.0, 0.0])
+    with pytest.raises(ValueError, match="read-only"):
+        step.last.tau[0] = 1.0
+
+
+def test_bad_arguments_to_the_measures_are_named(short):
+    scenario, traj = short
+    with pytest.raises(TypeError, match="^traj must be an nhtrack.Trajectory"):
+        nhtrack.metrics(None)  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="^scenario must be the run's Scenario or None, got str"):
+        nhtrack.summary(traj, scenario="paper")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=r"^thresholds\[0\] must be > 0"):
+        nhtrack.summary(traj, thresholds=(-1.0,))
+    with pytest.raises(ValueError, match="robot.*has 4"):
+        nhtrack.metrics(traj, scenario=nhtrack.Scenario.car())
+    with pytest.raises(TypeError, match="^base must be an nhtrack.Scenario"):
+        nhtrack.sweep("paper", grid={"robot.mass": [1.0]})  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="^n must be an integer"):
+        nhtrack.sweep(scenario, sample={"robot.mass": (1.0, 2.0)}, n=2.5)  # type: ignore[arg-type]
+
+
+def test_table_columns_are_read_only_and_ragged_columns_are_values():
+    t = Table({"k": [[10.0, 1.0], 5.0], "x": [1.0, 2.0]})
+    assert t["k"].dtype == object and t.row(0)["k"] == [10.0, 1.0] and t.row(1)["k"] == 5.0
+    with pytest.raises(ValueError, match="read-only"):
+        t["x"][0] = 3.0
+    with pytest.raises(TypeError, match="row index must be an integer"):
+        t.row("1")  # type: ignore[arg-type]
+    with pytest.raises(AttributeError):
+        t.arrays = {}  # type: ignore[misc]
+    empty = nhtrack.run_batch([], keep="decimated")
+    with pytest.raises(ValueError, match="the batch was empty"):
+        empty.to_xarray()
+
+
+def test_a_sweep_file_checks_its_metric_first_and_writes_a_plain_npz(tmp_path):
+    import subprocess
+    import sys
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text('metric = "position_rsm"\n[grid]\n"simulation.t_end" = [0.1, 0.2]\n')
+    proc = subprocess.run([sys.executable, "-m", "nhtrack", "sweep", str(bad), "--out", str(tmp_path / "o")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "did you mean 'position_rms'" in proc.stderr, proc.stderr
+    assert not (tmp_path / "o" / "results.csv").exists()  # refused before running
+    good = tmp_path / "good.toml"
+    good.write_text('[grid]\n"controller.k1" = [[10.0, 1.0], 5.0]\n"simulation.t_end" = [0.1]\n')
+    subprocess.run([sys.executable, "-m", "nhtrack", "sweep", str(good), "--out", str(tmp_path / "g"), "--quiet"],
+                   capture_output=True, text=True, check=True)
+    data = np.load(tmp_path / "g" / "results.npz")  # no allow_pickle needed
+    assert [json.loads(x) for x in data["controller.k1"]] == [[10.0, 1.0], 5.0]
