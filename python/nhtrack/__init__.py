@@ -40,10 +40,13 @@ from .table import Table
 
 SCENARIOS = _Path(__file__).with_name("scenarios")
 """The folder of the shipped scenario files: ``Scenario.from_toml(nhtrack.SCENARIOS / "feasible.toml")``."""
+SWEEPS = _Path(__file__).with_name("sweeps")
+"""The folder of the shipped sweep files (``python -m nhtrack sweep mass_inertia``)."""
 
 __all__ = [
     "PAPER_CENTERS",
     "SCENARIOS",
+    "SWEEPS",
     "Controller",
     "DivergenceError",
     "Metrics",

@@ -71,7 +71,8 @@ def _sweep(args: argparse.Namespace) -> int:
     from .sweep_cli import run_sweep_file
 
     start = time.perf_counter()
-    table, files = run_sweep_file(Path(args.file), Path(args.out), progress=not args.quiet,
+    table, files = run_sweep_file(shipped_or_given(args.file, sweep=True), Path(args.out),
+                                  progress=not args.quiet,
                                   engine=args.engine, scheduler=args.scheduler)
     elapsed = time.perf_counter() - start
     print(f"{table.rows} runs in {elapsed:.2f} s ({table.rows / elapsed:.1f} runs/s)")
@@ -121,11 +122,15 @@ def _first_sentence(text: str, width: int = 100) -> str:
 
 
 def _scenarios(args: argparse.Namespace) -> int:
-    from . import SCENARIOS
+    from . import SCENARIOS, SWEEPS
 
     for p in sorted(SCENARIOS.glob("*.toml")):
         print(f"{p.stem:<22} {_first_sentence(p.read_text())}")
     print(f"(in {SCENARIOS}; `python -m nhtrack run NAME --out DIR` runs one)")
+    print()
+    for p in sorted(SWEEPS.glob("*.toml")):
+        print(f"{p.stem:<22} {_first_sentence(p.read_text())}")
+    print(f"(sweeps, in {SWEEPS}; `python -m nhtrack sweep NAME --out DIR` runs one)")
     return 0
 
 
@@ -150,7 +155,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     sc = sub.add_parser("scenarios", help="list the shipped scenario files")
     sc.set_defaults(func=_scenarios)
     sw = sub.add_parser("sweep", help="run a sweep file; write results.csv, results.npz, sweep.png")
-    sw.add_argument("file", help="sweep TOML file")
+    sw.add_argument("file", help="sweep TOML file, or the name of a shipped one (see `scenarios`)")
     sw.add_argument("--out", required=True, help="output directory")
     sw.add_argument("--engine", choices=["local", "dask"], default=None, help="default: local")
     sw.add_argument("--scheduler", default=None, help="dask scheduler address (default: a LocalCluster)")

@@ -30,6 +30,7 @@ __all__ = [
     "Controller",
     "Reference",
     "_restore_plant",
+    "_restore_plant_batch",
     "_restore_controller",
     "_restore_trajectory",
     "_restore_state",
@@ -274,9 +275,12 @@ class PlantBatch:
         cls,
         scenario: _ScenarioArg = None,
         num_envs: Optional[int] = None,
-        seeds: Optional[Sequence[int]] = None,
+        seeds: Optional[npt.ArrayLike] = None,
         **overrides: Unpack[_Overrides],
     ) -> PlantBatch: ...
+    @property
+    def seeds(self) -> npt.NDArray[np.uint64]:
+        """(num_envs,) each robot's noise seed."""
     @property
     def num_envs(self) -> int: ...
     @property
@@ -286,10 +290,10 @@ class PlantBatch:
     def scenario(self) -> Scenario: ...
     def step(
         self,
-        tau: npt.NDArray[np.float64],
+        tau: npt.ArrayLike,
         dt: float,
         substeps: Optional[int] = None,
-        active: Optional[npt.NDArray[np.bool_]] = None,
+        active: Optional[npt.ArrayLike] = None,
     ) -> None:
         """Hold row i of ``tau`` (num_envs, 2) on robot i for ``dt`` [s] (only where ``active``);
         a robot that diverges is flagged in ``diverged`` and the others go on."""
@@ -297,7 +301,7 @@ class PlantBatch:
         """Write each robot's tracking observation into the rows of ``out`` (num_envs,
         observation_size) and its time into ``times`` (num_envs,)."""
     def reset_env(
-        self, i: int, seed: int, q: Optional[Sequence[float]] = None, v: Optional[Sequence[float]] = None
+        self, i: int, seed: int, q: Optional[npt.ArrayLike] = None, v: Optional[npt.ArrayLike] = None
     ) -> None:
         """Start robot ``i`` over with noise seed ``seed`` in (q, v) at time 0."""
     def set_task(
@@ -305,7 +309,7 @@ class PlantBatch:
         torque_limit: float,
         period: float,
         substeps: int,
-        weights: Sequence[float],
+        weights: npt.ArrayLike,
         max_error: float,
         steps_per_episode: int,
     ) -> None:
@@ -313,7 +317,7 @@ class PlantBatch:
     def outputs(self) -> dict[str, npt.NDArray[Any]]:
         """The arrays ``step_task`` writes into (the same objects every step): obs, reward,
         terminated, truncated, time, position_error, diverged, q, steps."""
-    def step_task(self, actions: npt.NDArray[np.float64], fresh: npt.NDArray[np.bool_]) -> None:
+    def step_task(self, actions: npt.ArrayLike, fresh: npt.ArrayLike) -> None:
         """One step of the task on every robot (not stepped where ``fresh``), results into
         ``outputs()``."""
     @property
@@ -387,6 +391,7 @@ def memory_budget() -> int:
 def _restore_simulator(
     scenario: Scenario, time: float, state: Sequence[float], projection: Optional[float] = None
 ) -> Simulator: ...
+def _restore_plant_batch(scenario: Scenario, state: tuple[Any, ...]) -> PlantBatch: ...
 def _restore_plant(
     scenario: Scenario, state: Sequence[float], time: float, held_torque: Sequence[float]
 ) -> Plant: ...

@@ -64,18 +64,21 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
             raise TypeError(f"num_envs must be an integer, got {type(num_envs).__name__}")
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+        if not isinstance(copy, bool):
+            raise TypeError(f"copy must be a bool, got {type(copy).__name__}")
         # one env validates the arguments and defines the spaces, the period and the episode
         self.template = TrackingEnv(scenario, torque_limit=torque_limit, max_error=max_error,
                                     initial_noise=initial_noise, reward_weights=reward_weights)
         t = self.template
+        # the batch first: it refuses a num_envs beyond the memory budget, naming it
+        self.batch = PlantBatch(t.scenario, num_envs=int(num_envs))
         self.num_envs = int(num_envs)
-        self.copy = bool(copy)
+        self.copy = copy
         self.single_observation_space = t.observation_space
         self.single_action_space = t.action_space
         self.observation_space = batch_space(t.observation_space, self.num_envs)
         self.action_space = batch_space(t.action_space, self.num_envs)
         self.render_mode = None
-        self.batch = PlantBatch(t.scenario, num_envs=self.num_envs)
         self.batch.set_task(t.torque_limit, t.period, t.substeps, list(t.reward_weights), t.max_error,
                             t.steps_per_episode)
         # the arrays Rust writes every step (the same objects each time)
@@ -87,16 +90,29 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
 
     # -- seeding and resets, per sub-env as TrackingEnv does them -----------------------------
     def _seeds(self, seed: _Seed) -> list[Optional[int]]:
+        """One seed per sub-env, every one checked before any sub-env is reset."""
         if seed is None:
             return [None] * self.num_envs
-        if isinstance(seed, bool):
-            raise TypeError("seed must be an integer, a list of num_envs seeds, or None, got bool")
+        if isinstance(seed, (bool, np.bool_)) or isinstance(seed, (float, np.floating, str, bytes)):
+            raise TypeError(f"seed must be an integer, a list of num_envs seeds, or None, got {type(seed).__name__}")
         if isinstance(seed, (int, np.integer)):
-            return [int(seed) + i for i in range(self.num_envs)]
-        seeds = list(seed)
-        if len(seeds) != self.num_envs:
-            raise ValueError(f"seed: a list of num_envs = {self.num_envs} seeds, got {len(seeds)}")
-        return seeds
+            seeds: list[Any] = [int(seed) + i for i in range(self.num_envs)]
+        else:
+            try:
+                seeds = list(seed)
+            except TypeError:
+                raise TypeError("seed must be an integer, a list of num_envs seeds, or None, "
+                                f"got {type(seed).__name__}") from None
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"seed: a list of num_envs = {self.num_envs} seeds, got {len(seeds)}")
+        out: list[Optional[int]] = []
+        for i, s in enumerate(seeds):
+            if s is not None and (isinstance(s, (bool, np.bool_)) or not isinstance(s, (int, np.integer))):
+                raise TypeError(f"seed[{i}] must be an integer or None, got {type(s).__name__}")
+            if s is not None and s < 0:
+                raise ValueError(f"seed[{i}] must be >= 0, got {s}")
+            out.append(None if s is None else int(s))
+        return out
 
     def _reset_one(self, i: int, seed: Optional[int] = None) -> None:
         if seed is not None or self._rngs[i] is None:
@@ -128,15 +144,20 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
                npt.NDArray[np.bool_], dict[str, Any]]:
         """One control period of every sub-env under ``actions`` (num_envs, 2) [N m]."""
         try:
-            a = np.ascontiguousarray(actions, dtype=np.float64)
+            a = np.asarray(actions, dtype=np.float64)
         except (TypeError, ValueError) as e:
             raise TypeError(f"actions must be (num_envs, 2) wheel torques, got {actions!r}") from e
         if a.shape != (self.num_envs, 2):
             raise ValueError(f"actions must have shape ({self.num_envs}, 2), got {a.shape}")
         fresh = self._autoreset
+        # checked before any sub-env restarts; a sub-env that restarts ignores its action
+        bad = np.argwhere(~np.isfinite(a) & ~fresh[:, None])
+        if bad.size:
+            row, col = (int(x) for x in bad[0])
+            raise ValueError(f"actions[{row}, {col}] must be finite, got {a[row, col]!r}")
         if fresh.any():
-            for i in np.flatnonzero(fresh):
-                self._reset_one(int(i))
+            for k in np.flatnonzero(fresh):
+                self._reset_one(int(k))
         # clip, hold for one period, observe, reward, done: one call for every robot
         self.batch.step_task(a, fresh)
         out = self._out
@@ -151,7 +172,12 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
     def _info(self) -> dict[str, Any]:
         out = self._out
         info = {key: out[key] for key in ("time", "q", "position_error", "diverged")}
+        info.update(self._masks)
         if self.copy:
             info = {k: v.copy() for k, v in info.items()}
-        info.update(self._masks)
         return info
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        # the restored batch has arrays of its own: read them again
+        self.__dict__.update(state)
+        self._out = self.batch.outputs()

@@ -3,15 +3,12 @@
 
 use nalgebra::{SVector, Vector2};
 use numpy::ndarray::Array2;
-use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
-    PyReadwriteArray1, PyReadwriteArray2, PyUntypedArrayMethods,
-};
-use pyo3::exceptions::PyValueError;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyIndexError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use super::convert::{fixed, positive_int, real};
+use super::convert::{fixed, integer_of, positive_int, real, real_vec, type_name};
 use super::errors::to_py;
 use super::keywords::{name_keyword, scenario_arg};
 use super::scenario::PyScenario;
@@ -51,6 +48,7 @@ macro_rules! each_batch {
 pub struct PlantBatch {
     scenario: Scenario,
     inner: Batch,
+    seeds: Vec<u64>,
     task: Option<(TrackingTask, Outputs)>,
 }
 
@@ -92,29 +90,83 @@ fn copies<T>(
         .collect()
 }
 
-fn rows_of<'a, 'py>(
-    name: &str,
-    a: &'a PyReadonlyArray2<'py, f64>,
-    rows: usize,
-    cols: usize,
-) -> PyResult<&'a [f64]> {
-    let shape = a.shape();
-    if shape != [rows, cols] {
-        return Err(PyValueError::new_err(format!(
-            "{name} must have shape ({rows}, {cols}), got {shape:?}"
+/// A noise seed: an integer in [0, 2^64), else an error naming `name`.
+fn seed_of(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u64> {
+    let Some(i) = integer_of(v) else {
+        return Err(PyTypeError::new_err(format!(
+            "{name} must be an integer, got {}",
+            type_name(v)
         )));
-    }
-    a.as_slice()
-        .map_err(|_| PyValueError::new_err(format!("{name} must be a C-contiguous float64 array")))
+    };
+    i.extract::<u64>().map_err(|_| {
+        PyValueError::new_err(format!("{name} must be an integer in [0, 2**64), got {v}"))
+    })
 }
 
-/// `p` at time 0 in (q, v), each defaulting to where `p` starts.
+/// An argument as `rows` x `cols` float64 numbers (any array-like numpy converts), copied, or
+/// an error naming `name` and the shape it needs.
+fn float_rows(name: &str, v: &Bound<'_, PyAny>, rows: usize, cols: usize) -> PyResult<Vec<f64>> {
+    let np = v.py().import("numpy")?;
+    let a = np.call_method1("asarray", (v, "float64")).map_err(|_| {
+        PyTypeError::new_err(format!(
+            "{name} must be an array of numbers of shape ({rows}, {cols}), got {}",
+            type_name(v)
+        ))
+    })?;
+    let shape: Vec<usize> = a.getattr("shape")?.extract()?;
+    if shape != [rows, cols] {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape ({rows}, {cols}), got {}",
+            shape_text(&shape)
+        )));
+    }
+    real_vec(name, &a.call_method0("ravel")?)
+}
+
+/// An argument as `n` booleans (a numpy bool array or a sequence of bools), copied.
+fn flags(name: &str, v: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<bool>> {
+    let kind = super::convert::numpy_kind(v);
+    let values: Vec<bool> = if kind.as_deref() == Some("b") {
+        v.call_method0("tolist")?.extract()?
+    } else {
+        v.extract().map_err(|_| {
+            PyTypeError::new_err(format!(
+                "{name} must be a bool array of shape ({n},), got {}",
+                type_name(v)
+            ))
+        })?
+    };
+    if values.len() != n {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape ({n},), got ({},)",
+            values.len()
+        )));
+    }
+    Ok(values)
+}
+
+fn shape_text(shape: &[usize]) -> String {
+    match shape {
+        [n] => format!("({n},)"),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+/// `p` at time `t` in (q, v), each defaulting to where `p` is.
 fn started<P: Plant<N>, const N: usize>(
     mut p: PlantSimulator<P, N>,
     q: Option<Vec<f64>>,
     v: Option<Vec<f64>>,
+    t: f64,
 ) -> PyResult<PlantSimulator<P, N>> {
-    if q.is_none() && v.is_none() {
+    if q.is_none() && v.is_none() && t == p.time() {
         return Ok(p);
     }
     let now = p.state();
@@ -126,12 +178,23 @@ fn started<P: Plant<N>, const N: usize>(
         Some(v) => Vector2::from(fixed::<2>("v", v)?),
         None => now.v,
     };
-    p.set_state(PlantState::new(q, v), 0.0).map_err(to_py)?;
+    p.set_state(PlantState::new(q, v), t).map_err(to_py)?;
     Ok(p)
 }
 
 fn no_task() -> PyErr {
     PyValueError::new_err("no task: call set_task(...) first")
+}
+
+/// A writable view of one of the task's output arrays.
+macro_rules! writable {
+    ($py:expr, $a:expr) => {
+        $a.bind($py).try_readwrite().map_err(|_| {
+            PyValueError::new_err(
+                "the arrays of outputs() must stay writeable and not be passed back as inputs",
+            )
+        })?
+    };
 }
 
 impl PlantBatch {
@@ -146,16 +209,80 @@ impl PlantBatch {
         }
     }
 
-    fn index(&self, i: i64) -> PyResult<usize> {
-        let n = self.len() as i64;
-        if !(0..n).contains(&i) {
-            return Err(pyo3::exceptions::PyIndexError::new_err(format!(
-                "index {i}: the batch has {n} robots"
+    fn index(&self, i: &Bound<'_, PyAny>) -> PyResult<usize> {
+        let n = self.len();
+        let Some(k) = integer_of(i) else {
+            return Err(PyTypeError::new_err(format!(
+                "i must be an integer, got {}",
+                type_name(i)
             )));
+        };
+        match k.extract::<i64>() {
+            Ok(k) if (0..n as i64).contains(&k) => Ok(k as usize),
+            _ => Err(PyIndexError::new_err(format!(
+                "index {i}: the batch has {n} robots"
+            ))),
         }
-        Ok(i as usize)
+    }
+
+    /// Robot `i` started over with noise seed `seed`, in (q, v) at time `t`.
+    fn restart(
+        &mut self,
+        i: usize,
+        seed: u64,
+        q: Option<Vec<f64>>,
+        v: Option<Vec<f64>>,
+        t: f64,
+    ) -> PyResult<()> {
+        match &mut self.inner {
+            Batch::Unicycle(b, _) => {
+                let p = plant_of(&self.scenario, seed, Scenario::build_plant)?;
+                b.replace(i, started(p, q, v, t)?);
+            }
+            Batch::Car(b, _) => {
+                let p = plant_of(&self.scenario, seed, Scenario::build_car_plant)?;
+                b.replace(i, started(p, q, v, t)?);
+            }
+        }
+        self.seeds[i] = seed;
+        Ok(())
+    }
+
+    fn build(scenario: Scenario, n: usize, seeds: Vec<u64>) -> PyResult<Self> {
+        let named = |e: crate::Error| name_keyword(e.to_string());
+        let inner = if scenario.is_car() {
+            let plants = copies(&scenario, &seeds, Scenario::build_car_plant)?;
+            Batch::Car(
+                Engine::new(plants).map_err(to_py)?,
+                scenario.car_reference().map_err(named)?,
+            )
+        } else {
+            let plants = copies(&scenario, &seeds, Scenario::build_plant)?;
+            Batch::Unicycle(
+                Engine::new(plants).map_err(to_py)?,
+                scenario.reference().map_err(named)?,
+            )
+        };
+        debug_assert_eq!(seeds.len(), n);
+        Ok(PlantBatch {
+            scenario,
+            inner,
+            seeds,
+            task: None,
+        })
     }
 }
+
+/// What a pickled PlantBatch carries: its scenario and seeds, each robot's [q, v], time, held
+/// torque and divergence flag, and its task with the step counts.
+type BatchPickle = (
+    Vec<u64>,
+    Vec<f64>,
+    Vec<f64>,
+    Vec<f64>,
+    Vec<bool>,
+    Option<(f64, f64, usize, [f64; 3], f64, u64, Vec<u64>)>,
+);
 
 #[pymethods]
 impl PlantBatch {
@@ -164,7 +291,7 @@ impl PlantBatch {
     fn new(
         scenario: Option<&Bound<'_, PyAny>>,
         num_envs: Option<&Bound<'_, PyAny>>,
-        seeds: Option<Vec<u64>>,
+        seeds: Option<&Bound<'_, PyAny>>,
         overrides: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let scenario = scenario_arg("PlantBatch", scenario, overrides)?;
@@ -180,36 +307,31 @@ impl PlantBatch {
         }
         .map_err(to_py)?;
         let seeds = match seeds {
-            Some(s) if s.len() != n => {
-                return Err(PyValueError::new_err(format!(
-                    "seeds must have num_envs = {n} entries, got {}",
-                    s.len()
-                )))
-            }
-            Some(s) => s,
             None => (0..n as u64)
                 .map(|i| scenario.simulation.seed.wrapping_add(i))
                 .collect(),
+            Some(s) => {
+                let items: Vec<Bound<'_, PyAny>> =
+                    s.try_iter().and_then(|it| it.collect()).map_err(|_| {
+                        PyTypeError::new_err(format!(
+                            "seeds must be a sequence of num_envs = {n} integers, got {}",
+                            type_name(s)
+                        ))
+                    })?;
+                if items.len() != n {
+                    return Err(PyValueError::new_err(format!(
+                        "seeds must have num_envs = {n} entries, got {}",
+                        items.len()
+                    )));
+                }
+                items
+                    .iter()
+                    .enumerate()
+                    .map(|(i, x)| seed_of(&format!("seeds[{i}]"), x))
+                    .collect::<PyResult<_>>()?
+            }
         };
-        let named = |e: crate::Error| name_keyword(e.to_string());
-        let inner = if scenario.is_car() {
-            let plants = copies(&scenario, &seeds, Scenario::build_car_plant)?;
-            Batch::Car(
-                Engine::new(plants).map_err(to_py)?,
-                scenario.car_reference().map_err(named)?,
-            )
-        } else {
-            let plants = copies(&scenario, &seeds, Scenario::build_plant)?;
-            Batch::Unicycle(
-                Engine::new(plants).map_err(to_py)?,
-                scenario.reference().map_err(named)?,
-            )
-        };
-        Ok(PlantBatch {
-            scenario,
-            inner,
-            task: None,
-        })
+        Self::build(scenario, n, seeds)
     }
 
     /// The number of robots.
@@ -232,6 +354,12 @@ impl PlantBatch {
         }
     }
 
+    /// (num_envs,) each robot's noise seed.
+    #[getter]
+    fn seeds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
+        PyArray1::from_slice(py, &self.seeds)
+    }
+
     /// Hold row i of `tau` (num_envs, 2) [N m] (after the torque limit) on robot i for `dt`
     /// [s] in `substeps` equal steps of the scenario's integrator. A robot that diverges is
     /// flagged in `diverged` and left at its last finite state; the others go on. With
@@ -240,10 +368,10 @@ impl PlantBatch {
     fn step(
         &mut self,
         py: Python<'_>,
-        tau: PyReadonlyArray2<'_, f64>,
+        tau: &Bound<'_, PyAny>,
         dt: &Bound<'_, PyAny>,
         substeps: Option<&Bound<'_, PyAny>>,
-        active: Option<PyReadonlyArray1<'_, bool>>,
+        active: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         let dt = real("dt", dt)?;
         let substeps = match substeps {
@@ -251,46 +379,52 @@ impl PlantBatch {
             Some(n) => usize::try_from(positive_int("substeps", n)?).unwrap_or(usize::MAX),
         };
         let n = self.len();
-        let tau = rows_of("tau", &tau, n, 2)?;
-        let active = match &active {
-            None => None,
-            Some(a) => Some(
-                a.as_slice()
-                    .map_err(|_| PyValueError::new_err("active must be a contiguous bool array"))?,
-            ),
-        };
-        py.detach(|| each_batch!(&mut self.inner, b, _r => b.step(tau, dt, substeps, active)))
-            .map_err(to_py)
+        let tau = float_rows("tau", tau, n, 2)?;
+        let active = active.map(|a| flags("active", a, n)).transpose()?;
+        py.detach(
+            || each_batch!(&mut self.inner, b, _r => b.step(&tau, dt, substeps, active.as_deref())),
+        )
+        .map_err(to_py)
     }
 
     /// Write each robot's tracking observation (its measurement against the reference at its
     /// time) into the rows of `out` (num_envs, observation_size) and its time into `times`
-    /// (num_envs,): [e_long, e_lat, e_theta, (e_phi), v1, v2, v1d, v2d], as `TrackingEnv`.
+    /// (num_envs,), both C-contiguous float64: [e_long, e_lat, e_theta, (e_phi), v1, v2, v1d,
+    /// v2d], as `TrackingEnv`.
     fn observe(
         &self,
         py: Python<'_>,
-        mut out: PyReadwriteArray2<'_, f64>,
-        mut times: PyReadwriteArray1<'_, f64>,
+        out: &Bound<'_, PyAny>,
+        times: &Bound<'_, PyAny>,
     ) -> PyResult<()> {
         let (n, width) = (self.len(), self.dim() + 4);
-        if out.shape() != [n, width] {
-            return Err(PyValueError::new_err(format!(
-                "out must have shape ({n}, {width}), got {:?}",
-                out.shape()
-            )));
-        }
-        if times.len() != n {
-            return Err(PyValueError::new_err(format!(
-                "times must have shape ({n},), got ({},)",
-                times.len()
-            )));
-        }
-        let out = out
-            .as_slice_mut()
-            .map_err(|_| PyValueError::new_err("out must be a C-contiguous float64 array"))?;
-        let times = times
-            .as_slice_mut()
-            .map_err(|_| PyValueError::new_err("times must be a C-contiguous float64 array"))?;
+        let target = |name: &str, v: &Bound<'_, PyAny>, shape: &[usize]| -> PyResult<()> {
+            let a = v.cast::<numpy::PyUntypedArray>().map_err(|_| {
+                PyTypeError::new_err(format!(
+                    "{name} must be a float64 numpy array of shape {}, got {}",
+                    shape_text(shape),
+                    type_name(v)
+                ))
+            })?;
+            if a.shape() != shape || !a.is_c_contiguous() || a.dtype().str()? != "<f8" {
+                return Err(PyValueError::new_err(format!(
+                    "{name} must be a C-contiguous float64 array of shape {}, got {} of shape {}",
+                    shape_text(shape),
+                    a.dtype(),
+                    shape_text(a.shape())
+                )));
+            }
+            Ok(())
+        };
+        target("out", out, &[n, width])?;
+        target("times", times, &[n])?;
+        let not_writeable = |name: &str| PyValueError::new_err(format!("{name} must be writeable"));
+        let out = out.cast::<PyArray2<f64>>()?;
+        let times = times.cast::<PyArray1<f64>>()?;
+        let mut out = out.try_readwrite().map_err(|_| not_writeable("out"))?;
+        let mut times = times.try_readwrite().map_err(|_| not_writeable("times"))?;
+        let out = out.as_slice_mut().map_err(|_| not_writeable("out"))?;
+        let times = times.as_slice_mut().map_err(|_| not_writeable("times"))?;
         py.detach(|| each_batch!(&self.inner, b, r => b.observe(|t| r.sample(t), out, times)));
         Ok(())
     }
@@ -300,77 +434,63 @@ impl PlantBatch {
     #[pyo3(signature = (i, seed, q = None, v = None))]
     fn reset_env(
         &mut self,
-        i: i64,
-        seed: u64,
-        q: Option<Vec<f64>>,
-        v: Option<Vec<f64>>,
+        i: &Bound<'_, PyAny>,
+        seed: &Bound<'_, PyAny>,
+        q: Option<&Bound<'_, PyAny>>,
+        v: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         let i = self.index(i)?;
-        match &mut self.inner {
-            Batch::Unicycle(b, _) => {
-                let p = plant_of(&self.scenario, seed, Scenario::build_plant)?;
-                b.replace(i, started(p, q, v)?);
-            }
-            Batch::Car(b, _) => {
-                let p = plant_of(&self.scenario, seed, Scenario::build_car_plant)?;
-                b.replace(i, started(p, q, v)?);
-            }
-        }
-        Ok(())
+        let seed = seed_of("seed", seed)?;
+        let q = q.map(|q| real_vec("q", q)).transpose()?;
+        let v = v.map(|v| real_vec("v", v)).transpose()?;
+        self.restart(i, seed, q, v, 0.0)
     }
 
-    /// Set the tracking task `step_task` runs (the action box, the period and its substeps,
-    /// the reward weights, the termination bound and the episode length) and allocate the
-    /// arrays it writes into (`outputs`).
+    /// Set the tracking task `step_task` runs (the action box [N m], the period [s] and its
+    /// substeps, the reward weights (position, heading, torque), the termination bound [m]
+    /// and the episode length in steps) and allocate the arrays it writes into (`outputs`).
     #[pyo3(signature = (torque_limit, period, substeps, weights, max_error, steps_per_episode))]
     #[allow(clippy::too_many_arguments)]
     fn set_task(
         &mut self,
         py: Python<'_>,
-        torque_limit: f64,
-        period: f64,
-        substeps: usize,
-        weights: [f64; 3],
-        max_error: f64,
-        steps_per_episode: u64,
+        torque_limit: &Bound<'_, PyAny>,
+        period: &Bound<'_, PyAny>,
+        substeps: &Bound<'_, PyAny>,
+        weights: &Bound<'_, PyAny>,
+        max_error: &Bound<'_, PyAny>,
+        steps_per_episode: &Bound<'_, PyAny>,
     ) -> PyResult<()> {
-        for (name, x) in [
-            ("torque_limit", torque_limit),
-            ("period", period),
-            ("max_error", max_error),
-        ] {
-            crate::validate::positive(name, x).map_err(to_py)?;
-        }
+        let positive = |name: &str, v: &Bound<'_, PyAny>| -> PyResult<f64> {
+            crate::validate::positive(name, real(name, v)?).map_err(to_py)
+        };
+        let (torque_limit, period, max_error) = (
+            positive("torque_limit", torque_limit)?,
+            positive("period", period)?,
+            positive("max_error", max_error)?,
+        );
+        let weights = real_vec("weights", weights)?;
+        let weights: [f64; 3] = weights.try_into().map_err(|w: Vec<f64>| {
+            PyValueError::new_err(format!("weights must be 3 numbers, got {}", w.len()))
+        })?;
         for (i, w) in weights.iter().enumerate() {
             crate::validate::non_negative(&format!("weights[{i}]"), *w).map_err(to_py)?;
         }
-        if substeps == 0 || steps_per_episode == 0 {
-            return Err(PyValueError::new_err(
-                "substeps and steps_per_episode must be >= 1",
-            ));
+        let substeps = positive_int("substeps", substeps)?;
+        if substeps > 1_000_000 {
+            return Err(PyValueError::new_err(format!(
+                "substeps must be at most 1000000 per step, got {substeps}"
+            )));
         }
-        let (n, dim) = (self.len(), self.dim());
         let task = TrackingTask {
             torque_limit,
             period,
-            substeps,
+            substeps: substeps as usize,
             weights,
             max_error,
-            steps_per_episode,
+            steps_per_episode: positive_int("steps_per_episode", steps_per_episode)?,
         };
-        let out = Outputs {
-            obs: PyArray2::zeros(py, [n, dim + 4], false).unbind(),
-            reward: PyArray1::zeros(py, n, false).unbind(),
-            terminated: PyArray1::from_vec(py, vec![false; n]).unbind(),
-            truncated: PyArray1::from_vec(py, vec![false; n]).unbind(),
-            times: PyArray1::zeros(py, n, false).unbind(),
-            position: PyArray1::zeros(py, n, false).unbind(),
-            diverged: PyArray1::from_vec(py, vec![false; n]).unbind(),
-            q: PyArray2::zeros(py, [n, dim], false).unbind(),
-            steps: PyArray1::zeros(py, n, false).unbind(),
-        };
-        self.task = Some((task, out));
-        Ok(())
+        self.install_task(py, task, None)
     }
 
     /// The arrays `step_task` writes into (the same objects every step): a dict of obs
@@ -393,33 +513,28 @@ impl PlantBatch {
 
     /// One step of the task on every robot (see `set_task`): row i of `actions` (num_envs,
     /// 2) clipped to the action box and held for one period, unless `fresh[i]` (just reset:
-    /// not stepped, reward 0, not done); then observations, rewards, terminations and
-    /// truncations into `outputs()`.
+    /// not stepped, its action ignored, reward 0, not done); then observations, rewards,
+    /// terminations and truncations into `outputs()`. A robot that diverged stays terminated
+    /// until it is reset.
     fn step_task(
         &mut self,
         py: Python<'_>,
-        actions: PyReadonlyArray2<'_, f64>,
-        fresh: PyReadonlyArray1<'_, bool>,
+        actions: &Bound<'_, PyAny>,
+        fresh: &Bound<'_, PyAny>,
     ) -> PyResult<()> {
         let n = self.len();
-        let actions = rows_of("actions", &actions, n, 2)?;
-        let fresh = fresh
-            .as_slice()
-            .map_err(|_| PyValueError::new_err("fresh must be a contiguous bool array"))?;
+        // copies first: an input may be one of the output arrays
+        let actions = float_rows("actions", actions, n, 2)?;
+        let fresh = flags("fresh", fresh, n)?;
         let (task, o) = self.task.as_ref().ok_or_else(no_task)?;
         let task = *task;
-        let (mut obs, mut reward) = (o.obs.bind(py).readwrite(), o.reward.bind(py).readwrite());
-        let (mut terminated, mut truncated) = (
-            o.terminated.bind(py).readwrite(),
-            o.truncated.bind(py).readwrite(),
-        );
-        let (mut times, mut position) = (
-            o.times.bind(py).readwrite(),
-            o.position.bind(py).readwrite(),
-        );
-        let (mut diverged, mut q) = (o.diverged.bind(py).readwrite(), o.q.bind(py).readwrite());
-        let mut steps = o.steps.bind(py).readwrite();
-        let bad = |_| PyValueError::new_err("the task's output arrays must stay contiguous");
+        let (mut obs, mut reward) = (writable!(py, o.obs), writable!(py, o.reward));
+        let (mut terminated, mut truncated) =
+            (writable!(py, o.terminated), writable!(py, o.truncated));
+        let (mut times, mut position) = (writable!(py, o.times), writable!(py, o.position));
+        let (mut diverged, mut q) = (writable!(py, o.diverged), writable!(py, o.q));
+        let mut steps = writable!(py, o.steps);
+        let bad = |_| PyValueError::new_err("the arrays of outputs() must stay contiguous");
         let out = TaskOutputs {
             obs: obs.as_slice_mut().map_err(bad)?,
             reward: reward.as_slice_mut().map_err(bad)?,
@@ -432,9 +547,9 @@ impl PlantBatch {
             steps: steps.as_slice_mut().map_err(bad)?,
         };
         let inner = &mut self.inner;
-        py.detach(
-            || each_batch!(inner, b, r => b.step_task(&task, actions, fresh, |t| r.sample(t), out)),
-        )
+        py.detach(|| {
+            each_batch!(inner, b, r => b.step_task(&task, &actions, &fresh, |t| r.sample(t), out))
+        })
         .map_err(to_py)
     }
 
@@ -465,6 +580,47 @@ impl PlantBatch {
         PyTuple::new(py, [q.into_any(), v.into_any()])
     }
 
+    /// Pickle (and deep-copy) as the scenario, the seeds, each robot's state, time, held
+    /// torque and divergence flag, and the task with its step counts: the copy continues bit
+    /// for bit (the noise is a function of the seed and the time).
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (PyScenario, BatchPickle))> {
+        let restore = py
+            .import("nhtrack._core")?
+            .getattr("_restore_plant_batch")?;
+        let (mut states, mut times, mut held) = (Vec::new(), Vec::new(), Vec::new());
+        let diverged = each_batch!(&self.inner, b, _r => {
+            for i in 0..b.len() {
+                let p = b.plant(i);
+                let s = p.state();
+                states.extend_from_slice(s.q.as_slice());
+                states.extend_from_slice(s.v.as_slice());
+                times.push(p.time());
+                held.extend_from_slice(p.held_torque().as_slice());
+            }
+            b.diverged().to_vec()
+        });
+        let task = match &self.task {
+            None => None,
+            Some((t, o)) => Some((
+                t.torque_limit,
+                t.period,
+                t.substeps,
+                t.weights,
+                t.max_error,
+                t.steps_per_episode,
+                o.steps.bind(py).to_vec()?,
+            )),
+        };
+        let scenario = PyScenario {
+            inner: self.scenario.clone(),
+        };
+        let state = (self.seeds.clone(), states, times, held, diverged, task);
+        Ok((restore, (scenario, state)))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "PlantBatch({}num_envs={})",
@@ -476,4 +632,75 @@ impl PlantBatch {
             self.len()
         )
     }
+}
+
+impl PlantBatch {
+    /// Set `task` and allocate its outputs (with these step counts, else zeros).
+    fn install_task(
+        &mut self,
+        py: Python<'_>,
+        task: TrackingTask,
+        steps: Option<Vec<u64>>,
+    ) -> PyResult<()> {
+        let (n, dim) = (self.len(), self.dim());
+        let steps = match steps {
+            Some(s) if s.len() == n => PyArray1::from_vec(py, s),
+            _ => PyArray1::zeros(py, n, false),
+        };
+        let out = Outputs {
+            obs: PyArray2::zeros(py, [n, dim + 4], false).unbind(),
+            reward: PyArray1::zeros(py, n, false).unbind(),
+            terminated: PyArray1::from_vec(py, vec![false; n]).unbind(),
+            truncated: PyArray1::from_vec(py, vec![false; n]).unbind(),
+            times: PyArray1::zeros(py, n, false).unbind(),
+            position: PyArray1::zeros(py, n, false).unbind(),
+            diverged: PyArray1::from_vec(py, vec![false; n]).unbind(),
+            q: PyArray2::zeros(py, [n, dim], false).unbind(),
+            steps: steps.unbind(),
+        };
+        self.task = Some((task, out));
+        Ok(())
+    }
+}
+
+/// Rebuild a pickled PlantBatch (see `PlantBatch.__reduce__`).
+#[pyfunction]
+pub(crate) fn _restore_plant_batch(
+    py: Python<'_>,
+    scenario: PyRef<'_, PyScenario>,
+    state: BatchPickle,
+) -> PyResult<PlantBatch> {
+    let (seeds, states, times, held, diverged, task) = state;
+    let n = seeds.len();
+    let mut b = PlantBatch::build(scenario.inner.clone(), n, seeds.clone())?;
+    let width = b.dim() + 2;
+    if states.len() != n * width || times.len() != n || held.len() != 2 * n || diverged.len() != n {
+        return Err(PyValueError::new_err(
+            "state: a pickled PlantBatch needs each robot's state, time, torque and flag",
+        ));
+    }
+    for i in 0..n {
+        let x = &states[i * width..(i + 1) * width];
+        let (q, v) = (x[..width - 2].to_vec(), x[width - 2..].to_vec());
+        b.restart(i, seeds[i], Some(q), Some(v), times[i])?;
+        let tau = Vector2::new(held[2 * i], held[2 * i + 1]);
+        each_batch!(&mut b.inner, e, _r => {
+            e.plant_mut(i).set_held_torque(&tau).map_err(to_py)?;
+            e.set_diverged(i, diverged[i]);
+        });
+    }
+    if let Some((torque_limit, period, substeps, weights, max_error, steps_per_episode, steps)) =
+        task
+    {
+        let task = TrackingTask {
+            torque_limit,
+            period,
+            substeps,
+            weights,
+            max_error,
+            steps_per_episode,
+        };
+        b.install_task(py, task, Some(steps))?;
+    }
+    Ok(b)
 }

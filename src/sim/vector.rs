@@ -125,6 +125,15 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
         self.diverged[i] = false;
     }
 
+    /// Set copy `i`'s divergence flag (a restored batch; a flagged copy is not stepped).
+    ///
+    /// # Panics
+    ///
+    /// When `i >= len()`.
+    pub fn set_diverged(&mut self, i: usize, diverged: bool) {
+        self.diverged[i] = diverged;
+    }
+
     /// Which copies have diverged (flagged by [`PlantBatch::step`], cleared by
     /// [`PlantBatch::replace`] and [`PlantBatch::plant_mut`]).
     pub fn diverged(&self) -> &[bool] {
@@ -260,14 +269,15 @@ pub struct TaskOutputs<'a> {
 impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
     /// One step of a tracking task on every copy: the action of copy i (`actions[2 i..]`)
     /// clipped to the action box and held for one period, then its observation, reward,
-    /// termination and truncation. A copy with `fresh[i]` (just reset) is not stepped: its
-    /// reward is 0, it is neither terminated nor truncated, its step count is 0, and its
-    /// observation is its first.
+    /// termination and truncation. A copy with `fresh[i]` (just reset) is not stepped and its
+    /// action is ignored: its reward is 0, it is neither terminated nor truncated, its step
+    /// count is 0, and its observation is its first. A copy that has diverged stays
+    /// terminated (not stepped) until it is replaced.
     ///
     /// # Errors
     ///
     /// [`Error::Length`] naming `actions` or `fresh`, [`Error::NonFinite`] naming
-    /// `actions[i, j]` (nothing is stepped then).
+    /// `actions[i, j]` of a copy that is stepped (nothing is stepped then).
     ///
     /// # Panics
     ///
@@ -290,7 +300,7 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
                 });
             }
         }
-        if let Some(i) = actions.iter().position(|x| !x.is_finite()) {
+        if let Some(i) = (0..2 * n).find(|&i| !fresh[i / 2] && !actions[i].is_finite()) {
             return Err(Error::NonFinite {
                 field: format!("actions[{}, {}]", i / 2, i % 2),
                 value: actions[i],
@@ -298,10 +308,14 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
         }
         let limit = task.torque_limit;
         for i in 0..n {
-            let tau = Vector2::new(
-                actions[2 * i].clamp(-limit, limit),
-                actions[2 * i + 1].clamp(-limit, limit),
-            );
+            let tau = if fresh[i] {
+                Vector2::zeros()
+            } else {
+                Vector2::new(
+                    actions[2 * i].clamp(-limit, limit),
+                    actions[2 * i + 1].clamp(-limit, limit),
+                )
+            };
             let stepped = !fresh[i] && !self.diverged[i];
             if stepped {
                 match self.plants[i].step(&tau, task.period, task.substeps) {
@@ -323,7 +337,7 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
             let torque = tau[0] * tau[0] + tau[1] * tau[1];
             out.times[i] = t;
             out.position[i] = p;
-            out.diverged[i] = stepped && self.diverged[i];
+            out.diverged[i] = !fresh[i] && self.diverged[i];
             out.q[i * N..(i + 1) * N].copy_from_slice(plant.state().q.as_slice());
             if fresh[i] {
                 out.reward[i] = 0.0;
@@ -426,6 +440,68 @@ mod tests {
         assert_eq!((batch.plant(0).time(), batch.plant(1).time()), (t0, 1e-3));
         assert!(batch.plant(3).time() > t3);
         assert!(batch.step(&tau, 1e-3, 1, Some(&active[..4])).is_err());
+    }
+
+    /// The task's step: a fresh copy is observed, not stepped, and its action (even NaN) is
+    /// ignored; the others are clipped, stepped and scored as written out here.
+    #[test]
+    fn a_task_step_scores_as_written_and_ignores_fresh_copies() {
+        let mut batch = PlantBatch::new(vec![plant(3.0), plant(3.0)]).unwrap();
+        let circle = Circle::new(2.0, 1.0).unwrap();
+        let task = TrackingTask {
+            torque_limit: 2.0,
+            period: 1e-3,
+            substeps: 1,
+            weights: [1.0, 0.1, 1e-4],
+            max_error: 10.0,
+            steps_per_episode: 2,
+        };
+        let (mut obs, mut reward, mut times, mut position) =
+            (vec![0.0; 14], vec![0.0; 2], vec![0.0; 2], vec![0.0; 2]);
+        let (mut terminated, mut truncated, mut diverged) =
+            (vec![true; 2], vec![true; 2], vec![true; 2]);
+        let (mut q, mut steps) = (vec![0.0; 6], vec![0u64; 2]);
+        let mut alone = plant(3.0);
+        for k in 0..2 {
+            let out = TaskOutputs {
+                obs: &mut obs,
+                reward: &mut reward,
+                terminated: &mut terminated,
+                truncated: &mut truncated,
+                times: &mut times,
+                position: &mut position,
+                diverged: &mut diverged,
+                q: &mut q,
+                steps: &mut steps,
+            };
+            let actions = [5.0, -0.5, f64::NAN, 0.0];
+            batch
+                .step_task(&task, &actions, &[false, true], |t| circle.sample(t), out)
+                .unwrap();
+            alone.step(&Vector2::new(2.0, -0.5), 1e-3, 1).unwrap(); // clipped to the box
+            assert_eq!(batch.plant(0).state(), alone.state());
+            assert_eq!(batch.plant(1).time(), 0.0);
+            let mut one = [0.0; 7];
+            let m = alone.measure();
+            tracking_observation(
+                m.q.as_slice(),
+                m.v.as_slice(),
+                &circle.sample(alone.time()),
+                &mut one,
+            );
+            assert_eq!(&obs[..7], &one);
+            let p = one[0].hypot(one[1]);
+            assert_eq!(
+                reward[0],
+                -(p * p + 0.1 * (one[2] * one[2]) + 1e-4 * (4.0 + 0.25))
+            );
+            assert_eq!(
+                (reward[1], terminated[1], truncated[1], steps[1]),
+                (0.0, false, false, 0)
+            );
+            assert_eq!((steps[0], truncated[0]), (k + 1, k == 1));
+            assert!(!terminated[0] && !diverged[0]);
+        }
     }
 
     #[test]

@@ -200,3 +200,19 @@ def test_a_sweep_over_gains_per_channel_or_poses_keeps_the_values_and_plots(tmp_
                    capture_output=True, text=True, check=True)
     assert (tmp_path / "o" / "sweep.png").read_bytes()[:4] == b"\x89PNG"
     assert len((tmp_path / "o" / "results.csv").read_text().splitlines()) == 5
+
+
+def test_the_shipped_sweep_runs_by_name_outside_a_checkout(tmp_path):
+    # from a folder with no sweeps/ in it: the name finds the file shipped in the package
+    listing = subprocess.run([sys.executable, "-m", "nhtrack", "scenarios"], cwd=tmp_path,
+                             capture_output=True, text=True, check=True).stdout
+    assert "mass_inertia" in listing and "sweep NAME" in listing
+    proc = subprocess.run([sys.executable, "-m", "nhtrack", "sweep", "mass_inertia", "--out", "o", "--quiet"],
+                          cwd=tmp_path, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    rows = np.load(tmp_path / "o" / "results.npz")
+    assert sorted(set(rows["robot.mass"].tolist())) == [0.5, 1.0, 2.0, 4.0] and len(rows["robot.mass"]) == 16
+    assert np.isfinite(rows["position_rms"]).all()
+    bad = subprocess.run([sys.executable, "-m", "nhtrack", "sweep", "no_such_sweep", "--out", "o"],
+                         cwd=tmp_path, capture_output=True, text=True)
+    assert bad.returncode == 2 and "no shipped sweep of that name (shipped: mass_inertia)" in bad.stderr

@@ -106,7 +106,7 @@ def test_fixed_length_arrays_take_exactly_their_length(key, value, what):
 
 
 @pytest.mark.parametrize("args,what", [
-    (["sweep", "/nonexistent/sweep.toml"], "No such file"),
+    (["sweep", "/nonexistent/sweep.toml"], "no such file, and no shipped sweep"),
     (["reproduce", "--dt", "5", "--t-end", "1"], "dt"),
     (["reproduce", "--dt", "5"], "diverged"),
 ])

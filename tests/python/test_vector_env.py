@@ -86,7 +86,7 @@ def test_plant_batch_errors_name_the_argument():
         b.step(np.array([[0.0, np.inf], [0.0, 0.0]]), 1e-3)
     with pytest.raises(ValueError, match="^dt"):
         b.step(np.zeros((2, 2)), -1.0)
-    with pytest.raises(ValueError, match=r"out must have shape \(2, 7\)"):
+    with pytest.raises(ValueError, match=r"out must be a C-contiguous float64 array of shape \(2, 7\)"):
         b.observe(np.zeros((2, 8)), np.zeros(2))
     with pytest.raises(IndexError, match="index 2: the batch has 2 robots"):
         b.reset_env(2, 0)
@@ -106,3 +106,71 @@ def test_plant_batch_errors_name_the_argument():
     q, v = b.states()
     np.testing.assert_array_equal(q[1], p.state[0])
     np.testing.assert_array_equal(v[1], p.state[1])
+
+
+def test_inputs_that_alias_the_outputs_and_odd_dtypes_are_fine_or_named():
+    env = TrackingVectorEnv(1, copy=False)
+    obs, info = env.reset(seed=0)
+    env.step(obs[:, :2])  # a view of the batch's own output array: copied, not a clash
+    env.step(info["q"][:, :2].astype(np.float32))
+    env.step([[0, 0]])  # a list of ints
+    b = nhtrack.PlantBatch(num_envs=3)
+    b.set_task(100, 1e-3, 1, [1, 0.1, 1e-4], 10, 100)
+    o = b.outputs()
+    b.step_task(np.zeros((3, 2)), o["truncated"])  # last step's flags as the fresh mask
+    o["obs"].flags.writeable = False
+    with pytest.raises(ValueError, match="must stay writeable"):
+        b.step_task(np.zeros((3, 2)), np.zeros(3, dtype=bool))
+    with pytest.raises(ValueError, match=r"^tau must have shape \(3, 2\), got \(2,\)"):
+        b.step(np.zeros(2), 1e-3)
+    with pytest.raises(ValueError, match=r"^out must be a C-contiguous float64 array of shape \(3, 7\)"):
+        b.observe(np.zeros((3, 7), dtype=np.float32), np.zeros(3))
+    with pytest.raises(ValueError, match=r"seeds\[2\] must be an integer in \[0, 2\*\*64\)"):
+        nhtrack.PlantBatch(num_envs=3, seeds=[1, 2, -3])
+    with pytest.raises(ValueError, match="^seed must be an integer in"):
+        b.reset_env(0, -1)
+    with pytest.raises(ValueError, match="^substeps must be >= 1"):
+        b.set_task(100, 1e-3, -1, [1, 0.1, 1e-4], 10, 100)
+    with pytest.raises(ValueError, match="^weights must be 3 numbers, got 2"):
+        b.set_task(100, 1e-3, 1, [1, 0.1], 10, 100)
+    with pytest.raises(TypeError, match="^i must be an integer"):
+        b.reset_env(True, 0)
+
+
+def test_a_rejected_step_changes_nothing_and_an_ignored_action_may_be_anything():
+    kw = dict(max_error=1e-6, initial_noise=0.5)  # every step terminates: always autoresetting
+    a, b = TrackingVectorEnv(2, **kw), TrackingVectorEnv(2, **kw)
+    for env in (a, b):
+        env.reset(seed=0)
+        env.step(np.zeros((2, 2)))
+    a.step([[np.nan, 0.0], [np.inf, 0.0]])  # both restart this step: their actions are ignored
+    b.step(np.zeros((2, 2)))
+    a.reset(seed=3), b.reset(seed=3)
+    a.step(np.zeros((2, 2))), b.step(np.zeros((2, 2)))
+    c = TrackingVectorEnv(2, max_error=10.0)
+    c.reset(seed=0)
+    before = c.batch.states()[0].copy()
+    with pytest.raises(ValueError, match=r"actions\[1, 0\] must be finite"):
+        c.step([[0.0, 0.0], [np.nan, 0.0]])
+    np.testing.assert_array_equal(c.batch.states()[0], before)
+    with pytest.raises(ValueError, match=r"^seed\[1\] must be >= 0"):
+        c.reset(seed=[0, -1])
+    with pytest.raises(TypeError, match="^seed must be an integer"):
+        c.reset(seed=1.5)
+    np.testing.assert_array_equal(c.batch.states()[0], before)  # nothing was reset
+
+
+def test_the_vector_env_pickles_and_continues_bit_for_bit():
+    import pickle
+
+    env = TrackingVectorEnv(3, nhtrack.Scenario.from_toml("uncertain_robot"), initial_noise=0.1)
+    env.reset(seed=5)
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        env.step(rng.uniform(-1, 1, (3, 2)))
+    twin = pickle.loads(pickle.dumps(env))
+    for _ in range(30):
+        act = rng.uniform(-1, 1, (3, 2))
+        for x, y in zip(env.step(act)[:4], twin.step(act)[:4]):
+            np.testing.assert_array_equal(x, y)
+    np.testing.assert_array_equal(twin.batch.seeds, env.batch.seeds)
