@@ -107,27 +107,34 @@ fn seed_of(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u64> {
 /// an error naming `name` and the shape it needs.
 fn float_rows(name: &str, v: &Bound<'_, PyAny>, rows: usize, cols: usize) -> PyResult<Vec<f64>> {
     let np = v.py().import("numpy")?;
-    let a = np.call_method1("asarray", (v, "float64")).map_err(|_| {
-        PyTypeError::new_err(format!(
-            "{name} must be an array of numbers of shape ({rows}, {cols}), got {}",
-            type_name(v)
-        ))
-    })?;
-    let shape: Vec<usize> = a.getattr("shape")?.extract()?;
-    if shape != [rows, cols] {
+    let a = np
+        .call_method1("ascontiguousarray", (v, "float64"))
+        .map_err(|_| {
+            PyTypeError::new_err(format!(
+                "{name} must be an array of numbers of shape ({rows}, {cols}), got {}",
+                type_name(v)
+            ))
+        })?;
+    let a = a.cast_into::<numpy::PyUntypedArray>()?;
+    if a.shape() != [rows, cols] {
         return Err(PyValueError::new_err(format!(
             "{name} must have shape ({rows}, {cols}), got {}",
-            shape_text(&shape)
+            shape_text(a.shape())
         )));
     }
-    real_vec(name, &a.call_method0("ravel")?)
+    let a = a.cast_into::<PyArray2<f64>>()?;
+    let values = a.readonly().as_slice()?.to_vec();
+    Ok(values)
 }
 
 /// An argument as `n` booleans (a numpy bool array or a sequence of bools), copied.
 fn flags(name: &str, v: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<bool>> {
-    let kind = super::convert::numpy_kind(v);
-    let values: Vec<bool> = if kind.as_deref() == Some("b") {
-        v.call_method0("tolist")?.extract()?
+    let values: Vec<bool> = if let Ok(a) = v.cast::<PyArray1<bool>>() {
+        let a = a.readonly();
+        match a.as_slice() {
+            Ok(s) => s.to_vec(),
+            Err(_) => a.as_array().to_vec(),
+        }
     } else {
         v.extract().map_err(|_| {
             PyTypeError::new_err(format!(
