@@ -3,7 +3,9 @@
 1. No package the crate builds with, for any feature set (dev-dependencies included: the tests
    must build too), declares a newer rust-version than the crate's (from `cargo metadata` of
    the locked graph).
-2. The crate itself builds with that toolchain where the machine has it (`rustup toolchain
+2. The crate uses no std API newer than that (clippy's `incompatible_msrv` lint, which reads
+   rust-version, on the library with every feature).
+3. The crate itself builds with that toolchain where the machine has it (`rustup toolchain
    list`): `cargo +MSRV check` without default features and with all of them; otherwise it says
    it skipped that step.
 """
@@ -11,6 +13,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -38,6 +41,11 @@ def main() -> int:
         return 1
     print(f"msrv: rust-version = {msrv}; no dependency needs a newer Rust "
           f"({len(packages) - 1} packages)")
+    lint = ["cargo", "clippy", "--locked", "--lib", "--all-features", "--",
+            "-A", "clippy::all", "-D", "clippy::incompatible_msrv"]
+    print("msrv:", " ".join(lint), flush=True)
+    if subprocess.run(lint).returncode:
+        return 1
     short = ".".join(msrv.split(".")[:2])
     toolchains = subprocess.run(["rustup", "toolchain", "list"], capture_output=True, text=True).stdout
     have = next((t.split()[0] for t in toolchains.splitlines() if t.startswith((msrv + "-", short + "-"))), None)
@@ -47,7 +55,7 @@ def main() -> int:
     for features in (["--lib", "--no-default-features"], ["--lib", "--all-features"]):
         cmd = ["cargo", f"+{have.split('-')[0]}", "check", "--locked", *features]
         print("msrv:", " ".join(cmd), flush=True)
-        if subprocess.run(cmd, env={**__import__("os").environ, "CARGO_TARGET_DIR": "target/msrv"}).returncode:
+        if subprocess.run(cmd, env={**os.environ, "CARGO_TARGET_DIR": "target/msrv"}).returncode:
             return 1
     return 0
 
