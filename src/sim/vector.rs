@@ -378,6 +378,22 @@ mod tests {
         PlantSimulator::new(dynamics, start, 0.0, Method::Rk4).unwrap()
     }
 
+    /// The tracking observation of a plant stepped alone, and its measurement.
+    fn observed(
+        p: &PlantSimulator<UnicycleDynamics>,
+        circle: &Circle,
+    ) -> ([f64; 7], crate::plant::Measurement) {
+        let mut one = [0.0; 7];
+        let m = p.measure();
+        tracking_observation(
+            m.q.as_slice(),
+            m.v.as_slice(),
+            &circle.sample(p.time()),
+            &mut one,
+        );
+        (one, m)
+    }
+
     /// Copy i of a batch is the same plant stepped alone, bit for bit; a diverging copy is
     /// flagged and the others go on.
     #[test]
@@ -396,14 +412,7 @@ mod tests {
         assert_eq!(batch.plant(3).state(), alone.state());
         assert_eq!(batch.plant(3).time(), alone.time());
         batch.observe(|t| circle.sample(t), &mut obs, &mut times);
-        let mut one = [0.0; 7];
-        let m = alone.measure();
-        tracking_observation(
-            m.q.as_slice(),
-            m.v.as_slice(),
-            &circle.sample(alone.time()),
-            &mut one,
-        );
+        let (one, m) = observed(&alone, &circle);
         assert_eq!(&obs[21..28], &one);
         assert_eq!(times[3], alone.time());
         // the observation against an independent computation
@@ -481,14 +490,7 @@ mod tests {
             alone.step(&Vector2::new(2.0, -0.5), 1e-3, 1).unwrap(); // clipped to the box
             assert_eq!(batch.plant(0).state(), alone.state());
             assert_eq!(batch.plant(1).time(), 0.0);
-            let mut one = [0.0; 7];
-            let m = alone.measure();
-            tracking_observation(
-                m.q.as_slice(),
-                m.v.as_slice(),
-                &circle.sample(alone.time()),
-                &mut one,
-            );
+            let (one, _) = observed(&alone, &circle);
             assert_eq!(&obs[..7], &one);
             let p = one[0].hypot(one[1]);
             assert_eq!(
