@@ -89,11 +89,7 @@ def _numbers(d: Any, path: str, names: tuple[str, ...]) -> dict[str, float]:
     """The entries ``names`` of the mapping ``d`` as floats; a missing, extra or non-numeric
     entry is an error naming its path."""
     d = _mapping(d, path)
-    missing = [n for n in names if n not in d]
-    extra = [k for k in d if k not in names]
-    if missing or extra:
-        raise ValueError(f"{path}: " + "; ".join(
-            ([f"missing {missing}"] if missing else []) + ([f"unknown {extra}"] if extra else [])))
+    _keys(d, names, path=path)
     return {n: _number(d[n], f"{path}.{n}" if path else n) for n in names}
 
 
@@ -227,9 +223,8 @@ class Metrics:
                "control_energy", "torque_variation")
         _keys(d, top, ("friction_needed",))
         f = d.get("friction_needed")
-        scalars = _numbers({k: d[k] for k in top if k not in ("position", "heading", "settling_time",
-                                                             "last_third")}, "",
-                           ("duration", "peak_torque", "control_energy", "torque_variation"))
+        scalars = {k: _number(d[k], k) for k in ("duration", "peak_torque", "control_energy",
+                                                    "torque_variation")}
         return cls(
             position=ErrorStats(**_numbers(d["position"], "position", _fields(ErrorStats))),
             heading=ErrorStats(**_numbers(d["heading"], "heading", _fields(ErrorStats))),
@@ -241,12 +236,13 @@ class Metrics:
 
 
 def _keys(d: Mapping[str, Any], required: tuple[str, ...], optional: tuple[str, ...] = (),
-          ignored: tuple[str, ...] = ()) -> None:
+          ignored: tuple[str, ...] = (), path: str = "") -> None:
+    """A missing required entry or an unknown one is a ValueError naming ``path``."""
     missing = [k for k in required if k not in d]
     extra = [k for k in d if k not in required + optional + ignored]
     if missing or extra:
-        raise ValueError("; ".join(([f"missing {missing}"] if missing else [])
-                                   + ([f"unknown {extra}"] if extra else [])))
+        raise ValueError((f"{path}: " if path else "") + "; ".join(
+            ([f"missing {missing}"] if missing else []) + ([f"unknown {extra}"] if extra else [])))
 
 
 @dataclass(frozen=True)
@@ -323,10 +319,8 @@ class Summary:
         records = d["records"]
         if isinstance(records, bool) or not isinstance(records, int):
             raise TypeError(f"records must be an integer, got {type(records).__name__}")
-        scalars = _numbers({k: d[k] for k in ("t_end", "max_abs_tau", "max_rbf_activation",
-                                               "max_abs_weight", "final_weight_norm")}, "",
-                           ("t_end", "max_abs_tau", "max_rbf_activation", "max_abs_weight",
-                            "final_weight_norm"))
+        scalars = {k: _number(d[k], k) for k in ("t_end", "max_abs_tau", "max_rbf_activation",
+                                                    "max_abs_weight", "final_weight_norm")}
         return cls(
             records=records,
             final_error=FinalError(**_numbers(fe, "final_error", names)),

@@ -179,17 +179,23 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
                 value: tau[i],
             });
         }
-        for (i, (plant, diverged)) in self.plants.iter_mut().zip(&mut self.diverged).enumerate() {
-            if *diverged || active.is_some_and(|a| !a[i]) {
-                continue;
-            }
-            match plant.step(&Vector2::new(tau[2 * i], tau[2 * i + 1]), dt, substeps) {
-                Ok(()) => {}
-                Err(Error::Divergence { .. }) => *diverged = true,
-                Err(e) => return Err(e),
+        for i in 0..self.plants.len() {
+            if !self.diverged[i] && active.is_none_or(|a| a[i]) {
+                self.step_copy(i, &Vector2::new(tau[2 * i], tau[2 * i + 1]), dt, substeps)?;
             }
         }
         Ok(())
+    }
+
+    /// Step copy `i`; a divergence flags it (left at its last finite state) and is no error.
+    fn step_copy(&mut self, i: usize, tau: &Vector2<f64>, dt: f64, substeps: usize) -> Result<()> {
+        match self.plants[i].step(tau, dt, substeps) {
+            Err(Error::Divergence { .. }) => {
+                self.diverged[i] = true;
+                Ok(())
+            }
+            other => other,
+        }
     }
 
     /// Each copy's measurement (its sensor model) and the reference sampled at its time,
@@ -318,11 +324,7 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
             };
             let stepped = !fresh[i] && !self.diverged[i];
             if stepped {
-                match self.plants[i].step(&tau, task.period, task.substeps) {
-                    Ok(()) => {}
-                    Err(Error::Divergence { .. }) => self.diverged[i] = true,
-                    Err(e) => return Err(e),
-                }
+                self.step_copy(i, &tau, task.period, task.substeps)?;
                 out.steps[i] += 1;
             } else if fresh[i] {
                 out.steps[i] = 0;
