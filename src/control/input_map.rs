@@ -278,6 +278,11 @@ impl NetworkInput {
         self.select.len()
     }
 
+    /// Whether z is every signal of the map, unscaled (the paper's input).
+    pub(crate) fn is_identity(&self) -> bool {
+        self.identity
+    }
+
     /// The chain length n whose signals it reads.
     pub fn chain(&self) -> usize {
         self.chain

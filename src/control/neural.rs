@@ -129,6 +129,16 @@ impl<const N: usize, A: Actuation> NeuralAdaptiveController<N, A> {
         &self.input
     }
 
+    /// The actuation B2^+ is taken from.
+    pub(crate) fn actuation(&self) -> &A {
+        &self.geometry
+    }
+
+    /// 1 / gamma, as the weight law uses it.
+    pub(crate) fn adapt_gain(&self) -> f64 {
+        self.adapt_gain
+    }
+
     /// The activations psi of the last call to `control`.
     pub fn last_activations(&self) -> &[f64] {
         &self.psi[..self.network.nodes()]

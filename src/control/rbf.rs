@@ -219,6 +219,14 @@ impl RbfNetwork {
         &self.centers
     }
 
+    /// The diagonal layout's values (node i centred at `values[i]` in every coordinate), and
+    /// 1 / dim, when the network has that layout.
+    pub(crate) fn diagonal_values(&self) -> Option<(&[f64], f64)> {
+        self.diagonal
+            .as_deref()
+            .map(|v| (&v[..self.nodes], self.inv_dim))
+    }
+
     /// 1 / eta_i^2 per node.
     pub fn inv_width_sq(&self) -> &[f64] {
         &self.inv_width_sq_padded[..self.nodes]

@@ -4,6 +4,7 @@
 //! +inf (its power-of-two scale would overflow; the true value is above 1.27e308 there, and
 //! overflows past 709.78); NaN propagates. The RBF activations only take arguments <= 0.
 
+pub mod lanes;
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod simd;
 
@@ -130,20 +131,34 @@ const FAST_TRIG_LIMIT: f64 = 1.0e5;
 /// fdlibm's kernel polynomials); larger arguments use `f64::sin_cos`.
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if x.is_nan() || x.abs() > FAST_TRIG_LIMIT {
+    if needs_std_trig(x) {
         return x.sin_cos();
     }
+    sin_cos_reduced(x)
+}
+
+/// Whether [`sin_cos`] defers to `f64::sin_cos` for `x` (NaN, or |x| beyond the fast range).
+#[inline(always)]
+pub(crate) fn needs_std_trig(x: f64) -> bool {
+    x.is_nan() || x.abs() > FAST_TRIG_LIMIT
+}
+
+/// [`sin_cos`] of an `x` that does not need the standard one: the reduction by pi/2, the
+/// kernels, and the quadrant's swap and signs as selects (no branch, so a loop over many `x`
+/// vectorises; see [`crate::fastmath::lanes`]).
+#[inline(always)]
+pub(crate) fn sin_cos_reduced(x: f64) -> (f64, f64) {
     let k = x * INV_PIO2 + ROUNDER;
     let n = k - ROUNDER;
+    // three-part Cody-Waite reduction: exact products for |n| < 2^20
     let r = ((x - n * PIO2_1) - n * PIO2_2) - n * PIO2_3;
     let quadrant = (k.to_bits() as i64).wrapping_sub(ROUNDER.to_bits() as i64) & 3;
     let (s, c) = (kernel_sin(r), kernel_cos(r));
-    match quadrant {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
+    // quadrant 0: (s, c), 1: (c, -s), 2: (-s, -c), 3: (-c, s)
+    let (a, b) = if quadrant & 1 != 0 { (c, s) } else { (s, c) };
+    let sin = if quadrant & 2 != 0 { -a } else { a };
+    let cos = if (quadrant + 1) & 2 != 0 { -b } else { b };
+    (sin, cos)
 }
 
 /// sin on [-pi/4, pi/4] (fdlibm __kernel_sin coefficients).

@@ -64,6 +64,21 @@ impl Integrals {
     }
 }
 
+/// One record of a run, as [`MetricsStream`] reads it: the time, the configuration (x, y,
+/// heading first) and its reference, the velocities, the commanded and the applied torque, the
+/// largest activation and the weights.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Record<'a> {
+    pub t: f64,
+    pub q: &'a [f64],
+    pub q_ref: &'a [f64],
+    pub v: [f64; 2],
+    pub tau: [f64; 2],
+    pub applied: [f64; 2],
+    pub psi_max: f64,
+    pub weights: &'a [f64],
+}
+
 /// The metrics of a run whose records arrive in order, from `t0` to `t_end`.
 #[derive(Debug, Clone)]
 pub struct MetricsStream {
@@ -135,72 +150,84 @@ impl MetricsStream {
     /// Feed records `range` of `log` (of any robot whose configuration starts with x, y,
     /// heading).
     pub fn feed(&mut self, log: &Log, range: std::ops::Range<usize>) {
-        let nw = log.n_weights();
-        let d = log.dim();
-        let normal = self.mass * GRAVITY / 2.0;
+        let (nw, d) = (log.n_weights(), log.dim());
         for k in range {
-            let t = log.t[k];
-            let ex = log.q[d * k] - log.q_ref[d * k];
-            let ey = log.q[d * k + 1] - log.q_ref[d * k + 1];
-            let eth = wrap_angle(log.q[d * k + 2] - log.q_ref[d * k + 2]);
-            let p = (ex * ex + ey * ey).sqrt();
-            let norm = (p * p + eth * eth).sqrt();
-            self.position.push(t, p);
-            self.heading.push(t, eth);
-            let in_tail = t >= self.tail_start;
-            // a step of the torque counts for the tail when both its records are in it
-            let tail_step = in_tail && self.tail.first.is_some();
-            if in_tail {
-                self.tail.push(t, p);
-                self.tail_heading.push(t, eth);
+            self.push(&Record {
+                t: log.t[k],
+                q: &log.q[d * k..d * k + 3],
+                q_ref: &log.q_ref[d * k..d * k + 3],
+                v: [log.v[2 * k], log.v[2 * k + 1]],
+                tau: [log.tau[2 * k], log.tau[2 * k + 1]],
+                applied: [log.tau_applied[2 * k], log.tau_applied[2 * k + 1]],
+                psi_max: log.psi_max[k],
+                weights: &log.weights[nw * k..nw * (k + 1)],
+            });
+        }
+    }
+
+    /// Feed one record (the next in time).
+    pub(crate) fn push(&mut self, r: &Record<'_>) {
+        let t = r.t;
+        let normal = self.mass * GRAVITY / 2.0;
+        let ex = r.q[0] - r.q_ref[0];
+        let ey = r.q[1] - r.q_ref[1];
+        let eth = wrap_angle(r.q[2] - r.q_ref[2]);
+        let p = (ex * ex + ey * ey).sqrt();
+        let norm = (p * p + eth * eth).sqrt();
+        self.position.push(t, p);
+        self.heading.push(t, eth);
+        let in_tail = t >= self.tail_start;
+        // a step of the torque counts for the tail when both its records are in it
+        let tail_step = in_tail && self.tail.first.is_some();
+        if in_tail {
+            self.tail.push(t, p);
+            self.tail_heading.push(t, eth);
+        }
+        for (i, &th) in self.thresholds.iter().enumerate() {
+            let above = norm.is_nan() || norm >= th;
+            let (settle, was_above) = &mut self.settling[i];
+            if !above && (*was_above || self.count == 0) {
+                *settle = Some(t);
             }
-            for (i, &th) in self.thresholds.iter().enumerate() {
-                let above = norm.is_nan() || norm >= th;
-                let (settle, was_above) = &mut self.settling[i];
-                if !above && (*was_above || self.count == 0) {
-                    *settle = Some(t);
+            *was_above = above;
+        }
+        let applied = r.applied;
+        if let Some((tp, a)) = self.previous_applied {
+            self.energy += (t - tp) * (a[0].powi(2) + a[1].powi(2));
+            if let Some((step, tail)) = self.pending {
+                self.variation += step;
+                if tail {
+                    self.tail_variation += step;
                 }
-                *was_above = above;
             }
-            let applied = [log.tau_applied[2 * k], log.tau_applied[2 * k + 1]];
-            if let Some((tp, a)) = self.previous_applied {
-                self.energy += (t - tp) * (a[0].powi(2) + a[1].powi(2));
-                if let Some((step, tail)) = self.pending {
-                    self.variation += step;
-                    if tail {
-                        self.tail_variation += step;
-                    }
-                }
-                self.pending = Some((torque_step(&a, &applied), tail_step));
+            self.pending = Some((torque_step(&a, &applied), tail_step));
+        }
+        self.previous_applied = Some((t, applied));
+        for x in r.tau {
+            self.peak_torque = self.peak_torque.max(x.abs());
+        }
+        if r.psi_max > self.max_activation {
+            self.max_activation = r.psi_max;
+        }
+        for &w in r.weights {
+            if w.abs() > self.max_abs_weight {
+                self.max_abs_weight = w.abs();
             }
-            self.previous_applied = Some((t, applied));
-            for &x in &log.tau[2 * k..2 * k + 2] {
-                self.peak_torque = self.peak_torque.max(x.abs());
-            }
-            let psi = log.psi_max[k];
-            if psi > self.max_activation {
-                self.max_activation = psi;
-            }
-            for &w in &log.weights[nw * k..nw * (k + 1)] {
-                if w.abs() > self.max_abs_weight {
-                    self.max_abs_weight = w.abs();
-                }
-            }
-            self.count += 1;
-            if !self.traction {
-                continue;
-            }
-            let lateral = self.mass * log.v[2 * k] * log.v[2 * k + 1] / 2.0;
-            for (i, w) in self.wheels.iter_mut().enumerate() {
-                let mu = (applied[i] / self.wheel_radius).hypot(lateral) / normal;
-                if mu.is_nan() && !w.peak.is_nan() {
-                    *w = WheelTraction {
-                        peak: f64::NAN,
-                        time: t,
-                    };
-                } else if mu > w.peak {
-                    *w = WheelTraction { peak: mu, time: t };
-                }
+        }
+        self.count += 1;
+        if !self.traction {
+            return;
+        }
+        let lateral = self.mass * r.v[0] * r.v[1] / 2.0;
+        for (i, w) in self.wheels.iter_mut().enumerate() {
+            let mu = (applied[i] / self.wheel_radius).hypot(lateral) / normal;
+            if mu.is_nan() && !w.peak.is_nan() {
+                *w = WheelTraction {
+                    peak: f64::NAN,
+                    time: t,
+                };
+            } else if mu > w.peak {
+                *w = WheelTraction { peak: mu, time: t };
             }
         }
     }

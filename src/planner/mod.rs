@@ -170,6 +170,11 @@ impl<const N: usize> RiccatiPlanner<N> {
         self.p1
     }
 
+    /// p1 / r1 and 1 / r2, as [`KinematicPlanner::plan`] uses them.
+    pub(crate) fn gains(&self) -> (f64, f64) {
+        (self.gain_x1, self.inv_r2)
+    }
+
     /// P = diag{p1, P2} in use when the reference's u1d has the sign of `u1d`.
     #[inline(always)]
     pub fn p(&self, u1d: f64) -> &SMatrix<f64, N, N> {

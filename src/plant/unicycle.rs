@@ -102,6 +102,16 @@ impl UnicycleDynamics {
         self.torque_limit
     }
 
+    /// Whether the controller reads the state exactly (no sensor noise).
+    pub(crate) fn measures_exactly(&self) -> bool {
+        self.sensor.is_none()
+    }
+
+    /// 1/m0, 1/I0, 1/R, as [`Plant::derivative`] uses them.
+    pub(crate) fn inverses(&self) -> [f64; 3] {
+        self.inv
+    }
+
     /// The torque the wheels really apply for a command `tau` (after saturation).
     #[inline(always)]
     pub fn saturate(&self, tau: &Vector2<f64>) -> Vector2<f64> {

@@ -10,6 +10,7 @@ use crate::error::{Error, Result};
 use crate::metrics::Metrics;
 use crate::plant::traction::Traction;
 use crate::scenario::{within, Scenario};
+pub use crate::sim::lanes::Engine;
 use crate::sim::log::Log;
 
 /// What to keep of each run besides its metrics.
@@ -99,6 +100,29 @@ pub fn check_memory(scenarios: &[Scenario], threads: Option<usize>, keep: Keep) 
 /// Steps of log a metrics-only run holds at a time.
 pub const STREAM_CHUNK: u64 = 65_536;
 
+/// Steps between two polls of a batch's `cancel`.
+const CHECK_EVERY: u64 = 5_000;
+
+/// The result of a metrics-only run from its metrics and how it ended (a divergence is the
+/// run's result; any other error the batch's).
+fn metrics_only(metrics: Metrics, outcome: Result<()>) -> Result<RunResult> {
+    let (diverged_at, divergence) = match outcome {
+        Ok(()) => (None, None),
+        Err(e @ Error::Divergence { t, .. }) => (Some(t), Some(e)),
+        Err(e) => return Err(e),
+    };
+    Ok(RunResult {
+        metrics: if divergence.is_some() {
+            metrics.without_tail()
+        } else {
+            metrics
+        },
+        diverged_at,
+        divergence,
+        log: None,
+    })
+}
+
 /// Run one scenario (as its `[simulation]` says), checking `cancel` every few thousand steps.
 pub fn run_one(
     s: &Scenario,
@@ -108,26 +132,12 @@ pub fn run_one(
 ) -> Result<RunResult> {
     if keep == Keep::Metrics {
         // metrics only: streamed, the log held a piece at a time
-        let (metrics, outcome) = s.run_metrics(thresholds, STREAM_CHUNK, 5_000, || {
+        let (metrics, outcome) = s.run_metrics(thresholds, STREAM_CHUNK, CHECK_EVERY, || {
             cancel.load(Ordering::Relaxed)
         })?;
-        let (diverged_at, divergence) = match outcome {
-            Ok(()) => (None, None),
-            Err(e @ Error::Divergence { t, .. }) => (Some(t), Some(e)),
-            Err(e) => return Err(e),
-        };
-        return Ok(RunResult {
-            metrics: if divergence.is_some() {
-                metrics.without_tail()
-            } else {
-                metrics
-            },
-            diverged_at,
-            divergence,
-            log: None,
-        });
+        return metrics_only(metrics, outcome);
     }
-    let (log, outcome) = s.run_recorded(5_000, || cancel.load(Ordering::Relaxed))?;
+    let (log, outcome) = s.run_recorded(CHECK_EVERY, || cancel.load(Ordering::Relaxed))?;
     let (diverged_at, divergence) = match outcome {
         Ok(()) => (None, None),
         Err(e @ Error::Divergence { t, .. }) => (Some(t), Some(e)),
@@ -175,6 +185,9 @@ pub fn run_one(
 /// Run every scenario on `threads` threads (None: all cores). `done` counts finished runs (for
 /// progress reports); setting `cancel` stops the batch promptly with [`Error::Interrupted`].
 /// A scenario that diverges does not stop the batch: its result says when.
+///
+/// Metrics-only runs that group into lanes ([`crate::sim::lanes`]) are run there, the others
+/// one by one: [`run_batch_with`] and [`Engine::Auto`]. The results are the same either way.
 pub fn run_batch(
     scenarios: &[Scenario],
     threads: Option<usize>,
@@ -182,6 +195,42 @@ pub fn run_batch(
     thresholds: &[f64],
     cancel: &AtomicBool,
     done: &AtomicUsize,
+) -> Result<Vec<RunResult>> {
+    run_batch_with(
+        scenarios,
+        threads,
+        keep,
+        thresholds,
+        cancel,
+        done,
+        Engine::Auto,
+    )
+}
+
+/// A batch's unit of work: one run by the scalar loop, or a group of runs in lanes.
+enum Job {
+    One(usize),
+    Lanes(Vec<usize>),
+}
+
+/// [`run_batch`] with the stepping engine chosen: [`Engine::Scalar`] runs every scenario by
+/// the scalar loop; [`Engine::Lanes`] and [`Engine::Auto`] put the metrics-only runs that share
+/// a [`crate::sim::lanes::LaneKey`] into lanes of that width (or the CPU's widest), the others
+/// by the scalar loop. Every engine gives the same results, bit for bit.
+///
+/// # Errors
+///
+/// As [`run_batch`]; [`Error::Invalid`] naming `engine` for a lane width other than 1, 2, 4
+/// or 8.
+#[allow(clippy::too_many_arguments)]
+pub fn run_batch_with(
+    scenarios: &[Scenario],
+    threads: Option<usize>,
+    keep: Keep,
+    thresholds: &[f64],
+    cancel: &AtomicBool,
+    done: &AtomicUsize,
+    engine: Engine,
 ) -> Result<Vec<RunResult>> {
     validate_all(scenarios)?;
     check_memory(scenarios, threads, keep)?;
@@ -194,6 +243,16 @@ pub fn run_batch(
             reason: "must be >= 1".into(),
         });
     }
+    let width = match (keep, engine.width()) {
+        (_, Some(w)) if ![1, 2, 4, 8].contains(&w) => {
+            return Err(Error::Invalid {
+                field: "engine".into(),
+                reason: format!("lanes of 1, 2, 4 or 8 robots, not {w}"),
+            })
+        }
+        (Keep::Metrics, w) => w,
+        _ => None,
+    };
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
         builder = builder.num_threads(n);
@@ -202,22 +261,85 @@ pub fn run_batch(
         field: "threads".into(),
         reason: e.to_string(),
     })?;
-    let results: Vec<Result<RunResult>> = pool.install(|| {
-        scenarios
+    let results: Vec<Result<Vec<(usize, RunResult)>>> = pool.install(|| {
+        jobs(scenarios, width)
             .par_iter()
-            .enumerate()
-            .map(|(i, s)| {
+            .map(|job| {
                 if cancel.load(Ordering::Relaxed) {
                     return Err(Error::Interrupted { t: 0.0 });
                 }
-                let r = run_one(s, keep, thresholds, cancel).map_err(|e| match e {
-                    Error::Interrupted { .. } => e,
-                    other => within(&format!("scenarios[{i}]"), other),
-                });
-                done.fetch_add(1, Ordering::Relaxed);
-                r
+                let named = |i: usize| {
+                    move |e: Error| match e {
+                        Error::Interrupted { .. } => e,
+                        other => within(&format!("scenarios[{i}]"), other),
+                    }
+                };
+                let out = match job {
+                    Job::One(i) => {
+                        let r =
+                            run_one(&scenarios[*i], keep, thresholds, cancel).map_err(named(*i))?;
+                        vec![(*i, r)]
+                    }
+                    Job::Lanes(group) => {
+                        let refs: Vec<&Scenario> = group.iter().map(|&i| &scenarios[i]).collect();
+                        let outcomes = crate::sim::lanes::run_metrics(
+                            &refs,
+                            width.unwrap_or(1),
+                            thresholds,
+                            STREAM_CHUNK,
+                            CHECK_EVERY,
+                            cancel,
+                        )
+                        .map_err(named(group[0]))?;
+                        let mut out = Vec::with_capacity(group.len());
+                        for (&i, (metrics, outcome)) in group.iter().zip(outcomes) {
+                            out.push((i, metrics_only(metrics, outcome).map_err(named(i))?));
+                        }
+                        out
+                    }
+                };
+                done.fetch_add(out.len(), Ordering::Relaxed);
+                Ok(out)
             })
             .collect()
     });
-    results.into_iter().collect()
+    let mut slots: Vec<Option<RunResult>> = vec![None; scenarios.len()];
+    for r in results {
+        for (i, run) in r? {
+            slots[i] = Some(run);
+        }
+    }
+    slots
+        .into_iter()
+        .map(|r| {
+            r.ok_or_else(|| Error::Invalid {
+                field: "scenarios".into(),
+                reason: "a run produced no result".into(),
+            })
+        })
+        .collect()
+}
+
+/// The batch's jobs: runs that share a lane key in groups of `width` (in their order), the
+/// others alone; no lanes without a width.
+fn jobs(scenarios: &[Scenario], width: Option<usize>) -> Vec<Job> {
+    let Some(width) = width else {
+        return (0..scenarios.len()).map(Job::One).collect();
+    };
+    let keys: Vec<_> = scenarios
+        .par_iter()
+        .map(crate::sim::lanes::lane_key)
+        .collect();
+    let mut groups: std::collections::BTreeMap<_, Vec<usize>> = Default::default();
+    let mut jobs = Vec::new();
+    for (i, key) in keys.into_iter().enumerate() {
+        match key {
+            Some(k) => groups.entry(k).or_default().push(i),
+            None => jobs.push(Job::One(i)),
+        }
+    }
+    for group in groups.into_values() {
+        jobs.extend(group.chunks(width).map(|c| Job::Lanes(c.to_vec())));
+    }
+    jobs
 }

@@ -1,0 +1,362 @@
+//! The closed loop of `L` robots in lockstep, one per lane: plant (29), the world chart, the
+//! Riccati planner (17)-(18) and the neural law (22)-(23), integrated by RK4.
+//!
+//! This is [`crate::sim::continuous::ClosedLoop`] of the scenario kinds the lanes take (see
+//! [`super::LaneParts`]) with every operation of its evaluation and of the RK4 step taken in the
+//! same order on [`Lanes`], so lane i is the robot run alone, bit for bit (tested against the
+//! scalar loop in `tests/lanes.rs`). The few parts that are cheap and differ in kind per lane (the
+//! reference's samples, the disturbance d(t), a boundary layer's tanh) are the scalar components'
+//! own code, called lane by lane.
+
+use crate::fastmath::lanes::{Lanes, Mask};
+
+use super::LaneParts;
+use crate::control::input_map::InputMap;
+use crate::control::Switching;
+use crate::reference::ChainedReference;
+
+type V<const L: usize> = Lanes<L>;
+
+/// What the first stage of a step keeps for the step's record.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Capture<const L: usize> {
+    /// The commanded torque.
+    pub tau: [V<L>; 2],
+    /// The largest activation.
+    pub psi_max: V<L>,
+}
+
+/// Lane i of `f(parts[i])`.
+#[inline(always)]
+fn gather<const L: usize>(parts: &[LaneParts<'_>; L], f: impl Fn(&LaneParts<'_>) -> f64) -> V<L> {
+    Lanes::from_fn(|i| f(&parts[i]))
+}
+
+/// A 3 x 3 matrix of lanes from one per lane.
+fn gather_matrix<const L: usize>(
+    parts: &[LaneParts<'_>; L],
+    f: impl Fn(&LaneParts<'_>) -> nalgebra::Matrix3<f64>,
+) -> [[V<L>; 3]; 3] {
+    let m: [nalgebra::Matrix3<f64>; L] = std::array::from_fn(|i| f(&parts[i]));
+    std::array::from_fn(|r| std::array::from_fn(|c| Lanes::from_fn(|i| m[i][(r, c)])))
+}
+
+/// P x for a 3 x 3 P, from the first product as the planner's `mat_vec`.
+#[inline(always)]
+fn mat_vec<const L: usize>(p: &[[V<L>; 3]; 3], x: &[V<L>; 3]) -> [V<L>; 3] {
+    std::array::from_fn(|i| {
+        let mut acc = p[i][0] * x[0];
+        acc += p[i][1] * x[1];
+        acc += p[i][2] * x[2];
+        acc
+    })
+}
+
+/// The closed loop of `L` robots (see the module's documentation).
+pub(crate) struct LaneLoop<'a, const L: usize> {
+    parts: [LaneParts<'a>; L],
+    // the plant (29)
+    inv_m: V<L>,
+    inv_i: V<L>,
+    inv_r: V<L>,
+    half_axle: V<L>,
+    friction: [V<L>; 2],
+    limit: V<L>,
+    limited: Mask<L>,
+    any_limit: bool,
+    // the planner (17)-(18)
+    gain_x1: V<L>,
+    inv_r2: V<L>,
+    p_pos: [[V<L>; 3]; 3],
+    p_neg: [[V<L>; 3]; 3],
+    // the law (22)-(23)
+    k1: [V<L>; 2],
+    k2: [V<L>; 2],
+    adapt: V<L>,
+    leakage: V<L>,
+    leaky: Mask<L>,
+    any_leak: bool,
+    /// every lane switches with sgn (else each lane's own `Switching::apply`)
+    sign: bool,
+    c_half_axle: V<L>,
+    c_scale: V<L>,
+    error_input: Mask<L>,
+    centers: Vec<V<L>>,
+    inv_width_sq: Vec<V<L>>,
+    dim: V<L>,
+    inv_dim: V<L>,
+    // the RK4 step's buffers
+    k: [Vec<V<L>>; 4],
+    tmp: Vec<V<L>>,
+}
+
+impl<'a, const L: usize> LaneLoop<'a, L> {
+    /// The loop of these robots, which [`super::LaneParts::of`] has checked share the network's
+    /// size.
+    pub(crate) fn new(parts: [LaneParts<'a>; L]) -> Self {
+        let nodes = parts[0].controller.network().nodes();
+        let dim = 5 + 2 * nodes;
+        let node = |f: &dyn Fn(&LaneParts<'_>, usize) -> f64| -> Vec<V<L>> {
+            (0..nodes)
+                .map(|j| Lanes::from_fn(|i| f(&parts[i], j)))
+                .collect()
+        };
+        let centers = node(&|p, j| p.centers()[j]);
+        let inv_width_sq = node(&|p, j| p.controller.network().inv_width_sq()[j]);
+        let limited: Mask<L> = std::array::from_fn(|i| parts[i].plant.torque_limit().is_some());
+        let leakage = gather(&parts, |p| p.controller.gains().leakage);
+        let leaky = std::array::from_fn(|i| leakage.0[i] != 0.0);
+        let zeros = || vec![Lanes::splat(0.0); dim];
+        Self {
+            inv_m: gather(&parts, |p| p.plant.inverses()[0]),
+            inv_i: gather(&parts, |p| p.plant.inverses()[1]),
+            inv_r: gather(&parts, |p| p.plant.inverses()[2]),
+            half_axle: gather(&parts, |p| p.plant.geometry().half_axle),
+            friction: [
+                gather(&parts, |p| p.plant.friction()[0]),
+                gather(&parts, |p| p.plant.friction()[1]),
+            ],
+            limit: gather(&parts, |p| p.plant.torque_limit().unwrap_or(f64::INFINITY)),
+            limited,
+            any_limit: limited.iter().any(|&b| b),
+            gain_x1: gather(&parts, |p| p.planner.gains().0),
+            inv_r2: gather(&parts, |p| p.planner.gains().1),
+            p_pos: gather_matrix(&parts, |p| *p.planner.p(1.0)),
+            p_neg: gather_matrix(&parts, |p| *p.planner.p(-1.0)),
+            k1: [
+                gather(&parts, |p| p.controller.gains().k1[0]),
+                gather(&parts, |p| p.controller.gains().k1[1]),
+            ],
+            k2: [
+                gather(&parts, |p| p.controller.gains().k2[0]),
+                gather(&parts, |p| p.controller.gains().k2[1]),
+            ],
+            adapt: gather(&parts, |p| p.controller.adapt_gain()),
+            leakage,
+            leaky,
+            any_leak: leaky.iter().any(|&b| b),
+            sign: parts
+                .iter()
+                .all(|p| p.controller.gains().switching == Switching::Sign),
+            c_half_axle: gather(&parts, |p| p.geometry().half_axle),
+            // as the input map's B2^+ computes it
+            c_scale: gather(&parts, |p| {
+                p.geometry().wheel_radius / (2.0 * p.geometry().half_axle)
+            }),
+            error_input: std::array::from_fn(|i| {
+                parts[i].controller.input().map() == InputMap::Error
+            }),
+            centers,
+            inv_width_sq,
+            dim: gather(&parts, |p| p.controller.network().dim() as f64),
+            inv_dim: gather(&parts, |p| p.inv_dim()),
+            k: [zeros(), zeros(), zeros(), zeros()],
+            tmp: zeros(),
+            parts,
+        }
+    }
+
+    /// The robots' parts.
+    pub(crate) fn parts(&self) -> &[LaneParts<'a>; L] {
+        &self.parts
+    }
+
+    /// Length of each robot's joint state [q, v, W].
+    pub(crate) fn state_len(&self) -> usize {
+        self.tmp.len()
+    }
+
+    /// One evaluation of the closed loop at (t, y): the derivative into `dy`, the torque the
+    /// plants apply returned, and with `KEEP` what the step's record needs.
+    #[inline(always)]
+    fn stage<const KEEP: bool>(
+        &self,
+        t: f64,
+        y: &[V<L>],
+        dy: &mut [V<L>],
+    ) -> ([V<L>; 2], Option<Capture<L>>) {
+        let parts = &self.parts;
+        let (q, v) = ([y[0], y[1], y[2]], [y[3], y[4]]);
+        let (sin, cos) = q[2].sin_cos();
+        // the world chart (the measurement is the state: no sensor noise in the lanes)
+        let x = [q[2], q[0] * sin - q[1] * cos, q[0] * cos + q[1] * sin];
+        let u = [v[1], v[0] - v[1] * x[1]];
+        let r: [_; L] = std::array::from_fn(|i| parts[i].reference.chained(t));
+        let lane = |f: &dyn Fn(usize) -> f64| Lanes::<L>::from_fn(f);
+        let rx: [V<L>; 3] = std::array::from_fn(|j| lane(&|i| r[i].x[j]));
+        let rx_dot: [V<L>; 3] = std::array::from_fn(|j| lane(&|i| r[i].x_dot[j]));
+        let ru: [V<L>; 2] = std::array::from_fn(|j| lane(&|i| r[i].u[j]));
+        let ru_dot: [V<L>; 2] = std::array::from_fn(|j| lane(&|i| r[i].u_dot[j]));
+        // the chained kinematics (11)
+        let x_dot = [u[0], x[2] * u[0], u[1]];
+        // the planner (17)
+        let x_e: [V<L>; 3] = std::array::from_fn(|j| x[j] - rx[j]);
+        let x_e_dot: [V<L>; 3] = std::array::from_fn(|j| x_dot[j] - rx_dot[j]);
+        let (u1d, u1d_dot) = (ru[0], ru_dot[0]);
+        let negative = u1d.lt(Lanes::splat(0.0));
+        let p: [[V<L>; 3]; 3] = std::array::from_fn(|a| {
+            std::array::from_fn(|b| Lanes::select(negative, self.p_neg[a][b], self.p_pos[a][b]))
+        });
+        let (p_xe, p_xe_dot) = (mat_vec(&p, &x_e), mat_vec(&p, &x_e_dot));
+        let k1 = self.gain_x1;
+        let g = u1d.abs() * self.inv_r2;
+        let g_dot = u1d.sgn() * u1d_dot * self.inv_r2;
+        let u_star = [-k1 * x_e[0] + ru[0], -g * p_xe[2] + ru[1]];
+        let u_star_dot = [
+            -k1 * x_e_dot[0] + ru_dot[0],
+            -g_dot * p_xe[2] - g * p_xe_dot[2] + ru_dot[1],
+        ];
+        let cross = [p_xe[0] + x[2] * p_xe[1], p_xe[2]];
+        // the network input (20): [X, X', u*, u*'] or [x_e, x_e', u*, u*']
+        let a: [V<L>; 3] = std::array::from_fn(|j| Lanes::select(self.error_input, x_e[j], x[j]));
+        let b: [V<L>; 3] =
+            std::array::from_fn(|j| Lanes::select(self.error_input, x_e_dot[j], x_dot[j]));
+        let z = [
+            a[0],
+            a[1],
+            a[2],
+            b[0],
+            b[1],
+            b[2],
+            u_star[0],
+            u_star[1],
+            u_star_dot[0],
+            u_star_dot[1],
+        ];
+        // its mean and spread about the mean, as the network's diagonal layout takes them
+        let shift = z[0];
+        let zero = Lanes::splat(0.0);
+        let (mut s, mut s2) = ([zero; 4], [zero; 4]);
+        for (j, &zj) in z.iter().enumerate() {
+            let e = zj - shift;
+            s[j % 4] += e;
+            s2[j % 4] += e * e;
+        }
+        let sum = (s[0] + s[1]) + (s[2] + s[3]);
+        let sum2 = (s2[0] + s2[1]) + (s2[2] + s2[3]);
+        let offset = sum * self.inv_dim;
+        let spread = sum2 - sum * offset;
+        let (mean, spread) = (shift + offset, Lanes::select(spread.gt(zero), spread, zero));
+        // the activations (10), W^T psi and the weight law (23), node by node
+        let (w, w_dot) = (&y[5..], &mut dy[5..]);
+        let e = [
+            self.adapt * (u[0] - u_star[0]),
+            self.adapt * (u[1] - u_star[1]),
+        ];
+        let (mut nn0, mut nn1) = ([zero; 4], [zero; 4]);
+        let mut psi_max = zero;
+        for (j, (c, iw)) in self.centers.iter().zip(&self.inv_width_sq).enumerate() {
+            let off = mean - *c;
+            let dist = spread + self.dim * off * off;
+            let psi = (-dist * *iw).exp();
+            psi_max = Lanes::select(psi.gt(psi_max), psi, psi_max);
+            let (w0, w1) = (w[2 * j], w[2 * j + 1]);
+            nn0[j % 4] += w0 * psi;
+            nn1[j % 4] += w1 * psi;
+            let (r0, r1) = (-psi * e[0], -psi * e[1]);
+            if self.any_leak {
+                let (l0, l1) = (r0 - self.leakage * w0, r1 - self.leakage * w1);
+                w_dot[2 * j] = Lanes::select(self.leaky, l0, r0);
+                w_dot[2 * j + 1] = Lanes::select(self.leaky, l1, r1);
+            } else {
+                w_dot[2 * j] = r0;
+                w_dot[2 * j + 1] = r1;
+            }
+        }
+        let nn = [
+            (nn0[0] + nn0[1]) + (nn0[2] + nn0[3]),
+            (nn1[0] + nn1[1]) + (nn1[2] + nn1[3]),
+        ];
+        // the robust part of (22) and B2^+
+        let u_e = [u[0] - u_star[0], u[1] - u_star[1]];
+        let sw = if self.sign {
+            [u_e[0].sgn(), u_e[1].sgn()]
+        } else {
+            std::array::from_fn(|j| {
+                lane(&|i| parts[i].controller.gains().switching.apply(u_e[j].0[i]))
+            })
+        };
+        let f: [V<L>; 2] = std::array::from_fn(|j| {
+            nn[j] + (-u_e[j] * self.k1[j] - sw[j] * self.k2[j] - cross[j] * 2.0)
+        });
+        let (l, sc) = (self.c_half_axle, self.c_scale);
+        let tau = [
+            sc * (f[0] - (x[1] - l) * f[1]),
+            sc * (-f[0] + (x[1] + l) * f[1]),
+        ];
+        // the plant (29), after its torque limit
+        let applied = if self.any_limit {
+            std::array::from_fn(|j| {
+                let clamped = tau[j].zip(self.limit, |x, m| x.clamp(-m, m));
+                Lanes::select(self.limited, clamped, tau[j])
+            })
+        } else {
+            tau
+        };
+        let d: [_; L] = std::array::from_fn(|i| parts[i].plant.total_disturbance(t));
+        let d = [lane(&|i| d[i][0]), lane(&|i| d[i][1])];
+        dy[0] = v[0] * cos;
+        dy[1] = v[0] * sin;
+        dy[2] = v[1];
+        let force = (applied[0] + applied[1]) * self.inv_r - d[0] - self.friction[0] * v[0];
+        let torque = self.half_axle * (applied[0] - applied[1]) * self.inv_r
+            - d[1]
+            - self.friction[1] * v[1];
+        dy[3] = force * self.inv_m;
+        dy[4] = torque * self.inv_i;
+        let capture = KEEP.then_some(Capture { tau, psi_max });
+        (applied, capture)
+    }
+
+    /// The evaluation at (t, y) without stepping (a run's final record): what the record
+    /// needs, and the torque the plants apply for it.
+    #[inline(always)]
+    pub(crate) fn evaluate(&mut self, t: f64, y: &[V<L>]) -> (Capture<L>, [V<L>; 2]) {
+        let mut dy = std::mem::take(&mut self.tmp);
+        let (applied, capture) = self.stage::<true>(t, y, &mut dy);
+        self.tmp = dy;
+        (capture.expect("the first stage keeps its capture"), applied)
+    }
+
+    /// One classical RK4 step of `y` in place from time `t` with step `h`, as the scalar
+    /// integrator takes it; returns the first stage's capture and the torque applied over the
+    /// step (the stages' weighted sum).
+    #[inline(always)]
+    pub(crate) fn step(&mut self, t: f64, y: &mut [V<L>], h: f64) -> (Capture<L>, [V<L>; 2]) {
+        let [mut k1, mut k2, mut k3, mut k4] = std::mem::take(&mut self.k);
+        let mut tmp = std::mem::take(&mut self.tmp);
+        let half = 0.5 * h;
+        let (a, capture) = self.stage::<true>(t, y, &mut k1);
+        let mut applied = [a[0] * (1.0 / 6.0), a[1] * (1.0 / 6.0)];
+        let next = |c: f64, k: &[V<L>], tmp: &mut [V<L>]| {
+            for ((s, yi), ki) in tmp.iter_mut().zip(y.iter()).zip(k) {
+                *s = *yi + c * *ki;
+            }
+        };
+        next(half, &k1, &mut tmp);
+        let (a, _) = self.stage::<false>(t + half, &tmp, &mut k2);
+        applied = [
+            applied[0] + a[0] * (1.0 / 3.0),
+            applied[1] + a[1] * (1.0 / 3.0),
+        ];
+        next(half, &k2, &mut tmp);
+        let (a, _) = self.stage::<false>(t + half, &tmp, &mut k3);
+        applied = [
+            applied[0] + a[0] * (1.0 / 3.0),
+            applied[1] + a[1] * (1.0 / 3.0),
+        ];
+        next(h, &k3, &mut tmp);
+        let (a, _) = self.stage::<false>(t + h, &tmp, &mut k4);
+        applied = [
+            applied[0] + a[0] * (1.0 / 6.0),
+            applied[1] + a[1] * (1.0 / 6.0),
+        ];
+        let sixth = h / 6.0;
+        for ((((yi, a), b), c), d) in y.iter_mut().zip(&k1).zip(&k2).zip(&k3).zip(&k4) {
+            *yi = *yi + sixth * (*a + 2.0 * (*b + *c) + *d);
+        }
+        self.k = [k1, k2, k3, k4];
+        self.tmp = tmp;
+        (capture.expect("the first stage keeps its capture"), applied)
+    }
+}

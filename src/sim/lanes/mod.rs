@@ -1,0 +1,284 @@
+//! The lane-parallel engine: many independent runs of the paper's kind of closed loop advanced
+//! in lockstep, one robot per SIMD lane (4 on AVX2, 8 on AVX-512, a portable build elsewhere).
+//!
+//! A batch's runs are independent, so where one run is a chain of dependent operations that
+//! wider registers cannot shorten, L runs are L chains side by side. The kernel
+//! ([`kernel`]) takes every operation of the scalar loop in the same order on [`Lanes`], so
+//! each lane's metrics (and divergence, if it diverges) are those of the same scenario run
+//! alone, bit for bit, whatever the width and whichever lanes it shares (tested).
+//!
+//! Which runs go into lanes ([`LaneParts::of`]): a continuous-time RK4 run of the unicycle with
+//! exact sensors (friction, torque limit and disturbances allowed), a circle in the world chart,
+//! the Riccati planner and the neural controller with the diagonal network and the full,
+//! unscaled input (the paper's or the error map). Runs that share the step, the horizon, the
+//! logging stride and the network's size group together; any other run takes the scalar path.
+//! [`crate::sim::batch::run_batch`] chooses by itself, so users change nothing.
+
+mod kernel;
+mod run;
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use crate::chained::model::Geometry;
+use crate::control::neural::NeuralAdaptiveController;
+use crate::error::{Error, Result};
+use crate::metrics::Metrics;
+use crate::planner::RiccatiPlanner;
+use crate::plant::UnicycleDynamics;
+use crate::reference::Circle;
+use crate::scenario::Scenario;
+use crate::sim::dispatch::{AnyChart, AnyController, AnyPlanner, AnyReference, ScenarioSimulator};
+use crate::sim::integrate::Method;
+
+pub use crate::fastmath::lanes::Lanes;
+
+/// How a batch's runs are stepped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Engine {
+    /// Lanes where the runs group into them, at the widest the CPU has; the scalar loop
+    /// otherwise.
+    #[default]
+    Auto,
+    /// Every run by the scalar loop, one at a time.
+    Scalar,
+    /// Lanes of this many robots (1, 2, 4 or 8), compiled for the widest instructions the CPU
+    /// has; results are the same for every width.
+    Lanes(usize),
+}
+
+impl Engine {
+    /// Parse "auto", "scalar", or "lanes1", "lanes2", "lanes4", "lanes8".
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Invalid`] naming `engine`.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "auto" => Ok(Engine::Auto),
+            "scalar" => Ok(Engine::Scalar),
+            "lanes1" => Ok(Engine::Lanes(1)),
+            "lanes2" => Ok(Engine::Lanes(2)),
+            "lanes4" => Ok(Engine::Lanes(4)),
+            "lanes8" => Ok(Engine::Lanes(8)),
+            other => Err(Error::Invalid {
+                field: "engine".into(),
+                reason: format!(
+                    "unknown engine {other:?}; expected \"auto\", \"scalar\", \"lanes1\", \
+                     \"lanes2\", \"lanes4\" or \"lanes8\""
+                ),
+            }),
+        }
+    }
+
+    /// The lane width this engine uses on this CPU (None: the scalar loop).
+    pub fn width(self) -> Option<usize> {
+        match self {
+            Engine::Scalar => None,
+            Engine::Lanes(l) => Some(l),
+            Engine::Auto => Some(if isa() == Isa::Avx512 { 8 } else { 4 }),
+        }
+    }
+}
+
+/// The instructions the kernel is compiled for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Isa {
+    Portable,
+    Avx2,
+    Avx512,
+}
+
+fn isa() -> Isa {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            return Isa::Avx512;
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return Isa::Avx2;
+        }
+    }
+    Isa::Portable
+}
+
+/// One robot's parts, borrowed from its scenario's simulator: the kinds the lanes take.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LaneParts<'a> {
+    pub plant: &'a UnicycleDynamics,
+    pub reference: &'a Circle,
+    pub planner: &'a RiccatiPlanner<3>,
+    pub controller: &'a NeuralAdaptiveController,
+    centers: &'a [f64],
+    inv_dim: f64,
+}
+
+impl<'a> LaneParts<'a> {
+    /// The parts of `sim` when the lanes take its kinds (see the module's documentation).
+    pub(crate) fn of(sim: &'a ScenarioSimulator) -> Option<Self> {
+        if sim.method() != Method::Rk4 {
+            return None;
+        }
+        let system = sim.system();
+        let tracker = &system.tracker;
+        let (
+            AnyReference::Circle(reference),
+            AnyChart::World(None),
+            AnyPlanner::Riccati(planner),
+            AnyController::Neural(controller),
+        ) = (
+            &tracker.reference.reference,
+            &tracker.reference.chart,
+            &tracker.planner,
+            &tracker.controller,
+        )
+        else {
+            return None;
+        };
+        let network = controller.network();
+        let (centers, inv_dim) = network.diagonal_values()?;
+        let full = controller.input().is_identity() && network.dim() == 10;
+        (full && network.outputs() == 2 && system.plant.measures_exactly()).then_some(Self {
+            plant: &system.plant,
+            reference,
+            planner,
+            controller,
+            centers,
+            inv_dim,
+        })
+    }
+
+    fn centers(&self) -> &[f64] {
+        self.centers
+    }
+
+    fn inv_dim(&self) -> f64 {
+        self.inv_dim
+    }
+
+    fn geometry(&self) -> &Geometry {
+        self.controller.actuation()
+    }
+}
+
+/// What runs must share to go into the same lanes: the step, the horizon, the logging stride,
+/// the network's size (the bits of the two times).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct LaneKey {
+    dt: u64,
+    t_end: u64,
+    log_every: u64,
+    nodes: usize,
+}
+
+/// The key of a scenario whose run the lanes take, None for one they do not (it builds the
+/// scenario's simulator to see its parts).
+pub fn lane_key(s: &Scenario) -> Option<LaneKey> {
+    use crate::scenario::ModeSpec;
+    if s.is_car() || s.simulation.mode != ModeSpec::Continuous {
+        return None;
+    }
+    let sim = s.build().ok()?;
+    let parts = LaneParts::of(&sim)?;
+    Some(LaneKey {
+        dt: s.simulation.dt.to_bits(),
+        t_end: s.simulation.t_end.to_bits(),
+        log_every: s.simulation.log_every,
+        nodes: parts.controller.network().nodes(),
+    })
+}
+
+/// A run's metrics and how it ended, as [`Scenario::run_metrics`] returns them.
+pub type LaneOutcome = (Metrics, Result<()>);
+
+/// Run `scenarios` (which share a [`LaneKey`]) in lanes of `width` robots, metrics only, as
+/// [`Scenario::run_metrics`] runs each with the same `thresholds`, `chunk_steps` and
+/// `check_every`: the same numbers, bit for bit. `cancel` is polled every `check_every` steps.
+///
+/// # Errors
+///
+/// [`Error::Invalid`] naming `scenarios` when one is not for the lanes or they do not share a
+/// key, `width` for a width other than 1, 2, 4 or 8; [`Error::Interrupted`] when cancelled.
+pub fn run_metrics(
+    scenarios: &[&Scenario],
+    width: usize,
+    thresholds: &[f64],
+    chunk_steps: u64,
+    check_every: u64,
+    cancel: &AtomicBool,
+) -> Result<Vec<LaneOutcome>> {
+    let sims = scenarios
+        .iter()
+        .map(|s| s.build())
+        .collect::<Result<Vec<_>>>()?;
+    let key = scenarios.first().and_then(|s| lane_key(s));
+    let mut parts = Vec::with_capacity(sims.len());
+    for (i, (s, sim)) in scenarios.iter().zip(&sims).enumerate() {
+        match (LaneParts::of(sim), lane_key(s)) {
+            (Some(p), Some(k)) if Some(k) == key => parts.push(p),
+            _ => {
+                return Err(Error::Invalid {
+                    field: format!("scenarios[{i}]"),
+                    reason: "is not a run the lanes take, or does not share the first's step, \
+                             horizon, log_every and network size"
+                        .into(),
+                })
+            }
+        }
+    }
+    let Some(first) = scenarios.first() else {
+        return Ok(Vec::new());
+    };
+    let spec = run::Spec {
+        t_end: first.simulation.t_end,
+        step: first.simulation.dt,
+        log_every: first.simulation.log_every,
+        chunk_steps,
+        check_every: check_every.max(1),
+        thresholds,
+        mass: scenarios.iter().map(|s| s.robot.mass).collect(),
+        wheel_radius: scenarios.iter().map(|s| s.robot.wheel_radius).collect(),
+        bound: sims.iter().map(|s| s.divergence_bound()).collect(),
+        y0: sims.iter().map(|s| s.joint_state().to_vec()).collect(),
+    };
+    let interrupt = || cancel.load(Ordering::Relaxed);
+    let mut out = Vec::with_capacity(parts.len());
+    for (group, offset) in parts.chunks(width.max(1)).zip((0..).step_by(width.max(1))) {
+        let outcomes = match width {
+            1 => dispatch::<1>(group, &spec, offset, interrupt),
+            2 => dispatch::<2>(group, &spec, offset, interrupt),
+            4 => dispatch::<4>(group, &spec, offset, interrupt),
+            8 => dispatch::<8>(group, &spec, offset, interrupt),
+            w => {
+                return Err(Error::Invalid {
+                    field: "width".into(),
+                    reason: format!("must be 1, 2, 4 or 8, got {w}"),
+                })
+            }
+        }?;
+        out.extend(outcomes);
+    }
+    Ok(out)
+}
+
+/// One group of at most `L` runs (runs `offset..` of `spec`), padded with copies of its last
+/// run, on the widest instructions the CPU has.
+fn dispatch<const L: usize>(
+    group: &[LaneParts<'_>],
+    spec: &run::Spec<'_>,
+    offset: usize,
+    interrupt: impl FnMut() -> bool,
+) -> Result<Vec<LaneOutcome>> {
+    let last = group.len() - 1;
+    let parts: [LaneParts<'_>; L] = std::array::from_fn(|i| group[i.min(last)]);
+    let lanes: [usize; L] = std::array::from_fn(|i| offset + i.min(last));
+    let mut outcomes = match isa() {
+        // SAFETY: the CPU reports the features each copy is compiled for.
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => unsafe { run::run_avx512::<L>(parts, spec, lanes, interrupt) },
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => unsafe { run::run_avx2::<L>(parts, spec, lanes, interrupt) },
+        _ => run::run_portable::<L>(parts, spec, lanes, interrupt),
+    }?;
+    outcomes.truncate(group.len());
+    Ok(outcomes)
+}
