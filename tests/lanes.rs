@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize};
 
 use nhtrack::scenario::{ChannelGain, ReferenceSpec, Scenario, SwitchingSpec};
 use nhtrack::sim::batch::{run_batch_with, run_one, Keep};
-use nhtrack::sim::lanes::{lane_key, run_metrics, Engine};
+use nhtrack::sim::lanes::{lane_key, run_metrics, Engine, Kernel};
 
 const THRESHOLDS: [f64; 2] = [0.1, 0.01];
 /// Short pieces, so a run is cut several times (and its last step is a partial one).
@@ -94,16 +94,17 @@ fn every_lane_is_its_run_alone_bit_for_bit_at_every_width() {
     }
     let refs: Vec<&Scenario> = s.iter().collect();
     let cancel = AtomicBool::new(false);
-    for width in [1, 2, 4, 8] {
-        let lanes = run_metrics(&refs, width, &THRESHOLDS, CHUNK, 5_000, &cancel).unwrap();
+    for kernel in Kernel::available() {
+        let lanes = run_metrics(&refs, kernel, &THRESHOLDS, CHUNK, 5_000, &cancel).unwrap();
         assert_eq!(lanes.len(), s.len());
         for (i, (got, want)) in lanes.iter().zip(&alone).enumerate() {
-            assert_eq!(&format!("{got:?}"), want, "width {width}, scenario {i}");
+            assert_eq!(&format!("{got:?}"), want, "{kernel:?}, scenario {i}");
         }
     }
     // another grouping: the diverging run in the first lanes, beside other runs
     let reversed: Vec<&Scenario> = s.iter().rev().collect();
-    let lanes = run_metrics(&reversed, 4, &THRESHOLDS, CHUNK, 5_000, &cancel).unwrap();
+    let four = Kernel::for_width(4).unwrap();
+    let lanes = run_metrics(&reversed, four, &THRESHOLDS, CHUNK, 5_000, &cancel).unwrap();
     for (got, want) in lanes.iter().zip(alone.iter().rev()) {
         assert_eq!(&format!("{got:?}"), want);
     }
@@ -126,7 +127,7 @@ fn runs_the_lanes_do_not_take_are_named_and_left_to_the_scalar_loop() {
     let paper = Scenario::paper();
     let e = run_metrics(
         &[&paper, &noisy],
-        4,
+        Kernel::for_width(4).unwrap(),
         &THRESHOLDS,
         CHUNK,
         5_000,
@@ -134,15 +135,7 @@ fn runs_the_lanes_do_not_take_are_named_and_left_to_the_scalar_loop() {
     )
     .unwrap_err();
     assert!(e.to_string().starts_with("scenarios[1]"), "{e}");
-    let e = run_metrics(
-        &[&paper],
-        3,
-        &THRESHOLDS,
-        CHUNK,
-        5_000,
-        &AtomicBool::new(false),
-    )
-    .unwrap_err();
+    let e = Kernel::for_width(3).unwrap_err();
     assert!(e.to_string().starts_with("width"), "{e}");
     assert!(Engine::parse("lanes16")
         .unwrap_err()
@@ -174,7 +167,7 @@ fn the_batch_takes_the_lanes_by_itself_and_gives_the_scalar_results() {
         .collect();
     for engine in [
         Engine::Auto,
-        Engine::Lanes(2),
+        Engine::Lanes(1),
         Engine::Lanes(8),
         Engine::Scalar,
     ] {

@@ -28,14 +28,19 @@ impl<const L: usize> Lanes<L> {
 
     /// Lane i is `f(i)`.
     #[inline(always)]
-    pub fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
-        Self(std::array::from_fn(f))
+    pub fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
+        // a plain loop: it inlines where `std::array::from_fn` may not, and then vectorises
+        let mut out = [0.0; L];
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = f(i);
+        }
+        Self(out)
     }
 
     /// `f` of each lane.
     #[inline(always)]
     pub fn map(self, f: impl Fn(f64) -> f64) -> Self {
-        Self(self.0.map(f))
+        Self::from_fn(|i| f(self.0[i]))
     }
 
     /// `f` of each pair of lanes.
@@ -53,13 +58,17 @@ impl<const L: usize> Lanes<L> {
     /// self < other, lane by lane.
     #[inline(always)]
     pub fn lt(self, other: Self) -> Mask<L> {
-        std::array::from_fn(|i| self.0[i] < other.0[i])
+        let mut m = [false; L];
+        for (i, b) in m.iter_mut().enumerate() {
+            *b = self.0[i] < other.0[i];
+        }
+        m
     }
 
     /// self > other, lane by lane.
     #[inline(always)]
     pub fn gt(self, other: Self) -> Mask<L> {
-        std::array::from_fn(|i| self.0[i] > other.0[i])
+        other.lt(self)
     }
 
     /// |x|.

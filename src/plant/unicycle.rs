@@ -102,6 +102,12 @@ impl UnicycleDynamics {
         self.torque_limit
     }
 
+    /// Whether d(t) may be non-zero ([`UnicycleDynamics::total_disturbance`] is exactly zero
+    /// otherwise).
+    pub(crate) fn is_disturbed(&self) -> bool {
+        !self.disturbance.is_zero() || self.noise.is_some()
+    }
+
     /// Whether the controller reads the state exactly (no sensor noise).
     pub(crate) fn measures_exactly(&self) -> bool {
         self.sensor.is_none()

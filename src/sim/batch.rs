@@ -220,8 +220,7 @@ enum Job {
 ///
 /// # Errors
 ///
-/// As [`run_batch`]; [`Error::Invalid`] naming `engine` for a lane width other than 1, 2, 4
-/// or 8.
+/// As [`run_batch`]; [`Error::Invalid`] naming `engine` for a lane width other than 1, 4 or 8.
 #[allow(clippy::too_many_arguments)]
 pub fn run_batch_with(
     scenarios: &[Scenario],
@@ -243,14 +242,15 @@ pub fn run_batch_with(
             reason: "must be >= 1".into(),
         });
     }
+    let kernel = match engine.width() {
+        Some(w) => crate::sim::lanes::Kernel::for_width(w).map_err(|_| Error::Invalid {
+            field: "engine".into(),
+            reason: format!("lanes of 1, 4 or 8 robots, not {w}"),
+        })?,
+        None => crate::sim::lanes::Kernel::Portable,
+    };
     let width = match (keep, engine.width()) {
-        (_, Some(w)) if ![1, 2, 4, 8].contains(&w) => {
-            return Err(Error::Invalid {
-                field: "engine".into(),
-                reason: format!("lanes of 1, 2, 4 or 8 robots, not {w}"),
-            })
-        }
-        (Keep::Metrics, w) => w,
+        (Keep::Metrics, Some(_)) => Some(kernel.width()),
         _ => None,
     };
     let mut builder = rayon::ThreadPoolBuilder::new();
@@ -284,7 +284,7 @@ pub fn run_batch_with(
                         let refs: Vec<&Scenario> = group.iter().map(|&i| &scenarios[i]).collect();
                         let outcomes = crate::sim::lanes::run_metrics(
                             &refs,
-                            width.unwrap_or(1),
+                            kernel,
                             thresholds,
                             STREAM_CHUNK,
                             CHECK_EVERY,

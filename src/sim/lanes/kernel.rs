@@ -44,12 +44,13 @@ fn gather_matrix<const L: usize>(
 /// P x for a 3 x 3 P, from the first product as the planner's `mat_vec`.
 #[inline(always)]
 fn mat_vec<const L: usize>(p: &[[V<L>; 3]; 3], x: &[V<L>; 3]) -> [V<L>; 3] {
-    std::array::from_fn(|i| {
+    let row = |i: usize| {
         let mut acc = p[i][0] * x[0];
         acc += p[i][1] * x[1];
         acc += p[i][2] * x[2];
         acc
-    })
+    };
+    [row(0), row(1), row(2)]
 }
 
 /// The closed loop of `L` robots (see the module's documentation).
@@ -64,6 +65,8 @@ pub(crate) struct LaneLoop<'a, const L: usize> {
     limit: V<L>,
     limited: Mask<L>,
     any_limit: bool,
+    /// some lane's plant has a disturbance d(t)
+    disturbed: bool,
     // the planner (17)-(18)
     gain_x1: V<L>,
     inv_r2: V<L>,
@@ -119,6 +122,7 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
             limit: gather(&parts, |p| p.plant.torque_limit().unwrap_or(f64::INFINITY)),
             limited,
             any_limit: limited.iter().any(|&b| b),
+            disturbed: parts.iter().any(|p| p.plant.is_disturbed()),
             gain_x1: gather(&parts, |p| p.planner.gains().0),
             inv_r2: gather(&parts, |p| p.planner.gains().1),
             p_pos: gather_matrix(&parts, |p| *p.planner.p(1.0)),
@@ -181,22 +185,34 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
         // the world chart (the measurement is the state: no sensor noise in the lanes)
         let x = [q[2], q[0] * sin - q[1] * cos, q[0] * cos + q[1] * sin];
         let u = [v[1], v[0] - v[1] * x[1]];
-        let r: [_; L] = std::array::from_fn(|i| parts[i].reference.chained(t));
-        let lane = |f: &dyn Fn(usize) -> f64| Lanes::<L>::from_fn(f);
-        let rx: [V<L>; 3] = std::array::from_fn(|j| lane(&|i| r[i].x[j]));
-        let rx_dot: [V<L>; 3] = std::array::from_fn(|j| lane(&|i| r[i].x_dot[j]));
-        let ru: [V<L>; 2] = std::array::from_fn(|j| lane(&|i| r[i].u[j]));
-        let ru_dot: [V<L>; 2] = std::array::from_fn(|j| lane(&|i| r[i].u_dot[j]));
+        let zero = Lanes::splat(0.0);
+        let (mut rx, mut rx_dot, mut ru, mut ru_dot) = ([zero; 3], [zero; 3], [zero; 2], [zero; 2]);
+        for (i, part) in parts.iter().enumerate() {
+            let r = part.reference.chained(t);
+            for j in 0..3 {
+                (rx[j].0[i], rx_dot[j].0[i]) = (r.x[j], r.x_dot[j]);
+            }
+            for j in 0..2 {
+                (ru[j].0[i], ru_dot[j].0[i]) = (r.u[j], r.u_dot[j]);
+            }
+        }
         // the chained kinematics (11)
         let x_dot = [u[0], x[2] * u[0], u[1]];
         // the planner (17)
-        let x_e: [V<L>; 3] = std::array::from_fn(|j| x[j] - rx[j]);
-        let x_e_dot: [V<L>; 3] = std::array::from_fn(|j| x_dot[j] - rx_dot[j]);
+        let x_e = [x[0] - rx[0], x[1] - rx[1], x[2] - rx[2]];
+        let x_e_dot = [
+            x_dot[0] - rx_dot[0],
+            x_dot[1] - rx_dot[1],
+            x_dot[2] - rx_dot[2],
+        ];
         let (u1d, u1d_dot) = (ru[0], ru_dot[0]);
         let negative = u1d.lt(Lanes::splat(0.0));
-        let p: [[V<L>; 3]; 3] = std::array::from_fn(|a| {
-            std::array::from_fn(|b| Lanes::select(negative, self.p_neg[a][b], self.p_pos[a][b]))
-        });
+        let mut p = self.p_pos;
+        for (row, neg) in p.iter_mut().zip(&self.p_neg) {
+            for (e, n) in row.iter_mut().zip(neg) {
+                *e = Lanes::select(negative, *n, *e);
+            }
+        }
         let (p_xe, p_xe_dot) = (mat_vec(&p, &x_e), mat_vec(&p, &x_e_dot));
         let k1 = self.gain_x1;
         let g = u1d.abs() * self.inv_r2;
@@ -208,9 +224,13 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
         ];
         let cross = [p_xe[0] + x[2] * p_xe[1], p_xe[2]];
         // the network input (20): [X, X', u*, u*'] or [x_e, x_e', u*, u*']
-        let a: [V<L>; 3] = std::array::from_fn(|j| Lanes::select(self.error_input, x_e[j], x[j]));
-        let b: [V<L>; 3] =
-            std::array::from_fn(|j| Lanes::select(self.error_input, x_e_dot[j], x_dot[j]));
+        let pick = |e: V<L>, paper: V<L>| Lanes::select(self.error_input, e, paper);
+        let a = [pick(x_e[0], x[0]), pick(x_e[1], x[1]), pick(x_e[2], x[2])];
+        let b = [
+            pick(x_e_dot[0], x_dot[0]),
+            pick(x_e_dot[1], x_dot[1]),
+            pick(x_e_dot[2], x_dot[2]),
+        ];
         let z = [
             a[0],
             a[1],
@@ -225,7 +245,6 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
         ];
         // its mean and spread about the mean, as the network's diagonal layout takes them
         let shift = z[0];
-        let zero = Lanes::splat(0.0);
         let (mut s, mut s2) = ([zero; 4], [zero; 4]);
         for (j, &zj) in z.iter().enumerate() {
             let e = zj - shift;
@@ -245,23 +264,45 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
         ];
         let (mut nn0, mut nn1) = ([zero; 4], [zero; 4]);
         let mut psi_max = zero;
-        for (j, (c, iw)) in self.centers.iter().zip(&self.inv_width_sq).enumerate() {
-            let off = mean - *c;
+        // node j adds into accumulator j % 4, as the scalar network's four accumulators
+        let mut node = |k: usize, c: V<L>, iw: V<L>, w: &[V<L>], w_dot: &mut [V<L>]| {
+            let off = mean - c;
             let dist = spread + self.dim * off * off;
-            let psi = (-dist * *iw).exp();
+            let psi = (-dist * iw).exp();
             psi_max = Lanes::select(psi.gt(psi_max), psi, psi_max);
-            let (w0, w1) = (w[2 * j], w[2 * j + 1]);
-            nn0[j % 4] += w0 * psi;
-            nn1[j % 4] += w1 * psi;
+            let (w0, w1) = (w[0], w[1]);
+            nn0[k] += w0 * psi;
+            nn1[k] += w1 * psi;
             let (r0, r1) = (-psi * e[0], -psi * e[1]);
             if self.any_leak {
                 let (l0, l1) = (r0 - self.leakage * w0, r1 - self.leakage * w1);
-                w_dot[2 * j] = Lanes::select(self.leaky, l0, r0);
-                w_dot[2 * j + 1] = Lanes::select(self.leaky, l1, r1);
+                w_dot[0] = Lanes::select(self.leaky, l0, r0);
+                w_dot[1] = Lanes::select(self.leaky, l1, r1);
             } else {
-                w_dot[2 * j] = r0;
-                w_dot[2 * j + 1] = r1;
+                w_dot[0] = r0;
+                w_dot[1] = r1;
             }
+        };
+        let mut blocks = self
+            .centers
+            .chunks_exact(4)
+            .zip(self.inv_width_sq.chunks_exact(4))
+            .zip(w.chunks_exact(8).zip(w_dot.chunks_exact_mut(8)));
+        for ((c, iw), (wb, wdb)) in &mut blocks {
+            // a fixed count: unrolled, the accumulators stay in registers
+            for k in 0..4 {
+                node(k, c[k], iw[k], &wb[2 * k..], &mut wdb[2 * k..]);
+            }
+        }
+        let full = self.centers.len() / 4 * 4;
+        let (w_rest, w_dot_rest) = (&w[2 * full..], &mut w_dot[2 * full..]);
+        for (k, ((c, iw), (wb, wdb))) in self.centers[full..]
+            .iter()
+            .zip(&self.inv_width_sq[full..])
+            .zip(w_rest.chunks_exact(2).zip(w_dot_rest.chunks_exact_mut(2)))
+            .enumerate()
+        {
+            node(k, *c, *iw, wb, wdb);
         }
         let nn = [
             (nn0[0] + nn0[1]) + (nn0[2] + nn0[3]),
@@ -272,13 +313,10 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
         let sw = if self.sign {
             [u_e[0].sgn(), u_e[1].sgn()]
         } else {
-            std::array::from_fn(|j| {
-                lane(&|i| parts[i].controller.gains().switching.apply(u_e[j].0[i]))
-            })
+            u_e.map(|e| Lanes::from_fn(|i| parts[i].controller.gains().switching.apply(e.0[i])))
         };
-        let f: [V<L>; 2] = std::array::from_fn(|j| {
-            nn[j] + (-u_e[j] * self.k1[j] - sw[j] * self.k2[j] - cross[j] * 2.0)
-        });
+        let force = |j: usize| nn[j] + (-u_e[j] * self.k1[j] - sw[j] * self.k2[j] - cross[j] * 2.0);
+        let f = [force(0), force(1)];
         let (l, sc) = (self.c_half_axle, self.c_scale);
         let tau = [
             sc * (f[0] - (x[1] - l) * f[1]),
@@ -286,15 +324,21 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
         ];
         // the plant (29), after its torque limit
         let applied = if self.any_limit {
-            std::array::from_fn(|j| {
-                let clamped = tau[j].zip(self.limit, |x, m| x.clamp(-m, m));
-                Lanes::select(self.limited, clamped, tau[j])
+            tau.map(|tj| {
+                let clamped = tj.zip(self.limit, |x, m| x.clamp(-m, m));
+                Lanes::select(self.limited, clamped, tj)
             })
         } else {
             tau
         };
-        let d: [_; L] = std::array::from_fn(|i| parts[i].plant.total_disturbance(t));
-        let d = [lane(&|i| d[i][0]), lane(&|i| d[i][1])];
+        // d(t) = 0 exactly for an undisturbed plant (subtracting it changes no bit)
+        let mut d = [zero; 2];
+        if self.disturbed {
+            for (i, part) in parts.iter().enumerate() {
+                let di = part.plant.total_disturbance(t);
+                (d[0].0[i], d[1].0[i]) = (di[0], di[1]);
+            }
+        }
         dy[0] = v[0] * cos;
         dy[1] = v[0] * sin;
         dy[2] = v[1];

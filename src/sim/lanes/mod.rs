@@ -41,13 +41,14 @@ pub enum Engine {
     Auto,
     /// Every run by the scalar loop, one at a time.
     Scalar,
-    /// Lanes of this many robots (1, 2, 4 or 8), compiled for the widest instructions the CPU
-    /// has; results are the same for every width.
+    /// Lanes of this many robots (1, 4 or 8): 4 and 8 on AVX2, 8 on AVX-512 where the CPU has
+    /// it; without AVX2 the runs go through the lanes one at a time. Results are the same for
+    /// every width.
     Lanes(usize),
 }
 
 impl Engine {
-    /// Parse "auto", "scalar", or "lanes1", "lanes2", "lanes4", "lanes8".
+    /// Parse "auto", "scalar", or "lanes1", "lanes4", "lanes8".
     ///
     /// # Errors
     ///
@@ -57,25 +58,29 @@ impl Engine {
             "auto" => Ok(Engine::Auto),
             "scalar" => Ok(Engine::Scalar),
             "lanes1" => Ok(Engine::Lanes(1)),
-            "lanes2" => Ok(Engine::Lanes(2)),
             "lanes4" => Ok(Engine::Lanes(4)),
             "lanes8" => Ok(Engine::Lanes(8)),
             other => Err(Error::Invalid {
                 field: "engine".into(),
                 reason: format!(
                     "unknown engine {other:?}; expected \"auto\", \"scalar\", \"lanes1\", \
-                     \"lanes2\", \"lanes4\" or \"lanes8\""
+                     \"lanes4\" or \"lanes8\""
                 ),
             }),
         }
     }
 
-    /// The lane width this engine uses on this CPU (None: the scalar loop).
+    /// The lane width this engine uses on this CPU (None: the scalar loop, which `Auto` is on
+    /// a CPU without AVX2).
     pub fn width(self) -> Option<usize> {
         match self {
             Engine::Scalar => None,
             Engine::Lanes(l) => Some(l),
-            Engine::Auto => Some(if isa() == Isa::Avx512 { 8 } else { 4 }),
+            Engine::Auto => match isa() {
+                Isa::Avx512 => Some(8),
+                Isa::Avx2 => Some(4),
+                Isa::Portable => None,
+            },
         }
     }
 }
@@ -173,34 +178,39 @@ pub struct LaneKey {
 /// The key of a scenario whose run the lanes take, None for one they do not (it builds the
 /// scenario's simulator to see its parts).
 pub fn lane_key(s: &Scenario) -> Option<LaneKey> {
+    keyed(s, &s.build().ok()?).map(|(_, k)| k)
+}
+
+/// The parts and key of a scenario and its simulator, when the lanes take the run.
+fn keyed<'a>(s: &Scenario, sim: &'a ScenarioSimulator) -> Option<(LaneParts<'a>, LaneKey)> {
     use crate::scenario::ModeSpec;
     if s.is_car() || s.simulation.mode != ModeSpec::Continuous {
         return None;
     }
-    let sim = s.build().ok()?;
-    let parts = LaneParts::of(&sim)?;
-    Some(LaneKey {
+    let parts = LaneParts::of(sim)?;
+    let key = LaneKey {
         dt: s.simulation.dt.to_bits(),
         t_end: s.simulation.t_end.to_bits(),
         log_every: s.simulation.log_every,
         nodes: parts.controller.network().nodes(),
-    })
+    };
+    Some((parts, key))
 }
 
 /// A run's metrics and how it ended, as [`Scenario::run_metrics`] returns them.
 pub type LaneOutcome = (Metrics, Result<()>);
 
-/// Run `scenarios` (which share a [`LaneKey`]) in lanes of `width` robots, metrics only, as
+/// Run `scenarios` (which share a [`LaneKey`]) in the lanes of `kernel`, metrics only, as
 /// [`Scenario::run_metrics`] runs each with the same `thresholds`, `chunk_steps` and
 /// `check_every`: the same numbers, bit for bit. `cancel` is polled every `check_every` steps.
 ///
 /// # Errors
 ///
 /// [`Error::Invalid`] naming `scenarios` when one is not for the lanes or they do not share a
-/// key, `width` for a width other than 1, 2, 4 or 8; [`Error::Interrupted`] when cancelled.
+/// key, `kernel` for a copy this CPU cannot run; [`Error::Interrupted`] when cancelled.
 pub fn run_metrics(
     scenarios: &[&Scenario],
-    width: usize,
+    kernel: Kernel,
     thresholds: &[f64],
     chunk_steps: u64,
     check_every: u64,
@@ -210,11 +220,11 @@ pub fn run_metrics(
         .iter()
         .map(|s| s.build())
         .collect::<Result<Vec<_>>>()?;
-    let key = scenarios.first().and_then(|s| lane_key(s));
     let mut parts = Vec::with_capacity(sims.len());
+    let mut key = None;
     for (i, (s, sim)) in scenarios.iter().zip(&sims).enumerate() {
-        match (LaneParts::of(sim), lane_key(s)) {
-            (Some(p), Some(k)) if Some(k) == key => parts.push(p),
+        match keyed(s, sim) {
+            Some((p, k)) if *key.get_or_insert(k) == k => parts.push(p),
             _ => {
                 return Err(Error::Invalid {
                     field: format!("scenarios[{i}]"),
@@ -241,44 +251,120 @@ pub fn run_metrics(
         y0: sims.iter().map(|s| s.joint_state().to_vec()).collect(),
     };
     let interrupt = || cancel.load(Ordering::Relaxed);
-    let mut out = Vec::with_capacity(parts.len());
-    for (group, offset) in parts.chunks(width.max(1)).zip((0..).step_by(width.max(1))) {
-        let outcomes = match width {
-            1 => dispatch::<1>(group, &spec, offset, interrupt),
-            2 => dispatch::<2>(group, &spec, offset, interrupt),
-            4 => dispatch::<4>(group, &spec, offset, interrupt),
-            8 => dispatch::<8>(group, &spec, offset, interrupt),
-            w => {
-                return Err(Error::Invalid {
-                    field: "width".into(),
-                    reason: format!("must be 1, 2, 4 or 8, got {w}"),
-                })
-            }
-        }?;
-        out.extend(outcomes);
+    if !Kernel::available().contains(&kernel) {
+        return Err(Error::Invalid {
+            field: "kernel".into(),
+            reason: format!("{kernel:?} needs instructions this CPU does not have"),
+        });
+    }
+    let width = kernel.width();
+    let mut out: Vec<LaneOutcome> = Vec::with_capacity(parts.len());
+    for (group, offset) in parts.chunks(width).zip((0..).step_by(width)) {
+        out.extend(kernel.run(group, &spec, offset, interrupt)?);
     }
     Ok(out)
 }
 
-/// One group of at most `L` runs (runs `offset..` of `spec`), padded with copies of its last
-/// run, on the widest instructions the CPU has.
-fn dispatch<const L: usize>(
-    group: &[LaneParts<'_>],
-    spec: &run::Spec<'_>,
-    offset: usize,
-    interrupt: impl FnMut() -> bool,
-) -> Result<Vec<LaneOutcome>> {
+/// A compiled copy of the lanes' loop: its width and the instructions it is compiled for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kernel {
+    /// One robot at a time, for any CPU.
+    Portable,
+    /// 4 robots, AVX2.
+    Avx2x4,
+    /// 8 robots, AVX2 (two registers per number).
+    Avx2x8,
+    /// 8 robots, AVX-512.
+    Avx512x8,
+}
+
+impl Kernel {
+    /// The copies this CPU can run.
+    pub fn available() -> Vec<Kernel> {
+        match isa() {
+            Isa::Avx512 => vec![
+                Kernel::Portable,
+                Kernel::Avx2x4,
+                Kernel::Avx2x8,
+                Kernel::Avx512x8,
+            ],
+            Isa::Avx2 => vec![Kernel::Portable, Kernel::Avx2x4, Kernel::Avx2x8],
+            Isa::Portable => vec![Kernel::Portable],
+        }
+    }
+
+    /// The copy lanes of `width` robots use on this CPU.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Invalid`] naming `width` unless it is 1, 4 or 8.
+    pub fn for_width(width: usize) -> Result<Kernel> {
+        Ok(match (isa(), width) {
+            (Isa::Avx512, 8) => Kernel::Avx512x8,
+            (Isa::Avx2, 8) => Kernel::Avx2x8,
+            (Isa::Avx512 | Isa::Avx2, 4) => Kernel::Avx2x4,
+            (_, 1 | 4 | 8) => Kernel::Portable,
+            (_, w) => {
+                return Err(Error::Invalid {
+                    field: "width".into(),
+                    reason: format!("must be 1, 4 or 8, got {w}"),
+                })
+            }
+        })
+    }
+
+    /// Robots per pass.
+    pub fn width(self) -> usize {
+        match self {
+            Kernel::Portable => 1,
+            Kernel::Avx2x4 => 4,
+            Kernel::Avx2x8 | Kernel::Avx512x8 => 8,
+        }
+    }
+
+    /// One group of at most `width` runs (runs `offset..` of `spec`).
+    fn run(
+        self,
+        group: &[LaneParts<'_>],
+        spec: &run::Spec<'_>,
+        offset: usize,
+        interrupt: impl FnMut() -> bool,
+    ) -> Result<Vec<LaneOutcome>> {
+        match self {
+            Kernel::Portable => {
+                run::run_portable::<1>(fill(group), spec, lanes(group, offset), interrupt)
+            }
+            // SAFETY: `isa` reported the features each copy is compiled for.
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2x4 => unsafe {
+                run::run_avx2::<4>(fill(group), spec, lanes(group, offset), interrupt)
+            },
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2x8 => unsafe {
+                run::run_avx2::<8>(fill(group), spec, lanes(group, offset), interrupt)
+            },
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx512x8 => unsafe {
+                run::run_avx512::<8>(fill(group), spec, lanes(group, offset), interrupt)
+            },
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => unreachable!("only the portable copy is chosen off x86-64"),
+        }
+        .map(|mut o| {
+            o.truncate(group.len());
+            o
+        })
+    }
+}
+
+/// `L` lanes from a group of at most `L` runs, padded with copies of its last run.
+fn fill<'a, const L: usize>(group: &[LaneParts<'a>]) -> [LaneParts<'a>; L] {
     let last = group.len() - 1;
-    let parts: [LaneParts<'_>; L] = std::array::from_fn(|i| group[i.min(last)]);
-    let lanes: [usize; L] = std::array::from_fn(|i| offset + i.min(last));
-    let mut outcomes = match isa() {
-        // SAFETY: the CPU reports the features each copy is compiled for.
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 => unsafe { run::run_avx512::<L>(parts, spec, lanes, interrupt) },
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx2 => unsafe { run::run_avx2::<L>(parts, spec, lanes, interrupt) },
-        _ => run::run_portable::<L>(parts, spec, lanes, interrupt),
-    }?;
-    outcomes.truncate(group.len());
-    Ok(outcomes)
+    std::array::from_fn(|i| group[i.min(last)])
+}
+
+/// Which run of the batch each lane is (the padding repeats the last).
+fn lanes<const L: usize>(group: &[LaneParts<'_>], offset: usize) -> [usize; L] {
+    let last = group.len() - 1;
+    std::array::from_fn(|i| offset + i.min(last))
 }
