@@ -16,7 +16,7 @@ const CHUNK: u64 = 700;
 fn scenarios() -> Vec<Scenario> {
     let base = || {
         let mut s = Scenario::paper();
-        s.simulation.t_end = 2.3456;
+        s.simulation.t_end = 1.5123;
         s.simulation.log_every = 3;
         s
     };

@@ -213,6 +213,7 @@ def run_batch(
     stride: Optional[int] = None,
     thresholds: Optional[Sequence[float]] = None,
     progress: Optional[Callable[[int, int], object]] = None,
+    lanes: Union[str, int, None] = None,
 ) -> dict[str, Any]:
     """Run many scenarios on all cores (use ``nhtrack.run_batch``)."""
 

@@ -47,6 +47,7 @@ def run_batch(
     stride: Optional[int] = None,
     thresholds: Sequence[float] = (0.1, 0.01),
     progress: bool = False,
+    lanes: Union[str, int] = "auto",
 ) -> Table:
     """Run independent scenarios on ``threads`` threads (None: all cores), GIL released.
 
@@ -59,6 +60,13 @@ def run_batch(
     ``arrays`` is None). Results are bit-identical to running the scenarios one by one, whatever the
     thread count. A bad scenario raises ValueError naming its index before any work starts;
     Ctrl-C stops the batch.
+
+    ``lanes``: with ``"auto"`` (default), the metrics-only runs of the paper's kind of loop
+    (unicycle with exact sensors, circle, Riccati planner, neural controller with the diagonal
+    network, RK4) that share the step, horizon, ``log_every`` and network size go through SIMD
+    lanes, several robots per instruction (4 with AVX2; none without it), and the rest one by
+    one; ``"off"`` runs every scenario one by one; 1, 4 or 8 sets the robots per pass. Every
+    choice gives the same numbers, bit for bit.
     """
     items = list(scenarios)
     for i, s in enumerate(items):
@@ -66,7 +74,7 @@ def run_batch(
             raise TypeError(f"scenarios[{i}]: expected nhtrack.Scenario, got {type(s).__name__}")
     callback, bar = _progress_bar(len(items), progress)
     try:
-        raw = _core.run_batch(items, threads, keep, stride, thresholds, callback)
+        raw = _core.run_batch(items, threads, keep, stride, thresholds, callback, lanes)
     finally:
         if bar is not None:
             bar.close()

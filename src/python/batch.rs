@@ -248,9 +248,38 @@ fn metric_columns(m: &Metrics) -> Vec<(String, f64)> {
     c
 }
 
+/// The engine `lanes` asks for: None or "auto" the CPU's lanes, "off" none, 1, 4 or 8 that
+/// many robots per pass.
+fn lanes_engine(lanes: Option<Bound<'_, PyAny>>) -> PyResult<batch::Engine> {
+    let Some(v) = lanes else {
+        return Ok(batch::Engine::Auto);
+    };
+    if let Ok(name) = v.extract::<String>() {
+        return match name.as_str() {
+            "auto" => Ok(batch::Engine::Auto),
+            "off" => Ok(batch::Engine::Scalar),
+            other => Err(PyValueError::new_err(format!(
+                "lanes: unknown value {other:?}; expected \"auto\", \"off\", 1, 4 or 8"
+            ))),
+        };
+    }
+    match v.extract::<i64>() {
+        Ok(n @ (1 | 4 | 8)) if !v.is_instance_of::<pyo3::types::PyBool>() => {
+            Ok(batch::Engine::Lanes(n as usize))
+        }
+        Ok(n) if !v.is_instance_of::<pyo3::types::PyBool>() => Err(PyValueError::new_err(format!(
+            "lanes must be 1, 4 or 8 robots per pass, got {n}"
+        ))),
+        _ => Err(PyTypeError::new_err(format!(
+            "lanes must be \"auto\", \"off\", 1, 4 or 8, got {}",
+            type_name(&v)
+        ))),
+    }
+}
+
 /// Run many scenarios on all cores (see `nhtrack.run_batch`).
 #[pyfunction]
-#[pyo3(signature = (scenarios, threads, keep, stride = None, thresholds = None, progress = None))]
+#[pyo3(signature = (scenarios, threads, keep, stride = None, thresholds = None, progress = None, lanes = None))]
 pub(crate) fn run_batch<'py>(
     py: Python<'py>,
     scenarios: Vec<PyRef<'py, PyScenario>>,
@@ -259,7 +288,9 @@ pub(crate) fn run_batch<'py>(
     stride: Option<Bound<'py, PyAny>>,
     thresholds: Option<Bound<'py, PyAny>>,
     progress: Option<Bound<'py, PyAny>>,
+    lanes: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let engine = lanes_engine(lanes)?;
     let threads = match threads {
         None => None,
         Some(v) => Some(positive_int("threads", &v)? as usize),
@@ -297,7 +328,7 @@ pub(crate) fn run_batch<'py>(
     let total = list.len();
     let progress = progress.map(|p| p.unbind());
     let results = with_signals(py, total, progress, |cancel, done| {
-        batch::run_batch(&list, threads, keep, &thresholds, cancel, done)
+        batch::run_batch_with(&list, threads, keep, &thresholds, cancel, done, engine)
     })?
     .map_err(to_py)?;
     let d = PyDict::new(py);

@@ -26,6 +26,20 @@ pub(crate) struct Capture<const L: usize> {
     pub psi_max: V<L>,
 }
 
+/// The network's input as every node reads it: the mean and spread of z, and the weight law's
+/// gain times u_e.
+struct NodeInput<const L: usize> {
+    mean: V<L>,
+    spread: V<L>,
+    e: [V<L>; 2],
+}
+
+/// W^T psi in four accumulators per output, and the largest activation.
+struct Sums<const L: usize> {
+    nn: [[V<L>; 4]; 2],
+    psi_max: V<L>,
+}
+
 /// Lane i of `f(parts[i])`.
 #[inline(always)]
 fn gather<const L: usize>(parts: &[LaneParts<'_>; L], f: impl Fn(&LaneParts<'_>) -> f64) -> V<L> {
@@ -39,6 +53,14 @@ fn gather_matrix<const L: usize>(
 ) -> [[V<L>; 3]; 3] {
     let m: [nalgebra::Matrix3<f64>; L] = std::array::from_fn(|i| f(&parts[i]));
     std::array::from_fn(|r| std::array::from_fn(|c| Lanes::from_fn(|i| m[i][(r, c)])))
+}
+
+/// tmp = y + c k, the input of the next RK4 stage.
+#[inline(always)]
+fn stage_input<const L: usize>(tmp: &mut [V<L>], y: &[V<L>], c: f64, k: &[V<L>]) {
+    for ((s, yi), ki) in tmp.iter_mut().zip(y).zip(k) {
+        *s = *yi + c * *ki;
+    }
 }
 
 /// P x for a 3 x 3 P, from the first product as the planner's `mat_vec`.
@@ -262,27 +284,11 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
             self.adapt * (u[0] - u_star[0]),
             self.adapt * (u[1] - u_star[1]),
         ];
-        let (mut nn0, mut nn1) = ([zero; 4], [zero; 4]);
-        let mut psi_max = zero;
-        // node j adds into accumulator j % 4, as the scalar network's four accumulators
-        let mut node = |k: usize, c: V<L>, iw: V<L>, w: &[V<L>], w_dot: &mut [V<L>]| {
-            let off = mean - c;
-            let dist = spread + self.dim * off * off;
-            let psi = (-dist * iw).exp();
-            psi_max = Lanes::select(psi.gt(psi_max), psi, psi_max);
-            let (w0, w1) = (w[0], w[1]);
-            nn0[k] += w0 * psi;
-            nn1[k] += w1 * psi;
-            let (r0, r1) = (-psi * e[0], -psi * e[1]);
-            if self.any_leak {
-                let (l0, l1) = (r0 - self.leakage * w0, r1 - self.leakage * w1);
-                w_dot[0] = Lanes::select(self.leaky, l0, r0);
-                w_dot[1] = Lanes::select(self.leaky, l1, r1);
-            } else {
-                w_dot[0] = r0;
-                w_dot[1] = r1;
-            }
+        let mut sums = Sums {
+            nn: [[zero; 4]; 2],
+            psi_max: zero,
         };
+        let input = NodeInput { mean, spread, e };
         let mut blocks = self
             .centers
             .chunks_exact(4)
@@ -291,7 +297,14 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
         for ((c, iw), (wb, wdb)) in &mut blocks {
             // a fixed count: unrolled, the accumulators stay in registers
             for k in 0..4 {
-                node(k, c[k], iw[k], &wb[2 * k..], &mut wdb[2 * k..]);
+                self.node(
+                    &mut sums,
+                    &input,
+                    k,
+                    (c[k], iw[k]),
+                    &wb[2 * k..],
+                    &mut wdb[2 * k..],
+                );
             }
         }
         let full = self.centers.len() / 4 * 4;
@@ -302,8 +315,12 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
             .zip(w_rest.chunks_exact(2).zip(w_dot_rest.chunks_exact_mut(2)))
             .enumerate()
         {
-            node(k, *c, *iw, wb, wdb);
+            self.node(&mut sums, &input, k, (*c, *iw), wb, wdb);
         }
+        let Sums {
+            nn: [nn0, nn1],
+            psi_max,
+        } = sums;
         let nn = [
             (nn0[0] + nn0[1]) + (nn0[2] + nn0[3]),
             (nn1[0] + nn1[1]) + (nn1[2] + nn1[3]),
@@ -352,6 +369,38 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
         (applied, capture)
     }
 
+    /// Node j's activation (10) with its center and width `cw`, its share of W^T psi (into
+    /// accumulator `k` = j % 4, as the scalar network's four accumulators) and its rows of the
+    /// weight law (23): `w` and `w_dot` start at the node's row.
+    #[inline(always)]
+    fn node(
+        &self,
+        sums: &mut Sums<L>,
+        input: &NodeInput<L>,
+        k: usize,
+        cw: (V<L>, V<L>),
+        w: &[V<L>],
+        w_dot: &mut [V<L>],
+    ) {
+        let (c, iw) = cw;
+        let off = input.mean - c;
+        let dist = input.spread + self.dim * off * off;
+        let psi = (-dist * iw).exp();
+        sums.psi_max = Lanes::select(psi.gt(sums.psi_max), psi, sums.psi_max);
+        let (w0, w1) = (w[0], w[1]);
+        sums.nn[0][k] += w0 * psi;
+        sums.nn[1][k] += w1 * psi;
+        let (r0, r1) = (-psi * input.e[0], -psi * input.e[1]);
+        if self.any_leak {
+            let (l0, l1) = (r0 - self.leakage * w0, r1 - self.leakage * w1);
+            w_dot[0] = Lanes::select(self.leaky, l0, r0);
+            w_dot[1] = Lanes::select(self.leaky, l1, r1);
+        } else {
+            w_dot[0] = r0;
+            w_dot[1] = r1;
+        }
+    }
+
     /// The evaluation at (t, y) without stepping (a run's final record): what the record
     /// needs, and the torque the plants apply for it.
     #[inline(always)]
@@ -372,24 +421,19 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
         let half = 0.5 * h;
         let (a, capture) = self.stage::<true>(t, y, &mut k1);
         let mut applied = [a[0] * (1.0 / 6.0), a[1] * (1.0 / 6.0)];
-        let next = |c: f64, k: &[V<L>], tmp: &mut [V<L>]| {
-            for ((s, yi), ki) in tmp.iter_mut().zip(y.iter()).zip(k) {
-                *s = *yi + c * *ki;
-            }
-        };
-        next(half, &k1, &mut tmp);
+        stage_input(&mut tmp, y, half, &k1);
         let (a, _) = self.stage::<false>(t + half, &tmp, &mut k2);
         applied = [
             applied[0] + a[0] * (1.0 / 3.0),
             applied[1] + a[1] * (1.0 / 3.0),
         ];
-        next(half, &k2, &mut tmp);
+        stage_input(&mut tmp, y, half, &k2);
         let (a, _) = self.stage::<false>(t + half, &tmp, &mut k3);
         applied = [
             applied[0] + a[0] * (1.0 / 3.0),
             applied[1] + a[1] * (1.0 / 3.0),
         ];
-        next(h, &k3, &mut tmp);
+        stage_input(&mut tmp, y, h, &k3);
         let (a, _) = self.stage::<false>(t + h, &tmp, &mut k4);
         applied = [
             applied[0] + a[0] * (1.0 / 6.0),

@@ -76,9 +76,9 @@ impl Engine {
         match self {
             Engine::Scalar => None,
             Engine::Lanes(l) => Some(l),
+            // 4 lanes on AVX2 and on AVX-512 alike: 8 measured slower (`cargo bench --bench lanes`)
             Engine::Auto => match isa() {
-                Isa::Avx512 => Some(8),
-                Isa::Avx2 => Some(4),
+                Isa::Avx512 | Isa::Avx2 => Some(4),
                 Isa::Portable => None,
             },
         }
