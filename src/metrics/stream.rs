@@ -220,7 +220,13 @@ impl MetricsStream {
         }
         let lateral = self.mass * r.v[0] * r.v[1] / 2.0;
         for (i, w) in self.wheels.iter_mut().enumerate() {
-            let mu = (applied[i] / self.wheel_radius).hypot(lateral) / normal;
+            let x = applied[i] / self.wheel_radius;
+            // hypot(x, y) <= |x| + |y|: well below the peak, the peak cannot move, and the
+            // record's costliest step is skipped (the result is the same)
+            if (x.abs() + lateral.abs()) * (1.0 + 1e-12) / normal < w.peak {
+                continue;
+            }
+            let mu = x.hypot(lateral) / normal;
             if mu.is_nan() && !w.peak.is_nan() {
                 *w = WheelTraction {
                     peak: f64::NAN,

@@ -1,5 +1,6 @@
 //! The lane-parallel engine: many independent runs of the paper's kind of closed loop advanced
-//! in lockstep, one robot per SIMD lane (4 on AVX2, 8 on AVX-512, a portable build elsewhere).
+//! in lockstep, one robot per SIMD lane: 4 (or 8) per pass compiled for AVX2, copies for
+//! AVX-512 to compare with ([`Kernel`]), one at a time on a CPU without AVX2.
 //!
 //! A batch's runs are independent, so where one run is a chain of dependent operations that
 //! wider registers cannot shorten, L runs are L chains side by side. The kernel
@@ -41,8 +42,8 @@ pub enum Engine {
     Auto,
     /// Every run by the scalar loop, one at a time.
     Scalar,
-    /// Lanes of this many robots (1, 4 or 8): 4 and 8 on AVX2, 8 on AVX-512 where the CPU has
-    /// it; without AVX2 the runs go through the lanes one at a time. Results are the same for
+    /// Lanes of this many robots (1, 4 or 8), compiled for AVX2 ([`Kernel::for_width`]);
+    /// without AVX2 the runs go through the lanes one at a time. Results are the same for
     /// every width.
     Lanes(usize),
 }
@@ -96,7 +97,9 @@ enum Isa {
 fn isa() -> Isa {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx512f") {
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512vl")
+        {
             return Isa::Avx512;
         }
         if std::arch::is_x86_feature_detected!("avx2") {
@@ -274,6 +277,8 @@ pub enum Kernel {
     Avx2x4,
     /// 8 robots, AVX2 (two registers per number).
     Avx2x8,
+    /// 4 robots, AVX-512 instructions on 256-bit registers (twice the registers of AVX2).
+    Avx512x4,
     /// 8 robots, AVX-512.
     Avx512x8,
 }
@@ -286,6 +291,7 @@ impl Kernel {
                 Kernel::Portable,
                 Kernel::Avx2x4,
                 Kernel::Avx2x8,
+                Kernel::Avx512x4,
                 Kernel::Avx512x8,
             ],
             Isa::Avx2 => vec![Kernel::Portable, Kernel::Avx2x4, Kernel::Avx2x8],
@@ -293,15 +299,16 @@ impl Kernel {
         }
     }
 
-    /// The copy lanes of `width` robots use on this CPU.
+    /// The copy lanes of `width` robots use on this CPU: the AVX2 copies wherever the CPU has
+    /// AVX2, AVX-512 too (they measured faster than the AVX-512 ones on an AVX-512 Xeon:
+    /// `cargo bench --bench lanes`), the portable one elsewhere.
     ///
     /// # Errors
     ///
     /// [`Error::Invalid`] naming `width` unless it is 1, 4 or 8.
     pub fn for_width(width: usize) -> Result<Kernel> {
         Ok(match (isa(), width) {
-            (Isa::Avx512, 8) => Kernel::Avx512x8,
-            (Isa::Avx2, 8) => Kernel::Avx2x8,
+            (Isa::Avx512 | Isa::Avx2, 8) => Kernel::Avx2x8,
             (Isa::Avx512 | Isa::Avx2, 4) => Kernel::Avx2x4,
             (_, 1 | 4 | 8) => Kernel::Portable,
             (_, w) => {
@@ -317,7 +324,7 @@ impl Kernel {
     pub fn width(self) -> usize {
         match self {
             Kernel::Portable => 1,
-            Kernel::Avx2x4 => 4,
+            Kernel::Avx2x4 | Kernel::Avx512x4 => 4,
             Kernel::Avx2x8 | Kernel::Avx512x8 => 8,
         }
     }
@@ -342,6 +349,10 @@ impl Kernel {
             #[cfg(target_arch = "x86_64")]
             Kernel::Avx2x8 => unsafe {
                 run::run_avx2::<8>(fill(group), spec, lanes(group, offset), interrupt)
+            },
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx512x4 => unsafe {
+                run::run_avx512::<4>(fill(group), spec, lanes(group, offset), interrupt)
             },
             #[cfg(target_arch = "x86_64")]
             Kernel::Avx512x8 => unsafe {

@@ -33,9 +33,9 @@ pub(crate) struct Spec<'a> {
 ///
 /// # Safety
 ///
-/// The CPU must have AVX-512F.
+/// The CPU must have AVX-512F and AVX-512VL.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx512f")]
+#[target_feature(enable = "avx2,avx512f,avx512vl")]
 pub(crate) unsafe fn run_avx512<const L: usize>(
     parts: [LaneParts<'_>; L],
     spec: &Spec<'_>,
