@@ -279,6 +279,7 @@ impl NetworkInput {
     }
 
     /// Whether z is every signal of the map, unscaled (the paper's input).
+    #[cfg(feature = "scenario")]
     pub(crate) fn is_identity(&self) -> bool {
         self.identity
     }

@@ -130,11 +130,13 @@ impl<const N: usize, A: Actuation> NeuralAdaptiveController<N, A> {
     }
 
     /// The actuation B2^+ is taken from.
+    #[cfg(feature = "scenario")]
     pub(crate) fn actuation(&self) -> &A {
         &self.geometry
     }
 
     /// 1 / gamma, as the weight law uses it.
+    #[cfg(feature = "scenario")]
     pub(crate) fn adapt_gain(&self) -> f64 {
         self.adapt_gain
     }

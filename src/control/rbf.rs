@@ -221,6 +221,7 @@ impl RbfNetwork {
 
     /// The diagonal layout's values (node i centred at `values[i]` in every coordinate), and
     /// 1 / dim, when the network has that layout.
+    #[cfg(feature = "scenario")]
     pub(crate) fn diagonal_values(&self) -> Option<(&[f64], f64)> {
         self.diagonal
             .as_deref()

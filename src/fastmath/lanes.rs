@@ -211,14 +211,10 @@ mod tests {
             let x = Lanes::<8>(chunk.try_into().unwrap());
             let (s, c) = x.sin_cos();
             let e = x.exp();
-            for i in 0..8 {
-                let (ss, cc) = sin_cos(chunk[i]);
-                assert!(
-                    same(s.0[i], ss) && same(c.0[i], cc),
-                    "sin_cos({:e})",
-                    chunk[i]
-                );
-                assert!(same(e.0[i], exp(chunk[i])), "exp({:e})", chunk[i]);
+            for (i, &xi) in chunk.iter().enumerate() {
+                let (ss, cc) = sin_cos(xi);
+                assert!(same(s.0[i], ss) && same(c.0[i], cc), "sin_cos({xi:e})");
+                assert!(same(e.0[i], exp(xi)), "exp({xi:e})");
             }
         }
     }

@@ -171,6 +171,7 @@ impl<const N: usize> RiccatiPlanner<N> {
     }
 
     /// p1 / r1 and 1 / r2, as [`KinematicPlanner::plan`] uses them.
+    #[cfg(feature = "scenario")]
     pub(crate) fn gains(&self) -> (f64, f64) {
         (self.gain_x1, self.inv_r2)
     }

@@ -104,16 +104,19 @@ impl UnicycleDynamics {
 
     /// Whether d(t) may be non-zero ([`UnicycleDynamics::total_disturbance`] is exactly zero
     /// otherwise).
+    #[cfg(feature = "scenario")]
     pub(crate) fn is_disturbed(&self) -> bool {
         !self.disturbance.is_zero() || self.noise.is_some()
     }
 
     /// Whether the controller reads the state exactly (no sensor noise).
+    #[cfg(feature = "scenario")]
     pub(crate) fn measures_exactly(&self) -> bool {
         self.sensor.is_none()
     }
 
     /// 1/m0, 1/I0, 1/R, as [`Plant::derivative`] uses them.
+    #[cfg(feature = "scenario")]
     pub(crate) fn inverses(&self) -> [f64; 3] {
         self.inv
     }

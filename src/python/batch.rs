@@ -278,6 +278,7 @@ fn lanes_engine(lanes: Option<Bound<'_, PyAny>>) -> PyResult<batch::Engine> {
 }
 
 /// Run many scenarios on all cores (see `nhtrack.run_batch`).
+#[allow(clippy::too_many_arguments)]
 #[pyfunction]
 #[pyo3(signature = (scenarios, threads, keep, stride = None, thresholds = None, progress = None, lanes = None))]
 pub(crate) fn run_batch<'py>(

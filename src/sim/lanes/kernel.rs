@@ -441,7 +441,7 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
         ];
         let sixth = h / 6.0;
         for ((((yi, a), b), c), d) in y.iter_mut().zip(&k1).zip(&k2).zip(&k3).zip(&k4) {
-            *yi = *yi + sixth * (*a + 2.0 * (*b + *c) + *d);
+            *yi += sixth * (*a + 2.0 * (*b + *c) + *d);
         }
         self.k = [k1, k2, k3, k4];
         self.tmp = tmp;

@@ -4,11 +4,11 @@
 //!
 //! A batch's runs are independent, so where one run is a chain of dependent operations that
 //! wider registers cannot shorten, L runs are L chains side by side. The kernel
-//! ([`kernel`]) takes every operation of the scalar loop in the same order on [`Lanes`], so
+//! (`kernel.rs`) takes every operation of the scalar loop in the same order on [`Lanes`], so
 //! each lane's metrics (and divergence, if it diverges) are those of the same scenario run
 //! alone, bit for bit, whatever the width and whichever lanes it shares (tested).
 //!
-//! Which runs go into lanes ([`LaneParts::of`]): a continuous-time RK4 run of the unicycle with
+//! Which runs go into lanes ([`lane_key`]): a continuous-time RK4 run of the unicycle with
 //! exact sensors (friction, torque limit and disturbances allowed), a circle in the world chart,
 //! the Riccati planner and the neural controller with the diagonal network and the full,
 //! unscaled input (the paper's or the error map). Runs that share the step, the horizon, the
@@ -277,8 +277,6 @@ pub enum Kernel {
     Avx2x4,
     /// 8 robots, AVX2 (two registers per number).
     Avx2x8,
-    /// 4 robots, AVX-512 instructions on 256-bit registers (twice the registers of AVX2).
-    Avx512x4,
     /// 8 robots, AVX-512.
     Avx512x8,
 }
@@ -291,7 +289,6 @@ impl Kernel {
                 Kernel::Portable,
                 Kernel::Avx2x4,
                 Kernel::Avx2x8,
-                Kernel::Avx512x4,
                 Kernel::Avx512x8,
             ],
             Isa::Avx2 => vec![Kernel::Portable, Kernel::Avx2x4, Kernel::Avx2x8],
@@ -324,7 +321,7 @@ impl Kernel {
     pub fn width(self) -> usize {
         match self {
             Kernel::Portable => 1,
-            Kernel::Avx2x4 | Kernel::Avx512x4 => 4,
+            Kernel::Avx2x4 => 4,
             Kernel::Avx2x8 | Kernel::Avx512x8 => 8,
         }
     }
@@ -349,10 +346,6 @@ impl Kernel {
             #[cfg(target_arch = "x86_64")]
             Kernel::Avx2x8 => unsafe {
                 run::run_avx2::<8>(fill(group), spec, lanes(group, offset), interrupt)
-            },
-            #[cfg(target_arch = "x86_64")]
-            Kernel::Avx512x4 => unsafe {
-                run::run_avx512::<4>(fill(group), spec, lanes(group, offset), interrupt)
             },
             #[cfg(target_arch = "x86_64")]
             Kernel::Avx512x8 => unsafe {

@@ -141,8 +141,8 @@ fn run<const L: usize>(
             // its last finite state
             let mut bad = [false; L];
             for v in &y {
-                for i in 0..L {
-                    bad[i] |= !(v.0[i].abs() <= bound.0[i]);
+                for (b, (x, m)) in bad.iter_mut().zip(v.0.iter().zip(&bound.0)) {
+                    *b |= x.is_nan() || x.abs() > *m;
                 }
             }
             for i in 0..L {
