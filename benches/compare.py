@@ -90,16 +90,14 @@ def run_numpy(t_end, dt):
 
 
 # ---------------------------------------------------------------- numba, scalar code
-def make_numba():
-    try:
-        import numba
-    except ImportError:
-        return None
+def numba_rhs(numba):
+    """The closed loop's right-hand side as scalar numba code, for a robot of mass ``m0``: the
+    derivative into ``dy``, the activations into ``psi``; returns the torque."""
     p1, pa, pb, pc = P[0, 0], P[1, 1], P[1, 2], P[2, 2]
     vals = VALUES.copy()
 
     @numba.njit(cache=False, fastmath=False)
-    def rhs(t, y, dy, psi, z):
+    def rhs(t, y, dy, psi, z, m0):
         x, yy, th, v1, v2 = y[0], y[1], y[2], y[3], y[4]
         s, c = math.sin(th), math.cos(th)
         X1, X2, X3 = th, x * s - yy * c, x * c + yy * s
@@ -134,9 +132,19 @@ def make_numba():
         tau1 = sc * (f1 - (X2 - L) * f2)
         tau2 = sc * (-f1 + (X2 + L) * f2)
         dy[0], dy[1], dy[2] = v1 * c, v1 * s, v2
-        dy[3] = (tau1 + tau2) / RW / M0
+        dy[3] = (tau1 + tau2) / RW / m0
         dy[4] = L * (tau1 - tau2) / RW / I0
         return tau1, tau2
+
+    return rhs
+
+
+def make_numba():
+    try:
+        import numba
+    except ImportError:
+        return None
+    rhs = numba_rhs(numba)
 
     @numba.njit(cache=False)
     def run(t_end, dt):
@@ -150,7 +158,7 @@ def make_numba():
         tau_log, w_log = np.empty((n + 1, 2)), np.empty((n + 1, NODES, 2))
         for k in range(n + 1):
             t = k * dt
-            tau1, tau2 = rhs(t, y, k1, psi, z)
+            tau1, tau2 = rhs(t, y, k1, psi, z, M0)
             t_log[k] = t
             for j in range(3):
                 q_log[k, j] = y[j]
@@ -161,13 +169,13 @@ def make_numba():
                 break
             for j in range(m):
                 tmp[j] = y[j] + 0.5 * dt * k1[j]
-            rhs(t + 0.5 * dt, tmp, k2, psi, z)
+            rhs(t + 0.5 * dt, tmp, k2, psi, z, M0)
             for j in range(m):
                 tmp[j] = y[j] + 0.5 * dt * k2[j]
-            rhs(t + 0.5 * dt, tmp, k3, psi, z)
+            rhs(t + 0.5 * dt, tmp, k3, psi, z, M0)
             for j in range(m):
                 tmp[j] = y[j] + dt * k3[j]
-            rhs(t + dt, tmp, k4, psi, z)
+            rhs(t + dt, tmp, k4, psi, z, M0)
             for j in range(m):
                 y[j] += dt / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
         return t_log, q_log, tau_log, w_log
