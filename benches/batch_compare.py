@@ -43,6 +43,7 @@ def make_numba():
     except ImportError:
         return None
     rhs = compare.numba_rhs(numba)
+    rest_of_step = compare.numba_rest_of_step(numba, rhs)
     NODES, DIM = compare.NODES, compare.DIM
 
     @numba.njit(cache=False)
@@ -64,17 +65,7 @@ def make_numba():
             if k == n:
                 break
             rhs(t, y, k1, psi, z, m0)
-            for j in range(m):
-                tmp[j] = y[j] + 0.5 * dt * k1[j]
-            rhs(t + 0.5 * dt, tmp, k2, psi, z, m0)
-            for j in range(m):
-                tmp[j] = y[j] + 0.5 * dt * k2[j]
-            rhs(t + 0.5 * dt, tmp, k3, psi, z, m0)
-            for j in range(m):
-                tmp[j] = y[j] + dt * k3[j]
-            rhs(t + dt, tmp, k4, psi, z, m0)
-            for j in range(m):
-                y[j] += dt / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
+            rest_of_step(t, dt, y, (k1, k2, k3, k4, tmp), psi, z, m0)
         return math.sqrt(ise / t_end)
 
     @numba.njit(cache=False, parallel=True)

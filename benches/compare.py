@@ -139,12 +139,35 @@ def numba_rhs(numba):
     return rhs
 
 
+def numba_rest_of_step(numba, rhs):
+    """The RK4 step from (t, y) once ``k[0]`` holds the first stage's derivative."""
+
+    @numba.njit(cache=False)
+    def rest_of_step(t, dt, y, k, psi, z, m0):
+        k1, k2, k3, k4, tmp = k
+        m = y.size
+        for j in range(m):
+            tmp[j] = y[j] + 0.5 * dt * k1[j]
+        rhs(t + 0.5 * dt, tmp, k2, psi, z, m0)
+        for j in range(m):
+            tmp[j] = y[j] + 0.5 * dt * k2[j]
+        rhs(t + 0.5 * dt, tmp, k3, psi, z, m0)
+        for j in range(m):
+            tmp[j] = y[j] + dt * k3[j]
+        rhs(t + dt, tmp, k4, psi, z, m0)
+        for j in range(m):
+            y[j] += dt / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
+
+    return rest_of_step
+
+
 def make_numba():
     try:
         import numba
     except ImportError:
         return None
     rhs = numba_rhs(numba)
+    rest_of_step = numba_rest_of_step(numba, rhs)
 
     @numba.njit(cache=False)
     def run(t_end, dt):
@@ -167,17 +190,7 @@ def make_numba():
                 w_log[k, i, 0], w_log[k, i, 1] = y[5 + 2 * i], y[6 + 2 * i]
             if k == n:
                 break
-            for j in range(m):
-                tmp[j] = y[j] + 0.5 * dt * k1[j]
-            rhs(t + 0.5 * dt, tmp, k2, psi, z, M0)
-            for j in range(m):
-                tmp[j] = y[j] + 0.5 * dt * k2[j]
-            rhs(t + 0.5 * dt, tmp, k3, psi, z, M0)
-            for j in range(m):
-                tmp[j] = y[j] + dt * k3[j]
-            rhs(t + dt, tmp, k4, psi, z, M0)
-            for j in range(m):
-                y[j] += dt / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
+            rest_of_step(t, dt, y, (k1, k2, k3, k4, tmp), psi, z, M0)
         return t_log, q_log, tau_log, w_log
 
     return run
