@@ -2,7 +2,7 @@
 SIMD lanes (``lanes="auto"``), and a scalar numba closed loop under ``prange``, side by side.
 
     pip install numba   # optional; the numba column is skipped without it
-    python benches/batch_compare.py [--n 1000] [--t-end 10] [--threads 2]
+    python benches/batch_compare.py [--n 1000] [--t-end 10] [--threads 2] [--repeat 3]
 
 The runs are the paper's (Section 4: RK4, dt = 1e-3, metrics only) with masses spread over
 [0.3, 0.7]. It first checks that the three agree (position RMS of every run: the two nhtrack

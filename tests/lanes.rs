@@ -137,11 +137,11 @@ fn runs_the_lanes_do_not_take_are_named_and_left_to_the_scalar_loop() {
     assert!(e.to_string().starts_with("scenarios[1]"), "{e}");
     let e = Kernel::for_width(3).unwrap_err();
     assert!(e.to_string().starts_with("width"), "{e}");
-    assert!(Engine::parse("lanes16")
+    assert!(Engine::parse("16")
         .unwrap_err()
         .to_string()
-        .starts_with("engine"));
-    assert_eq!(Engine::parse("lanes4").unwrap(), Engine::Lanes(4));
+        .starts_with("lanes"));
+    assert_eq!(Engine::parse("4").unwrap(), Engine::Lanes(4));
 }
 
 #[test]

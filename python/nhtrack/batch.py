@@ -61,12 +61,16 @@ def run_batch(
     thread count. A bad scenario raises ValueError naming its index before any work starts;
     Ctrl-C stops the batch.
 
-    ``lanes``: with ``"auto"`` (default), the metrics-only runs of the paper's kind of loop
-    (unicycle with exact sensors, circle, Riccati planner, neural controller with the diagonal
-    network, RK4) that share the step, horizon, ``log_every`` and network size go through SIMD
-    lanes, several robots per instruction (4 with AVX2; none without it), and the rest one by
-    one; ``"off"`` runs every scenario one by one; 1, 4 or 8 sets the robots per pass. Every
-    choice gives the same numbers, bit for bit.
+    ``lanes``: with ``"auto"`` (default), metrics-only runs of the paper's kind of loop go
+    through SIMD lanes, 4 robots per instruction on a CPU with AVX2 (one by one without it):
+    continuous mode, RK4, the unicycle with exact sensors (friction, torque limit and
+    disturbances allowed), a circle in the world chart (no ``planner.frame``), the Riccati
+    planner, the neural controller with the diagonal network and the full, unscaled ten-signal
+    input. Runs that share ``dt``, ``t_end``, ``log_every`` and the number of nodes are grouped,
+    four at a time; leftovers that fill at most half the lanes, and every other run, go one by
+    one. ``"off"`` runs every scenario one by one; 4 or 8 set the robots per pass (one per
+    pass without AVX2); 1 is one robot per pass through the lanes, slower than ``"off"``, for
+    checking. Every choice gives the same numbers, bit for bit.
     """
     items = list(scenarios)
     for i, s in enumerate(items):
@@ -201,18 +205,20 @@ def sweep(
     engine: str = "local",
     scheduler: Optional[str] = None,
     chunk: int = 16,
+    lanes: Union[str, int] = "auto",
 ) -> Table:
     """Run ``base`` over a grid (``grid={"robot.mass": [0.5, 1, 2], ...}``: every combination) or
     a random sample (``sample={"robot.mass": (0.5, 4.0)}, n=100, seed=0``: uniform in each
     range, integers in it for an integer setting such as ``simulation.seed``, or
     ``{"choices": [...]}``). Returns a :class:`Table` with one column per swept key
     and one per metric. ``engine="dask"`` sends chunks of scenarios to a dask.distributed
-    cluster (``scheduler`` address, or a LocalCluster); results are identical.
+    cluster (``scheduler`` address, or a LocalCluster); results are identical. ``lanes`` is
+    :func:`run_batch`'s (the local engine's).
     """
     points, scenarios = sweep_scenarios(base, grid, sample, n, seed)
     result: Mapping[str, Any]
     if engine == "local":
-        result = run_batch(scenarios, threads=threads, thresholds=thresholds, progress=progress)
+        result = run_batch(scenarios, threads=threads, thresholds=thresholds, progress=progress, lanes=lanes)
     elif engine == "dask":
         from .dask_engine import run_batch_dask
 

@@ -254,27 +254,32 @@ fn lanes_engine(lanes: Option<Bound<'_, PyAny>>) -> PyResult<batch::Engine> {
     let Some(v) = lanes else {
         return Ok(batch::Engine::Auto);
     };
+    let bad = |what: String| {
+        PyValueError::new_err(format!(
+            "lanes must be \"auto\", \"off\", 1, 4 or 8 (robots per pass), got {what}"
+        ))
+    };
     if let Ok(name) = v.extract::<String>() {
         return match name.as_str() {
-            "auto" => Ok(batch::Engine::Auto),
-            "off" => Ok(batch::Engine::Scalar),
-            other => Err(PyValueError::new_err(format!(
-                "lanes: unknown value {other:?}; expected \"auto\", \"off\", 1, 4 or 8"
-            ))),
+            "auto" | "off" => batch::Engine::parse(&name).map_err(to_py),
+            _ => Err(bad(format!("{name:?}"))),
         };
     }
-    match v.extract::<i64>() {
-        Ok(n @ (1 | 4 | 8)) if !v.is_instance_of::<pyo3::types::PyBool>() => {
-            Ok(batch::Engine::Lanes(n as usize))
+    // an int of any kind (numpy's too), not a bool
+    if !v.is_instance_of::<pyo3::types::PyBool>() {
+        if let Ok(i) = v.call_method0("__index__") {
+            return match i.extract::<i64>() {
+                Ok(n @ (1 | 4 | 8)) => Ok(batch::Engine::Lanes(n as usize)),
+                _ => Err(bad(i
+                    .str()
+                    .map_or_else(|_| "an int".into(), |s| s.to_string()))),
+            };
         }
-        Ok(n) if !v.is_instance_of::<pyo3::types::PyBool>() => Err(PyValueError::new_err(format!(
-            "lanes must be 1, 4 or 8 robots per pass, got {n}"
-        ))),
-        _ => Err(PyTypeError::new_err(format!(
-            "lanes must be \"auto\", \"off\", 1, 4 or 8, got {}",
-            type_name(&v)
-        ))),
     }
+    Err(PyTypeError::new_err(format!(
+        "lanes must be \"auto\", \"off\", 1, 4 or 8, got {}",
+        type_name(&v)
+    )))
 }
 
 /// Run many scenarios on all cores (see `nhtrack.run_batch`).

@@ -215,8 +215,9 @@ enum Job {
 
 /// [`run_batch`] with the stepping engine chosen: [`Engine::Scalar`] runs every scenario by
 /// the scalar loop; [`Engine::Lanes`] and [`Engine::Auto`] put the metrics-only runs that share
-/// a [`crate::sim::lanes::LaneKey`] into lanes of that width (or the CPU's widest), the others
-/// by the scalar loop. Every engine gives the same results, bit for bit.
+/// a [`crate::sim::lanes::LaneKey`] into lanes of that width ([`Engine::width`]), the others,
+/// and the leftover runs of a key that fill at most half the lanes, by the scalar loop. Every
+/// engine gives the same results, bit for bit.
 ///
 /// # Errors
 ///
@@ -321,7 +322,8 @@ pub fn run_batch_with(
 }
 
 /// The batch's jobs: runs that share a lane key in groups of `width` (in their order), the
-/// others alone; no lanes without a width.
+/// others alone, and so is a group at most half full (the rest of a key's runs); no lanes
+/// without a width.
 fn jobs(scenarios: &[Scenario], width: Option<usize>) -> Vec<Job> {
     let Some(width) = width else {
         return (0..scenarios.len()).map(Job::One).collect();
@@ -339,7 +341,44 @@ fn jobs(scenarios: &[Scenario], width: Option<usize>) -> Vec<Job> {
         }
     }
     for group in groups.into_values() {
-        jobs.extend(group.chunks(width).map(|c| Job::Lanes(c.to_vec())));
+        for c in group.chunks(width) {
+            // a pass costs the whole width: a group at most half full is cheaper run by run
+            if width == 1 || 2 * c.len() > width {
+                jobs.push(Job::Lanes(c.to_vec()));
+            } else {
+                jobs.extend(c.iter().map(|&i| Job::One(i)));
+            }
+        }
     }
     jobs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shapes of the jobs for `n` runs of one lane key and one run the lanes do not take.
+    fn shapes(n: usize, width: Option<usize>) -> Vec<usize> {
+        let mut s: Vec<Scenario> = (0..n).map(|_| Scenario::paper()).collect();
+        let mut noisy = Scenario::paper();
+        noisy.robot.sensor.q_std = [0.01, 0.0, 0.0];
+        s.push(noisy);
+        jobs(&s, width)
+            .iter()
+            .map(|j| match j {
+                Job::One(_) => 0,
+                Job::Lanes(g) => g.len(),
+            })
+            .collect()
+    }
+
+    #[test]
+    fn groups_fill_the_lanes_and_small_leftovers_run_one_by_one() {
+        // 0 marks a run alone
+        assert_eq!(shapes(7, Some(4)), [0, 4, 3]);
+        assert_eq!(shapes(6, Some(4)), [0, 4, 0, 0]);
+        assert_eq!(shapes(9, Some(8)), [0, 8, 0]);
+        assert_eq!(shapes(2, Some(1)), [0, 1, 1]);
+        assert_eq!(shapes(3, None), [0, 0, 0, 0]);
+    }
 }

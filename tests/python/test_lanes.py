@@ -37,7 +37,7 @@ def test_every_lane_width_gives_the_table_of_the_runs_one_by_one():
     assert alone["diverged"][7] and not alone["diverged"][:7].any()
     # the runs differ, so equal columns are no coincidence
     assert len(set(alone["position_rms"].tolist())) == len(ss)
-    for lanes in ("auto", 1, 4, 8):
+    for lanes in ("auto", 1, 4, np.int64(8)):
         for threads in (1, 2):
             got = columns(nhtrack.run_batch(ss, threads=threads, lanes=lanes))
             assert got.keys() == alone.keys()
@@ -62,8 +62,9 @@ def test_runs_the_lanes_do_not_take_mix_in():
 @pytest.mark.parametrize(
     "bad, error, words",
     [
-        (2, ValueError, "lanes must be 1, 4 or 8"),
-        ("fast", ValueError, "lanes: unknown value"),
+        (2, ValueError, "lanes must be .* got 2"),
+        (2**70, ValueError, "lanes must be .* got 1180591620717411303424"),
+        ("fast", ValueError, "lanes must be .* got \"fast\""),
         (True, TypeError, "lanes must be"),
         (4.0, TypeError, "lanes must be"),
     ],

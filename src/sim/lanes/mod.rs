@@ -1,6 +1,6 @@
 //! The lane-parallel engine: many independent runs of the paper's kind of closed loop advanced
-//! in lockstep, one robot per SIMD lane: 4 (or 8) per pass compiled for AVX2, copies for
-//! AVX-512 to compare with ([`Kernel`]), one at a time on a CPU without AVX2.
+//! in lockstep, one robot per SIMD lane: 4 (or 8) per pass compiled for AVX2, a copy for
+//! AVX-512 to compare with ([`Kernel`]); on a CPU without AVX2 the batch uses the scalar loop.
 //!
 //! A batch's runs are independent, so where one run is a chain of dependent operations that
 //! wider registers cannot shorten, L runs are L chains side by side. The kernel
@@ -36,20 +36,22 @@ pub use crate::fastmath::lanes::Lanes;
 /// How a batch's runs are stepped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Engine {
-    /// Lanes where the runs group into them, at the widest the CPU has; the scalar loop
-    /// otherwise.
+    /// Lanes of 4 robots where the runs group into them and the CPU has AVX2 (on AVX-512 too:
+    /// 8 lanes and the AVX-512 copy measured slower); the scalar loop otherwise, and on a CPU
+    /// without AVX2.
     #[default]
     Auto,
     /// Every run by the scalar loop, one at a time.
     Scalar,
     /// Lanes of this many robots (1, 4 or 8), compiled for AVX2 ([`Kernel::for_width`]);
-    /// without AVX2 the runs go through the lanes one at a time. Results are the same for
+    /// without AVX2 the runs go through the lanes one robot per pass. One robot per pass is
+    /// slower than the scalar loop: it is there to check the lanes. Results are the same for
     /// every width.
     Lanes(usize),
 }
 
 impl Engine {
-    /// Parse "auto", "scalar", or "lanes1", "lanes4", "lanes8".
+    /// Parse "auto", "off" (the scalar loop), "1", "4" or "8" (as Python's `lanes`).
     ///
     /// # Errors
     ///
@@ -57,15 +59,15 @@ impl Engine {
     pub fn parse(s: &str) -> Result<Self> {
         match s {
             "auto" => Ok(Engine::Auto),
-            "scalar" => Ok(Engine::Scalar),
-            "lanes1" => Ok(Engine::Lanes(1)),
-            "lanes4" => Ok(Engine::Lanes(4)),
-            "lanes8" => Ok(Engine::Lanes(8)),
+            "off" => Ok(Engine::Scalar),
+            "1" => Ok(Engine::Lanes(1)),
+            "4" => Ok(Engine::Lanes(4)),
+            "8" => Ok(Engine::Lanes(8)),
             other => Err(Error::Invalid {
-                field: "engine".into(),
+                field: "lanes".into(),
                 reason: format!(
-                    "unknown engine {other:?}; expected \"auto\", \"scalar\", \"lanes1\", \
-                     \"lanes4\" or \"lanes8\""
+                    "unknown value {other:?}; expected \"auto\", \"off\", 1, 4 or 8 (robots \
+                     per pass)"
                 ),
             }),
         }
