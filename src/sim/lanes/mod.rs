@@ -1,6 +1,7 @@
 //! The lane-parallel engine: many independent runs of the paper's kind of closed loop advanced
-//! in lockstep, one robot per SIMD lane: 4 (or 8) per pass compiled for AVX2, a copy for
-//! AVX-512 to compare with ([`Kernel`]); on a CPU without AVX2 the batch uses the scalar loop.
+//! in lockstep, one robot per SIMD lane: 4 (or 8) per pass compiled for AVX2 ([`Kernel`]; an
+//! AVX-512 copy measured slower and is not built); on a CPU without AVX2 the batch uses the
+//! scalar loop.
 //!
 //! A batch's runs are independent, so where one run is a chain of dependent operations that
 //! wider registers cannot shorten, L runs are L chains side by side. The kernel
@@ -36,9 +37,8 @@ pub use crate::fastmath::lanes::Lanes;
 /// How a batch's runs are stepped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Engine {
-    /// Lanes of 4 robots where the runs group into them and the CPU has AVX2 (on AVX-512 too:
-    /// 8 lanes and the AVX-512 copy measured slower); the scalar loop otherwise, and on a CPU
-    /// without AVX2.
+    /// Lanes of 4 robots where the runs group into them and the CPU has AVX2 (8 lanes measured
+    /// no faster); the scalar loop otherwise, and on a CPU without AVX2.
     #[default]
     Auto,
     /// Every run by the scalar loop, one at a time.
@@ -79,9 +79,9 @@ impl Engine {
         match self {
             Engine::Scalar => None,
             Engine::Lanes(l) => Some(l),
-            // 4 lanes on AVX2 and on AVX-512 alike: 8 measured slower (`cargo bench --bench lanes`)
+            // 8 lanes measured no faster (`cargo bench --bench lanes`) and spill more
             Engine::Auto => match isa() {
-                Isa::Avx512 | Isa::Avx2 => Some(4),
+                Isa::Avx2 => Some(4),
                 Isa::Portable => None,
             },
         }
@@ -93,17 +93,11 @@ impl Engine {
 enum Isa {
     Portable,
     Avx2,
-    Avx512,
 }
 
 fn isa() -> Isa {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("avx512vl")
-        {
-            return Isa::Avx512;
-        }
         if std::arch::is_x86_feature_detected!("avx2") {
             return Isa::Avx2;
         }
@@ -279,36 +273,27 @@ pub enum Kernel {
     Avx2x4,
     /// 8 robots, AVX2 (two registers per number).
     Avx2x8,
-    /// 8 robots, AVX-512.
-    Avx512x8,
 }
 
 impl Kernel {
     /// The copies this CPU can run.
     pub fn available() -> Vec<Kernel> {
         match isa() {
-            Isa::Avx512 => vec![
-                Kernel::Portable,
-                Kernel::Avx2x4,
-                Kernel::Avx2x8,
-                Kernel::Avx512x8,
-            ],
             Isa::Avx2 => vec![Kernel::Portable, Kernel::Avx2x4, Kernel::Avx2x8],
             Isa::Portable => vec![Kernel::Portable],
         }
     }
 
     /// The copy lanes of `width` robots use on this CPU: the AVX2 copies wherever the CPU has
-    /// AVX2, AVX-512 too (they measured faster than the AVX-512 ones on an AVX-512 Xeon:
-    /// `cargo bench --bench lanes`), the portable one elsewhere.
+    /// AVX2, the portable one elsewhere.
     ///
     /// # Errors
     ///
     /// [`Error::Invalid`] naming `width` unless it is 1, 4 or 8.
     pub fn for_width(width: usize) -> Result<Kernel> {
         Ok(match (isa(), width) {
-            (Isa::Avx512 | Isa::Avx2, 8) => Kernel::Avx2x8,
-            (Isa::Avx512 | Isa::Avx2, 4) => Kernel::Avx2x4,
+            (Isa::Avx2, 8) => Kernel::Avx2x8,
+            (Isa::Avx2, 4) => Kernel::Avx2x4,
             (_, 1 | 4 | 8) => Kernel::Portable,
             (_, w) => {
                 return Err(Error::Invalid {
@@ -324,7 +309,7 @@ impl Kernel {
         match self {
             Kernel::Portable => 1,
             Kernel::Avx2x4 => 4,
-            Kernel::Avx2x8 | Kernel::Avx512x8 => 8,
+            Kernel::Avx2x8 => 8,
         }
     }
 
@@ -348,10 +333,6 @@ impl Kernel {
             #[cfg(target_arch = "x86_64")]
             Kernel::Avx2x8 => unsafe {
                 run::run_avx2::<8>(fill(group), spec, lanes(group, offset), interrupt)
-            },
-            #[cfg(target_arch = "x86_64")]
-            Kernel::Avx512x8 => unsafe {
-                run::run_avx512::<8>(fill(group), spec, lanes(group, offset), interrupt)
             },
             #[cfg(not(target_arch = "x86_64"))]
             _ => unreachable!("only the portable copy is chosen off x86-64"),

@@ -29,22 +29,6 @@ pub(crate) struct Spec<'a> {
     pub y0: Vec<Vec<f64>>,
 }
 
-/// [`run`] compiled for AVX-512.
-///
-/// # Safety
-///
-/// The CPU must have AVX-512F and AVX-512VL.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx512f,avx512vl")]
-pub(crate) unsafe fn run_avx512<const L: usize>(
-    parts: [LaneParts<'_>; L],
-    spec: &Spec<'_>,
-    lanes: [usize; L],
-    interrupt: impl FnMut() -> bool,
-) -> Result<Vec<LaneOutcome>> {
-    run(parts, spec, lanes, interrupt)
-}
-
 /// [`run`] compiled for AVX2.
 ///
 /// # Safety
