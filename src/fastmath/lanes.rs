@@ -114,17 +114,6 @@ impl<const L: usize> Lanes<L> {
         }
         (Self(s), Self(c))
     }
-
-    /// The largest lane (as a chain of `if a > b { a } else { b }`: NaN lanes are passed over
-    /// unless they come first).
-    #[inline(always)]
-    pub fn max_lane(self) -> f64 {
-        let mut m = self.0[0];
-        for &x in &self.0[1..] {
-            m = if x > m { x } else { m };
-        }
-        m
-    }
 }
 
 macro_rules! lane_op {
@@ -233,7 +222,6 @@ mod tests {
             assert!(same((-a).0[i], -x));
         }
         assert_eq!(Lanes([2.0, -3.0, 0.0, -0.0]).sgn().0, [1.0, -1.0, 0.0, 0.0]);
-        assert_eq!(Lanes([1.0, 4.0, f64::NAN, 2.0]).max_lane(), 4.0);
         let m = a.lt(b);
         assert_eq!(m, [false, false, false, false]);
         assert_eq!(Lanes::select(b.gt(a), b, a).0[3], 3.0);
