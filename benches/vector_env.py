@@ -6,7 +6,8 @@ the crate.
     python benches/vector_env.py [--steps 2000] [--repeat 3]
 
 It first checks that the two agree (observations and rewards over 200 steps of random
-torques, to 1e-9), then prints env steps per second for N = 8, 64, 1024, 4096 and the ratios.
+torques, to 1e-9), then prints env steps per second for N = 8, 64, 1024, 4096 (nhtrack with
+its default lanes and with lanes="off") and the ratio of the default to numpy.
 """
 
 from __future__ import annotations
@@ -122,12 +123,13 @@ def main() -> None:
           f"{os.cpu_count()} cores; one process, one thread")
     print(f"agreement over 200 steps: max |difference| of observations and rewards = {worst:.2e}")
     assert worst < 1e-9, worst
-    print(f"{'N':>6} {'nhtrack [steps/s]':>18} {'numpy [steps/s]':>16} {'ratio':>7}")
+    print(f"{'N':>6} {'nhtrack [steps/s]':>18} {'lanes off':>10} {'numpy [steps/s]':>16} {'ratio':>7}")
     for n in (8, 64, 1024, 4096):
         steps = max(50, args.steps * 64 // max(n, 64))
         ours = rate(TrackingVectorEnv(n, copy=False), n, steps, args.repeat)
+        off = rate(TrackingVectorEnv(n, copy=False, lanes="off"), n, steps, args.repeat)
         theirs = rate(NumpyTrackingVectorEnv(n), n, steps, args.repeat)
-        print(f"{n:>6} {ours:>18.3e} {theirs:>16.3e} {ours / theirs:>7.1f}")
+        print(f"{n:>6} {ours:>18.3e} {off:>10.3e} {theirs:>16.3e} {ours / theirs:>7.1f}")
 
 
 if __name__ == "__main__":

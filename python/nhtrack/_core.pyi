@@ -31,6 +31,7 @@ __all__ = [
     "Reference",
     "_restore_plant",
     "_restore_plant_batch",
+    "tracking_observation",
     "_restore_controller",
     "_restore_trajectory",
     "_restore_state",
@@ -217,6 +218,12 @@ def run_batch(
 ) -> dict[str, Any]:
     """Run many scenarios on all cores (use ``nhtrack.run_batch``)."""
 
+def tracking_observation(
+    q: npt.ArrayLike, v: npt.ArrayLike, qd: npt.ArrayLike, vd: npt.ArrayLike
+) -> tuple[npt.NDArray[np.float64], float]:
+    """One robot's tracking observation [e_long, e_lat, e_theta, (e_phi), v1, v2, v1d, v2d]
+    of its measured (q, v) against the reference's (qd, vd), and the position error [m]."""
+
 def metrics(
     t: npt.NDArray[np.float64],
     q: npt.NDArray[np.float64],
@@ -295,9 +302,11 @@ class PlantBatch:
         dt: float,
         substeps: Optional[int] = None,
         active: Optional[npt.ArrayLike] = None,
+        lanes: Union[str, int, None] = None,
     ) -> None:
         """Hold row i of ``tau`` (num_envs, 2) on robot i for ``dt`` [s] (only where ``active``);
-        a robot that diverges is flagged in ``diverged`` and the others go on."""
+        a robot that diverges is flagged in ``diverged`` and the others go on. ``lanes``
+        ("auto", "off", 1, 4, 8): unicycles per instruction; the same numbers for each."""
     def observe(self, out: npt.NDArray[np.float64], times: npt.NDArray[np.float64]) -> None:
         """Write each robot's tracking observation into the rows of ``out`` (num_envs,
         observation_size) and its time into ``times`` (num_envs,)."""
@@ -318,9 +327,11 @@ class PlantBatch:
     def outputs(self) -> dict[str, npt.NDArray[Any]]:
         """The arrays ``step_task`` writes into (the same objects every step): obs, reward,
         terminated, truncated, time, position_error, diverged, q, steps."""
-    def step_task(self, actions: npt.ArrayLike, fresh: npt.ArrayLike) -> None:
+    def step_task(
+        self, actions: npt.ArrayLike, fresh: npt.ArrayLike, lanes: Union[str, int, None] = None
+    ) -> None:
         """One step of the task on every robot (not stepped where ``fresh``), results into
-        ``outputs()``."""
+        ``outputs()``; ``lanes`` as for ``step``."""
     @property
     def diverged(self) -> npt.NDArray[np.bool_]: ...
     def states(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:

@@ -60,7 +60,7 @@ try:
 except ImportError as e:  # pragma: no cover - exercised only without gymnasium
     raise ImportError('nhtrack.gym needs gymnasium: pip install "nhtrack[gym]"') from e
 
-from ._core import Controller, DivergenceError, Plant, Reference, Scenario
+from ._core import Controller, DivergenceError, Plant, Reference, Scenario, tracking_observation
 from .drawing import draw_frame
 
 ENV_ID = "nhtrack/Tracking-v0"
@@ -78,10 +78,6 @@ def _real(name: str, value: Any, positive: bool) -> float:
     if not math.isfinite(v) or (v <= 0 if positive else v < 0):
         raise ValueError(f"{name} must be a finite number {'>' if positive else '>='} 0, got {v!r}")
     return v
-
-
-def _wrap(a: float) -> float:
-    return math.atan2(math.sin(a), math.cos(a))
 
 
 class TrackingEnv(gymnasium.Env):
@@ -170,15 +166,11 @@ class TrackingEnv(gymnasium.Env):
         """The last measurement (q, v) the observation was built from."""
         return self._measurement
 
-    def _observation(self) -> np.ndarray:
+    def _observation(self) -> tuple[np.ndarray, float]:
+        """The observation and the position error [m] (the vector env's own arithmetic)."""
         q, v = self._measurement
         qd, vd, _ = self.reference.sample(self.plant.time)
-        dx, dy = qd[0] - q[0], qd[1] - q[1]
-        c, s = math.cos(qd[2]), math.sin(qd[2])
-        errors = [c * dx + s * dy, -s * dx + c * dy, _wrap(qd[2] - q[2])]
-        if self.is_car:
-            errors.append(qd[3] - q[3])
-        return np.array([*errors, v[0], v[1], vd[0], vd[1]], dtype=np.float64)
+        return tracking_observation(q, v, qd, vd)
 
     def reset(
         self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None
@@ -193,10 +185,9 @@ class TrackingEnv(gymnasium.Env):
         self.plant.set_state(q0, self._v0, time=0.0)
         self._k = 0
         self._measurement = self.plant.measure()
-        obs = self._observation()
+        obs, position = self._observation()
         if self.render_mode == "human":
             self.render()
-        position = float(np.hypot(obs[0], obs[1]))
         return obs, {"time": 0.0, "q": self.plant.state[0], "position_error": position, "diverged": False}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -216,9 +207,8 @@ class TrackingEnv(gymnasium.Env):
             diverged = True  # the plant stays at its last finite state
         self._k += 1
         self._measurement = self.plant.measure()
-        obs = self._observation()
+        obs, position = self._observation()
         wp, wh, wt = self.reward_weights
-        position = float(np.hypot(obs[0], obs[1]))
         # written out (no pow, no BLAS dot): the vector env computes the same IEEE operations
         reward = -(wp * (position * position) + wh * (obs[2] * obs[2]) + wt * float(tau[0] * tau[0] + tau[1] * tau[1]))
         terminated = bool(diverged or position > self.max_error or not np.all(np.isfinite(obs)))

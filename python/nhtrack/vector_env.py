@@ -45,6 +45,10 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
 
     ``copy`` (default True): return copies of the observation array, as Gymnasium's vector
     envs do; with False the same preallocated array is returned (and overwritten) each step.
+
+    ``lanes`` (default "auto"): how many unicycles one instruction steps ("auto", "off", 1, 4
+    or 8), as for :func:`nhtrack.run_batch`. Every value gives the same numbers, bit for bit;
+    "auto" is 4 on a CPU with AVX2. The car is stepped one robot at a time.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
@@ -59,6 +63,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         initial_noise: float = 0.0,
         reward_weights: tuple[float, float, float] = (1.0, 0.1, 1e-4),
         copy: bool = True,
+        lanes: Union[str, int] = "auto",
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
             raise TypeError(f"num_envs must be an integer, got {type(num_envs).__name__}")
@@ -74,6 +79,9 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         self.batch = PlantBatch(t.scenario, num_envs=int(num_envs))
         self.num_envs = int(num_envs)
         self.copy = copy
+        # a step of no robot: checks `lanes` (a ValueError or TypeError naming it) now
+        self.batch.step(np.zeros((self.num_envs, 2)), 1.0, active=np.zeros(self.num_envs, np.bool_), lanes=lanes)
+        self.lanes = lanes
         self.single_observation_space = t.observation_space
         self.single_action_space = t.action_space
         self.observation_space = batch_space(t.observation_space, self.num_envs)
@@ -134,7 +142,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
             self._reset_one(i, s)
         # every robot is fresh: observed, not stepped
         self._autoreset[:] = True
-        self.batch.step_task(np.zeros((self.num_envs, 2)), self._autoreset)
+        self.batch.step_task(np.zeros((self.num_envs, 2)), self._autoreset, lanes=self.lanes)
         self._autoreset[:] = False
         return self._result()[0], self._info()
 
@@ -151,15 +159,16 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
             raise ValueError(f"actions must have shape ({self.num_envs}, 2), got {a.shape}")
         fresh = self._autoreset
         # checked before any sub-env restarts; a sub-env that restarts ignores its action
-        bad = np.argwhere(~np.isfinite(a) & ~fresh[:, None])
-        if bad.size:
-            row, col = (int(x) for x in bad[0])
-            raise ValueError(f"actions[{row}, {col}] must be finite, got {a[row, col]!r}")
+        if not np.isfinite(a).all():
+            bad = np.argwhere(~np.isfinite(a) & ~fresh[:, None])
+            if bad.size:
+                row, col = (int(x) for x in bad[0])
+                raise ValueError(f"actions[{row}, {col}] must be finite, got {a[row, col]!r}")
         if fresh.any():
             for k in np.flatnonzero(fresh):
                 self._reset_one(int(k))
         # clip, hold for one period, observe, reward, done: one call for every robot
-        self.batch.step_task(a, fresh)
+        self.batch.step_task(a, fresh, lanes=self.lanes)
         out = self._out
         np.logical_or(out["terminated"], out["truncated"], out=self._autoreset)
         return (*self._result(), self._info())

@@ -104,7 +104,6 @@ impl UnicycleDynamics {
 
     /// Whether d(t) may be non-zero ([`UnicycleDynamics::total_disturbance`] is exactly zero
     /// otherwise).
-    #[cfg(feature = "scenario")]
     pub(crate) fn is_disturbed(&self) -> bool {
         !self.disturbance.is_zero() || self.noise.is_some()
     }
@@ -116,7 +115,6 @@ impl UnicycleDynamics {
     }
 
     /// 1/m0, 1/I0, 1/R, as [`Plant::derivative`] uses them.
-    #[cfg(feature = "scenario")]
     pub(crate) fn inverses(&self) -> [f64; 3] {
         self.inv
     }

@@ -250,7 +250,7 @@ fn metric_columns(m: &Metrics) -> Vec<(String, f64)> {
 
 /// The engine `lanes` asks for: None or "auto" the CPU's lanes, "off" none, 1, 4 or 8 that
 /// many robots per pass.
-fn lanes_engine(lanes: Option<Bound<'_, PyAny>>) -> PyResult<batch::Engine> {
+pub(crate) fn lanes_engine(lanes: Option<Bound<'_, PyAny>>) -> PyResult<batch::Engine> {
     let Some(v) = lanes else {
         return Ok(batch::Engine::Auto);
     };

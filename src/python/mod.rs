@@ -49,6 +49,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Reference>()?;
     m.add_class::<vector::PlantBatch>()?;
     m.add_function(wrap_pyfunction!(vector::_restore_plant_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(vector::tracking_observation, m)?)?;
     m.add_function(wrap_pyfunction!(_restore_plant, m)?)?;
     m.add_function(wrap_pyfunction!(_restore_controller, m)?)?;
     m.add_function(wrap_pyfunction!(_restore_trajectory, m)?)?;

@@ -8,13 +8,14 @@ use pyo3::exceptions::{PyIndexError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
+use super::batch::lanes_engine;
 use super::convert::{fixed, integer_of, positive_int, real, real_vec, type_name};
 use super::errors::to_py;
 use super::keywords::{name_keyword, scenario_arg};
 use super::scenario::PyScenario;
 use crate::plant::{CarDynamics, Plant, PlantState, UnicycleDynamics};
 use crate::reference::car::CarReference;
-use crate::reference::ChainedReference;
+use crate::reference::{ChainedReference, RefSample};
 use crate::scenario::Scenario;
 use crate::sim::dispatch::car::AnyFlatOutput;
 use crate::sim::dispatch::AnyReference;
@@ -35,6 +36,51 @@ macro_rules! each_batch {
             Batch::Car($b, $r) => $body,
         }
     };
+}
+
+/// The tracking observation of one robot (as `TrackingEnv` and `PlantBatch.step_task` build
+/// it): q (3 numbers, the car's 4) and v (2) measured, q_d and v_d the reference's. Returns
+/// ([e_long, e_lat, e_theta, (e_phi), v1, v2, v1d, v2d], the position error's norm [m]); the
+/// heading error is wrapped to (-pi, pi].
+#[pyfunction]
+pub(crate) fn tracking_observation<'py>(
+    py: Python<'py>,
+    q: &Bound<'py, PyAny>,
+    v: &Bound<'py, PyAny>,
+    qd: &Bound<'py, PyAny>,
+    vd: &Bound<'py, PyAny>,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, f64)> {
+    use crate::sim::vector::tracking_observation as observe;
+    let (q, qd) = (real_vec("q", q)?, real_vec("qd", qd)?);
+    let (v, vd) = (
+        fixed::<2>("v", real_vec("v", v)?)?,
+        fixed::<2>("vd", real_vec("vd", vd)?)?,
+    );
+    if qd.len() != q.len() {
+        return Err(to_py(crate::Error::Length {
+            field: "qd".into(),
+            expected: q.len(),
+            got: qd.len(),
+        }));
+    }
+    fn sample<const N: usize>(qd: &[f64], vd: [f64; 2]) -> RefSample<N> {
+        RefSample {
+            q: SVector::from_column_slice(qd),
+            v: vd.into(),
+            v_dot: Vector2::zeros(),
+        }
+    }
+    let mut out = vec![0.0; q.len() + 4];
+    let p = match q.len() {
+        3 => observe(&q, &v, &sample::<3>(&qd, vd), &mut out),
+        4 => observe(&q, &v, &sample::<4>(&qd, vd), &mut out),
+        n => {
+            return Err(PyValueError::new_err(format!(
+                "q must have 3 numbers (the unicycle) or 4 (the car), got {n}"
+            )))
+        }
+    };
+    Ok((out.into_pyarray(py), p))
 }
 
 /// `num_envs` copies of a scenario's robot (default: the paper's), each with its own noise
@@ -370,8 +416,10 @@ impl PlantBatch {
     /// Hold row i of `tau` (num_envs, 2) [N m] (after the torque limit) on robot i for `dt`
     /// [s] in `substeps` equal steps of the scenario's integrator. A robot that diverges is
     /// flagged in `diverged` and left at its last finite state; the others go on. With
-    /// `active` (num_envs,) bool, only the robots where it is true are stepped.
-    #[pyo3(signature = (tau, dt, substeps = None, active = None))]
+    /// `active` (num_envs,) bool, only the robots where it is true are stepped. `lanes`
+    /// ("auto", "off", 1, 4 or 8) sets how many unicycles one instruction steps, as for
+    /// `run_batch`: the numbers are the same for every value.
+    #[pyo3(signature = (tau, dt, substeps = None, active = None, lanes = None))]
     fn step(
         &mut self,
         py: Python<'_>,
@@ -379,7 +427,9 @@ impl PlantBatch {
         dt: &Bound<'_, PyAny>,
         substeps: Option<&Bound<'_, PyAny>>,
         active: Option<&Bound<'_, PyAny>>,
+        lanes: Option<Bound<'_, PyAny>>,
     ) -> PyResult<()> {
+        let engine = lanes_engine(lanes)?;
         let dt = real("dt", dt)?;
         let substeps = match substeps {
             None => 1,
@@ -388,9 +438,11 @@ impl PlantBatch {
         let n = self.len();
         let tau = float_rows("tau", tau, n, 2)?;
         let active = active.map(|a| flags("active", a, n)).transpose()?;
-        py.detach(
-            || each_batch!(&mut self.inner, b, _r => b.step(&tau, dt, substeps, active.as_deref())),
-        )
+        let active = active.as_deref();
+        py.detach(|| match &mut self.inner {
+            Batch::Unicycle(b, _) => b.step_with(engine, &tau, dt, substeps, active),
+            Batch::Car(b, _) => b.step(&tau, dt, substeps, active),
+        })
         .map_err(to_py)
     }
 
@@ -522,13 +574,16 @@ impl PlantBatch {
     /// 2) clipped to the action box and held for one period, unless `fresh[i]` (just reset:
     /// not stepped, its action ignored, reward 0, not done); then observations, rewards,
     /// terminations and truncations into `outputs()`. A robot that diverged stays terminated
-    /// until it is reset.
+    /// until it is reset. `lanes` as for `step`.
+    #[pyo3(signature = (actions, fresh, lanes = None))]
     fn step_task(
         &mut self,
         py: Python<'_>,
         actions: &Bound<'_, PyAny>,
         fresh: &Bound<'_, PyAny>,
+        lanes: Option<Bound<'_, PyAny>>,
     ) -> PyResult<()> {
+        let engine = lanes_engine(lanes)?;
         let n = self.len();
         // copies first: an input may be one of the output arrays
         let actions = float_rows("actions", actions, n, 2)?;
@@ -554,8 +609,11 @@ impl PlantBatch {
             steps: steps.as_slice_mut().map_err(bad)?,
         };
         let inner = &mut self.inner;
-        py.detach(|| {
-            each_batch!(inner, b, r => b.step_task(&task, &actions, &fresh, |t| r.sample(t), out))
+        py.detach(|| match inner {
+            Batch::Unicycle(b, r) => {
+                b.step_task_with(engine, &task, &actions, &fresh, |t| r.sample(t), out)
+            }
+            Batch::Car(b, r) => b.step_task(&task, &actions, &fresh, |t| r.sample(t), out),
         })
         .map_err(to_py)
     }

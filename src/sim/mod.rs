@@ -8,7 +8,6 @@ pub mod config;
 pub mod continuous;
 pub mod dispatch;
 pub mod integrate;
-#[cfg(feature = "scenario")]
 pub mod lanes;
 pub mod log;
 pub mod memory;

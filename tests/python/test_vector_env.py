@@ -18,7 +18,7 @@ def short(name, t_end):
 def test_each_sub_env_is_the_single_env_bit_for_bit(name):
     # episodes of 40 steps and 100 steps: truncations, autoresets, new noise seeds per episode
     scenario = short(name, 0.04)
-    n = 3
+    n = 5  # the unicycles: one pass of four lanes, one robot left over
     kwargs = dict(initial_noise=0.05, max_error=5.0)
     vec = TrackingVectorEnv(n, scenario, **kwargs)
     ref = gymnasium.vector.SyncVectorEnv([lambda: TrackingEnv(scenario, **kwargs) for _ in range(n)])
@@ -174,3 +174,75 @@ def test_the_vector_env_pickles_and_continues_bit_for_bit():
         for x, y in zip(env.step(act)[:4], twin.step(act)[:4]):
             np.testing.assert_array_equal(x, y)
     np.testing.assert_array_equal(twin.batch.seeds, env.batch.seeds)
+
+
+@pytest.mark.parametrize("name", [None, "uncertain_robot"])
+def test_every_lanes_value_gives_the_same_episodes(name):
+    # 11 robots: passes of 4 or 8 and robots left over; restarts, noise and one divergence
+    n = 11
+    scenario = short(name, 0.05)
+    envs = {lanes: TrackingVectorEnv(n, scenario, initial_noise=0.1, torque_limit=1e6, lanes=lanes)
+            for lanes in ("off", "auto", 1, 4, 8)}
+    first = {k: e.reset(seed=3)[0] for k, e in envs.items()}
+    for k in envs:
+        np.testing.assert_array_equal(first[k], first["off"])
+    rng = np.random.default_rng(1)
+    diverged = 0
+    for step in range(120):
+        a = rng.uniform(-2.0, 2.0, (n, 2))
+        a[6] = 1e6 if step < 60 else 0.0  # robot 6 drives off and restarts
+        outs = {k: e.step(a) for k, e in envs.items()}
+        want = outs["off"]
+        for k, got in outs.items():
+            for part, x, y in zip(("obs", "reward", "terminated", "truncated"), got[:4], want[:4]):
+                np.testing.assert_array_equal(x, y, err_msg=f"{part}, lanes={k}, step {step}")
+            for key in ("time", "q", "position_error", "diverged"):
+                np.testing.assert_array_equal(got[4][key], want[4][key], err_msg=f"{key}, lanes={k}")
+        diverged += int(want[2][6])
+    if name is None:  # (the uncertain robot's torque limit keeps it within max_error)
+        assert diverged >= 1  # robot 6 terminated at least once
+    # the observation against an independent computation (numpy's trig and hypot)
+    obs, _, _, _, info = outs["auto"]
+    q = envs["auto"].batch.states()[0]
+    qd = np.stack([2.0 * np.sin(info["time"]), -2.0 * np.cos(info["time"]), info["time"]], axis=1)
+    e = qd[:, :2] - q[:, :2]
+    c, s = np.cos(qd[:, 2]), np.sin(qd[:, 2])
+    along, across = c * e[:, 0] + s * e[:, 1], -s * e[:, 0] + c * e[:, 1]
+    heading = np.arctan2(np.sin(qd[:, 2] - q[:, 2]), np.cos(qd[:, 2] - q[:, 2]))
+    live = ~info["diverged"]
+    if name is None:  # the paper's sensors are exact: the observation is of the true state
+        np.testing.assert_allclose(obs[live, 0], along[live], atol=1e-12)
+        np.testing.assert_allclose(obs[live, 1], across[live], atol=1e-12)
+        np.testing.assert_allclose(obs[live, 2], heading[live], atol=1e-12)
+    np.testing.assert_allclose(info["position_error"], np.hypot(obs[:, 0], obs[:, 1]), rtol=1e-15)
+
+
+def test_bad_lanes_are_named():
+    with pytest.raises(ValueError, match="lanes"):
+        TrackingVectorEnv(2, lanes=3)
+    with pytest.raises(ValueError, match="lanes"):
+        TrackingVectorEnv(2, lanes="fast")
+    with pytest.raises(TypeError, match="lanes"):
+        TrackingVectorEnv(2, lanes=4.0)
+    b = nhtrack.PlantBatch(num_envs=2)
+    with pytest.raises(ValueError, match="lanes"):
+        b.step(np.zeros((2, 2)), 1e-3, lanes=16)
+    assert b.states()[0].tolist() == nhtrack.PlantBatch(num_envs=2).states()[0].tolist()
+
+
+def test_the_tracking_observation_is_written_out_and_names_bad_input():
+    obs, p = nhtrack._core.tracking_observation([1.0, 2.0, 0.5], [0.3, 0.1], [0.0, 0.0, 7.0], [2.0, 1.0])
+    c, s = np.cos(7.0), np.sin(7.0)
+    np.testing.assert_allclose(obs[:2], [c * -1.0 + s * -2.0, -s * -1.0 + c * -2.0], atol=1e-15)
+    assert obs[2] == pytest.approx(7.0 - 0.5 - 2 * np.pi, abs=1e-15)  # wrapped into (-pi, pi]
+    assert obs[3:].tolist() == [0.3, 0.1, 2.0, 1.0]
+    assert p == pytest.approx(np.hypot(obs[0], obs[1]), rel=1e-15)
+    assert nhtrack._core.tracking_observation([0, 0, -np.pi], [0, 0], [0, 0, 0], [0, 0])[0][2] == np.pi
+    car, _ = nhtrack._core.tracking_observation([0, 0, 0, 0.1], [0, 0], [0, 0, 0, 0.3], [1, 0])
+    assert car.shape == (8,) and car[3] == pytest.approx(0.2)
+    with pytest.raises(ValueError, match="qd"):
+        nhtrack._core.tracking_observation([0, 0, 0], [0, 0], [0, 0, 0, 0], [0, 0])
+    with pytest.raises(ValueError, match="vd"):
+        nhtrack._core.tracking_observation([0, 0, 0], [0, 0], [0, 0, 0], [0])
+    with pytest.raises(ValueError, match="q must have 3"):
+        nhtrack._core.tracking_observation([0, 0], [0, 0], [0, 0], [0, 0])

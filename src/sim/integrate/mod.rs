@@ -137,6 +137,11 @@ impl Integrator {
         &self.k1
     }
 
+    /// Keep `k1` as the last first stage (a step taken elsewhere, on the lanes).
+    pub(crate) fn set_last_derivative(&mut self, k1: &[f64]) {
+        self.k1.copy_from_slice(k1);
+    }
+
     fn check(&self, len: usize) -> Result<()> {
         if len == self.k1.len() {
             Ok(())

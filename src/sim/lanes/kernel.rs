@@ -10,6 +10,8 @@
 
 use crate::fastmath::lanes::{Lanes, Mask};
 
+use super::plant::LanePlant;
+use super::rk4::{stage_input, update};
 use super::LaneParts;
 use crate::control::input_map::InputMap;
 use crate::control::Switching;
@@ -55,14 +57,6 @@ fn gather_matrix<const L: usize>(
     std::array::from_fn(|r| std::array::from_fn(|c| Lanes::from_fn(|i| m[i][(r, c)])))
 }
 
-/// tmp = y + c k, the input of the next RK4 stage.
-#[inline(always)]
-fn stage_input<const L: usize>(tmp: &mut [V<L>], y: &[V<L>], c: f64, k: &[V<L>]) {
-    for ((s, yi), ki) in tmp.iter_mut().zip(y).zip(k) {
-        *s = *yi + c * *ki;
-    }
-}
-
 /// P x for a 3 x 3 P, from the first product as the planner's `mat_vec`.
 #[inline(always)]
 fn mat_vec<const L: usize>(p: &[[V<L>; 3]; 3], x: &[V<L>; 3]) -> [V<L>; 3] {
@@ -78,17 +72,8 @@ fn mat_vec<const L: usize>(p: &[[V<L>; 3]; 3], x: &[V<L>; 3]) -> [V<L>; 3] {
 /// The closed loop of `L` robots (see the module's documentation).
 pub(crate) struct LaneLoop<'a, const L: usize> {
     parts: [LaneParts<'a>; L],
-    // the plant (29)
-    inv_m: V<L>,
-    inv_i: V<L>,
-    inv_r: V<L>,
-    half_axle: V<L>,
-    friction: [V<L>; 2],
-    limit: V<L>,
-    limited: Mask<L>,
-    any_limit: bool,
-    /// some lane's plant has a disturbance d(t)
-    disturbed: bool,
+    /// the plant (29)
+    plant: LanePlant<'a, L>,
     // the planner (17)-(18)
     gain_x1: V<L>,
     inv_r2: V<L>,
@@ -128,23 +113,11 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
         };
         let centers = node(&|p, j| p.centers()[j]);
         let inv_width_sq = node(&|p, j| p.controller.network().inv_width_sq()[j]);
-        let limited: Mask<L> = std::array::from_fn(|i| parts[i].plant.torque_limit().is_some());
         let leakage = gather(&parts, |p| p.controller.gains().leakage);
         let leaky = std::array::from_fn(|i| leakage.0[i] != 0.0);
         let zeros = || vec![Lanes::splat(0.0); dim];
         Self {
-            inv_m: gather(&parts, |p| p.plant.inverses()[0]),
-            inv_i: gather(&parts, |p| p.plant.inverses()[1]),
-            inv_r: gather(&parts, |p| p.plant.inverses()[2]),
-            half_axle: gather(&parts, |p| p.plant.geometry().half_axle),
-            friction: [
-                gather(&parts, |p| p.plant.friction()[0]),
-                gather(&parts, |p| p.plant.friction()[1]),
-            ],
-            limit: gather(&parts, |p| p.plant.torque_limit().unwrap_or(f64::INFINITY)),
-            limited,
-            any_limit: limited.iter().any(|&b| b),
-            disturbed: parts.iter().any(|p| p.plant.is_disturbed()),
+            plant: LanePlant::new(std::array::from_fn(|i| parts[i].plant)),
             gain_x1: gather(&parts, |p| p.planner.gains().0),
             inv_r2: gather(&parts, |p| p.planner.gains().1),
             p_pos: gather_matrix(&parts, |p| *p.planner.p(1.0)),
@@ -340,31 +313,8 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
             sc * (-f[0] + (x[1] + l) * f[1]),
         ];
         // the plant (29), after its torque limit
-        let applied = if self.any_limit {
-            tau.map(|tj| {
-                let clamped = tj.zip(self.limit, |x, m| x.clamp(-m, m));
-                Lanes::select(self.limited, clamped, tj)
-            })
-        } else {
-            tau
-        };
-        // d(t) = 0 exactly for an undisturbed plant (subtracting it changes no bit)
-        let mut d = [zero; 2];
-        if self.disturbed {
-            for (i, part) in parts.iter().enumerate() {
-                let di = part.plant.total_disturbance(t);
-                (d[0].0[i], d[1].0[i]) = (di[0], di[1]);
-            }
-        }
-        dy[0] = v[0] * cos;
-        dy[1] = v[0] * sin;
-        dy[2] = v[1];
-        let force = (applied[0] + applied[1]) * self.inv_r - d[0] - self.friction[0] * v[0];
-        let torque = self.half_axle * (applied[0] - applied[1]) * self.inv_r
-            - d[1]
-            - self.friction[1] * v[1];
-        dy[3] = force * self.inv_m;
-        dy[4] = torque * self.inv_i;
+        let applied = self.plant.applied(tau);
+        self.plant.derivative(|_| t, v, (sin, cos), applied, dy);
         let capture = KEEP.then_some(Capture { tau, psi_max });
         (applied, capture)
     }
@@ -439,10 +389,7 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
             applied[0] + a[0] * (1.0 / 6.0),
             applied[1] + a[1] * (1.0 / 6.0),
         ];
-        let sixth = h / 6.0;
-        for ((((yi, a), b), c), d) in y.iter_mut().zip(&k1).zip(&k2).zip(&k3).zip(&k4) {
-            *yi += sixth * (*a + 2.0 * (*b + *c) + *d);
-        }
+        update(y, h, [&k1, &k2, &k3, &k4]);
         self.k = [k1, k2, k3, k4];
         self.tmp = tmp;
         (capture.expect("the first stage keeps its capture"), applied)

@@ -16,20 +16,34 @@
 //! logging stride and the network's size group together; any other run takes the scalar path.
 //! [`crate::sim::batch::run_batch`] chooses by itself, so users change nothing.
 
+#[cfg(feature = "scenario")]
 mod kernel;
+pub(crate) mod plant;
+pub(crate) mod rk4;
+#[cfg(feature = "scenario")]
 mod run;
 
+#[cfg(feature = "scenario")]
 use std::sync::atomic::{AtomicBool, Ordering};
 
+#[cfg(feature = "scenario")]
 use crate::chained::model::Geometry;
+#[cfg(feature = "scenario")]
 use crate::control::neural::NeuralAdaptiveController;
 use crate::error::{Error, Result};
+#[cfg(feature = "scenario")]
 use crate::metrics::Metrics;
+#[cfg(feature = "scenario")]
 use crate::planner::RiccatiPlanner;
+#[cfg(feature = "scenario")]
 use crate::plant::UnicycleDynamics;
+#[cfg(feature = "scenario")]
 use crate::reference::Circle;
+#[cfg(feature = "scenario")]
 use crate::scenario::Scenario;
+#[cfg(feature = "scenario")]
 use crate::sim::dispatch::{AnyChart, AnyController, AnyPlanner, AnyReference, ScenarioSimulator};
+#[cfg(feature = "scenario")]
 use crate::sim::integrate::Method;
 
 pub use crate::fastmath::lanes::Lanes;
@@ -105,6 +119,7 @@ fn isa() -> Isa {
     Isa::Portable
 }
 
+#[cfg(feature = "scenario")]
 /// One robot's parts, borrowed from its scenario's simulator: the kinds the lanes take.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct LaneParts<'a> {
@@ -116,6 +131,7 @@ pub(crate) struct LaneParts<'a> {
     inv_dim: f64,
 }
 
+#[cfg(feature = "scenario")]
 impl<'a> LaneParts<'a> {
     /// The parts of `sim` when the lanes take its kinds (see the module's documentation).
     pub(crate) fn of(sim: &'a ScenarioSimulator) -> Option<Self> {
@@ -164,6 +180,7 @@ impl<'a> LaneParts<'a> {
     }
 }
 
+#[cfg(feature = "scenario")]
 /// What runs must share to go into the same lanes: the step, the horizon, the logging stride,
 /// the network's size (the bits of the two times).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -174,12 +191,14 @@ pub struct LaneKey {
     nodes: usize,
 }
 
+#[cfg(feature = "scenario")]
 /// The key of a scenario whose run the lanes take, None for one they do not (it builds the
 /// scenario's simulator to see its parts).
 pub fn lane_key(s: &Scenario) -> Option<LaneKey> {
     keyed(s, &s.build().ok()?).map(|(_, k)| k)
 }
 
+#[cfg(feature = "scenario")]
 /// The parts and key of a scenario and its simulator, when the lanes take the run.
 fn keyed<'a>(s: &Scenario, sim: &'a ScenarioSimulator) -> Option<(LaneParts<'a>, LaneKey)> {
     use crate::scenario::ModeSpec;
@@ -196,9 +215,11 @@ fn keyed<'a>(s: &Scenario, sim: &'a ScenarioSimulator) -> Option<(LaneParts<'a>,
     Some((parts, key))
 }
 
+#[cfg(feature = "scenario")]
 /// A run's metrics and how it ended, as [`Scenario::run_metrics`] returns them.
 pub type LaneOutcome = (Metrics, Result<()>);
 
+#[cfg(feature = "scenario")]
 /// Run `scenarios` (which share a [`LaneKey`]) in the lanes of `kernel`, metrics only, as
 /// [`Scenario::run_metrics`] runs each with the same `thresholds`, `chunk_steps` and
 /// `check_every`: the same numbers, bit for bit. `cancel` is polled every `check_every` steps.
@@ -313,6 +334,7 @@ impl Kernel {
         }
     }
 
+    #[cfg(feature = "scenario")]
     /// One group of at most `width` runs (runs `offset..` of `spec`).
     fn run(
         self,
@@ -344,12 +366,14 @@ impl Kernel {
     }
 }
 
+#[cfg(feature = "scenario")]
 /// `L` lanes from a group of at most `L` runs, padded with copies of its last run.
 fn fill<'a, const L: usize>(group: &[LaneParts<'a>]) -> [LaneParts<'a>; L] {
     let last = group.len() - 1;
     std::array::from_fn(|i| group[i.min(last)])
 }
 
+#[cfg(feature = "scenario")]
 /// Which run of the batch each lane is (the padding repeats the last).
 fn lanes<const L: usize>(group: &[LaneParts<'_>], offset: usize) -> [usize; L] {
     let last = group.len() - 1;

@@ -99,11 +99,13 @@ impl<P: Plant<N>, const N: usize> PlantSimulator<P, N> {
     }
 
     /// Current time \[s\].
+    #[inline]
     pub fn time(&self) -> f64 {
         self.t
     }
 
     /// Current true state q, v.
+    #[inline]
     pub fn state(&self) -> PlantState<N> {
         state_of(&self.x)
     }
@@ -115,6 +117,7 @@ impl<P: Plant<N>, const N: usize> PlantSimulator<P, N> {
     }
 
     /// What the plant's sensors report now ([`Plant::measure`] at the current time and state).
+    #[inline]
     pub fn measure(&self) -> Measurement<N> {
         self.system.plant.measure(self.t, &self.state())
     }
@@ -198,6 +201,34 @@ impl<P: Plant<N>, const N: usize> PlantSimulator<P, N> {
         self.x.copy_from_slice(&self.x0);
         self.t = self.t0;
         self.system.tau = Vector2::zeros();
+    }
+
+    /// What a step taken elsewhere (the vector environment's lanes) reads: the plant, the
+    /// state [q, v], the time and the divergence bound.
+    pub(crate) fn step_inputs(&self) -> (&P, &[f64], f64, f64) {
+        (&self.system.plant, &self.x, self.t, self.bound)
+    }
+
+    /// Take a step computed elsewhere as [`PlantSimulator::step`] would end it: the torque
+    /// `applied` held, `k1` the last substep's first stage, and the state `x` and the clock
+    /// `next` kept unless `x` is out of bounds (then the plant stays where it was). Returns
+    /// whether it diverged.
+    pub(crate) fn finish_step(
+        &mut self,
+        applied: Vector2<f64>,
+        x: &[f64],
+        k1: &[f64],
+        next: f64,
+    ) -> bool {
+        self.before.copy_from_slice(&self.x);
+        self.system.tau = applied;
+        self.integrator.set_last_derivative(k1);
+        if out_of_bounds(x, self.bound).is_some() {
+            return true;
+        }
+        self.x.copy_from_slice(x);
+        self.t = next;
+        false
     }
 
     /// Set the clock to `t`, keeping the state.

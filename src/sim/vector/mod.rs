@@ -13,37 +13,10 @@ use crate::plant::Plant;
 use crate::reference::RefSample;
 use crate::sim::sampled::PlantSimulator;
 
-/// The tracking observation of a measured state against a reference sample, written into
-/// `out` (length N + 4): the position error q_d - q rotated by -theta_d (along and across the
-/// reference's heading) \[m\], the heading error theta_d - theta wrapped to (-pi, pi] \[rad\],
-/// for the car the steering error phi_d - phi \[rad\], then the measured v and the reference's
-/// v_d.
-///
-/// # Panics
-///
-/// When `out` is not N + 4 long.
-pub fn tracking_observation<const N: usize>(
-    q: &[f64],
-    v: &[f64],
-    reference: &RefSample<N>,
-    out: &mut [f64],
-) {
-    assert_eq!(out.len(), N + 4, "an observation of N + 4 numbers");
-    let qd = &reference.q;
-    let (dx, dy) = (qd[0] - q[0], qd[1] - q[1]);
-    let (c, s) = (qd[2].cos(), qd[2].sin());
-    out[0] = c * dx + s * dy;
-    out[1] = -s * dx + c * dy;
-    let heading = qd[2] - q[2];
-    out[2] = heading.sin().atan2(heading.cos());
-    for i in 3..N {
-        out[i] = qd[i] - q[i];
-    }
-    out[N] = v[0];
-    out[N + 1] = v[1];
-    out[N + 2] = reference.v[0];
-    out[N + 3] = reference.v[1];
-}
+mod lanes;
+mod observation;
+
+pub use observation::tracking_observation;
 
 /// `len` copies of one robot, each with its own state and clock.
 #[derive(Debug, Clone)]
@@ -157,6 +130,12 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
         substeps: usize,
         active: Option<&[bool]>,
     ) -> Result<()> {
+        self.check_step(tau, active)?;
+        self.step_scalar(step_command(tau, active), dt, substeps)
+    }
+
+    /// [`PlantBatch::step`]'s checks of its arguments.
+    fn check_step(&self, tau: &[f64], active: Option<&[bool]>) -> Result<()> {
         if let Some(a) = active {
             if a.len() != self.plants.len() {
                 return Err(Error::Length {
@@ -179,9 +158,23 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
                 value: tau[i],
             });
         }
+        Ok(())
+    }
+
+    /// Hold `command(i)` on copy i for `dt` in `substeps` steps, one copy after the other, for
+    /// every copy with a command that has not diverged.
+    fn step_scalar(
+        &mut self,
+        command: impl Fn(usize) -> Option<Vector2<f64>>,
+        dt: f64,
+        substeps: usize,
+    ) -> Result<()> {
         for i in 0..self.plants.len() {
-            if !self.diverged[i] && active.is_none_or(|a| a[i]) {
-                self.step_copy(i, &Vector2::new(tau[2 * i], tau[2 * i + 1]), dt, substeps)?;
+            if self.diverged[i] {
+                continue;
+            }
+            if let Some(tau) = command(i) {
+                self.step_copy(i, &tau, dt, substeps)?;
             }
         }
         Ok(())
@@ -296,6 +289,20 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
         reference: impl Fn(f64) -> RefSample<N>,
         out: TaskOutputs<'_>,
     ) -> Result<()> {
+        self.check_task(actions, fresh)?;
+        self.count_steps(fresh, out.steps);
+        self.step_scalar(
+            task_command(task, actions, fresh),
+            task.period,
+            task.substeps,
+        )?;
+        let mut out = out;
+        self.score(task, actions, fresh, reference, &mut out, 0);
+        Ok(())
+    }
+
+    /// [`PlantBatch::step_task`]'s checks of its arguments.
+    fn check_task(&self, actions: &[f64], fresh: &[bool]) -> Result<()> {
         let n = self.plants.len();
         for (field, len, want) in [("actions", actions.len(), 2 * n), ("fresh", fresh.len(), n)] {
             if len != want {
@@ -312,47 +319,103 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
                 value: actions[i],
             });
         }
-        let limit = task.torque_limit;
-        for i in 0..n {
-            let tau = if fresh[i] {
-                Vector2::zeros()
-            } else {
-                Vector2::new(
-                    actions[2 * i].clamp(-limit, limit),
-                    actions[2 * i + 1].clamp(-limit, limit),
-                )
-            };
-            let stepped = !fresh[i] && !self.diverged[i];
-            if stepped {
-                self.step_copy(i, &tau, task.period, task.substeps)?;
-                out.steps[i] += 1;
-            } else if fresh[i] {
-                out.steps[i] = 0;
+        Ok(())
+    }
+
+    /// The step counts: 0 for a fresh copy, one more for a copy about to be stepped.
+    fn count_steps(&self, fresh: &[bool], steps: &mut [u64]) {
+        for ((s, &f), &d) in steps.iter_mut().zip(fresh).zip(&self.diverged) {
+            if f {
+                *s = 0;
+            } else if !d {
+                *s += 1;
             }
-            let plant = &self.plants[i];
+        }
+    }
+
+    /// Each copy's observation, reward, termination and truncation after a step of the task
+    /// (see [`PlantBatch::step_task`]), for the copies from `first` on.
+    fn score(
+        &self,
+        task: &TrackingTask,
+        actions: &[f64],
+        fresh: &[bool],
+        reference: impl Fn(f64) -> RefSample<N>,
+        out: &mut TaskOutputs<'_>,
+        first: usize,
+    ) {
+        let command = task_command(task, actions, fresh);
+        for (i, plant) in self.plants.iter().enumerate().skip(first) {
             let m = plant.measure();
             let t = plant.time();
             let row = &mut out.obs[i * (N + 4)..(i + 1) * (N + 4)];
-            tracking_observation(m.q.as_slice(), m.v.as_slice(), &reference(t), row);
-            let p = row[0].hypot(row[1]);
-            let [wp, wh, wt] = task.weights;
-            let torque = tau[0] * tau[0] + tau[1] * tau[1];
-            out.times[i] = t;
-            out.position[i] = p;
-            out.diverged[i] = !fresh[i] && self.diverged[i];
-            out.q[i * N..(i + 1) * N].copy_from_slice(plant.state().q.as_slice());
-            if fresh[i] {
-                out.reward[i] = 0.0;
-                out.terminated[i] = false;
-                out.truncated[i] = false;
-            } else {
-                out.reward[i] = -(wp * (p * p) + wh * (row[2] * row[2]) + wt * torque);
-                out.terminated[i] =
-                    out.diverged[i] || p > task.max_error || !row.iter().all(|x| x.is_finite());
-                out.truncated[i] = out.steps[i] >= task.steps_per_episode;
-            }
+            let p = tracking_observation(m.q.as_slice(), m.v.as_slice(), &reference(t), row);
+            let tau = command(i).unwrap_or_else(Vector2::zeros);
+            self.score_copy(i, task, tau, fresh[i], p, out);
         }
-        Ok(())
+    }
+
+    /// Copy i's time, position error `p`, true pose, reward (under the held torque `tau`),
+    /// termination and truncation, its observation row written.
+    #[inline(always)]
+    fn score_copy(
+        &self,
+        i: usize,
+        task: &TrackingTask,
+        tau: Vector2<f64>,
+        fresh: bool,
+        p: f64,
+        out: &mut TaskOutputs<'_>,
+    ) {
+        let plant = &self.plants[i];
+        let row = &out.obs[i * (N + 4)..(i + 1) * (N + 4)];
+        let [wp, wh, wt] = task.weights;
+        let torque = tau[0] * tau[0] + tau[1] * tau[1];
+        let heading = row[2];
+        let finite = row.iter().all(|x| x.is_finite());
+        out.times[i] = plant.time();
+        out.position[i] = p;
+        out.diverged[i] = !fresh && self.diverged[i];
+        out.q[i * N..(i + 1) * N].copy_from_slice(plant.state().q.as_slice());
+        if fresh {
+            out.reward[i] = 0.0;
+            out.terminated[i] = false;
+            out.truncated[i] = false;
+        } else {
+            out.reward[i] = -(wp * (p * p) + wh * (heading * heading) + wt * torque);
+            out.terminated[i] = out.diverged[i] || p > task.max_error || !finite;
+            out.truncated[i] = out.steps[i] >= task.steps_per_episode;
+        }
+    }
+}
+
+/// The torque [`PlantBatch::step`] holds on copy i: row i of `tau` where `active` (None: all).
+fn step_command<'a>(
+    tau: &'a [f64],
+    active: Option<&'a [bool]>,
+) -> impl Fn(usize) -> Option<Vector2<f64>> + 'a {
+    move |i| {
+        active
+            .is_none_or(|a| a[i])
+            .then(|| Vector2::new(tau[2 * i], tau[2 * i + 1]))
+    }
+}
+
+/// The torque a step of the task holds on copy i: its action clipped to the action box, none
+/// for a fresh copy.
+fn task_command<'a>(
+    task: &TrackingTask,
+    actions: &'a [f64],
+    fresh: &'a [bool],
+) -> impl Fn(usize) -> Option<Vector2<f64>> + 'a {
+    let limit = task.torque_limit;
+    move |i| {
+        (!fresh[i]).then(|| {
+            Vector2::new(
+                actions[2 * i].clamp(-limit, limit),
+                actions[2 * i + 1].clamp(-limit, limit),
+            )
+        })
     }
 }
 
@@ -420,7 +483,7 @@ mod tests {
         // the observation against an independent computation
         let (q, qd) = (m.q, circle.sample(alone.time()).q);
         let along = qd[2].cos() * (qd[0] - q[0]) + qd[2].sin() * (qd[1] - q[1]);
-        assert_eq!(one[0], along);
+        assert!((one[0] - along).abs() < 1e-12, "{} vs {along}", one[0]);
         let pi = std::f64::consts::PI;
         let wrapped = (qd[2] - q[2] + pi).rem_euclid(2.0 * pi) - pi;
         assert!((one[2] - wrapped).abs() < 1e-12, "{} vs {wrapped}", one[2]);
@@ -494,7 +557,9 @@ mod tests {
             assert_eq!(batch.plant(1).time(), 0.0);
             let (one, _) = observed(&alone, &circle);
             assert_eq!(&obs[..7], &one);
-            let p = one[0].hypot(one[1]);
+            let p = (one[0] * one[0] + one[1] * one[1]).sqrt();
+            assert_eq!(position[0], p);
+            assert!((p - one[0].hypot(one[1])).abs() < 1e-15);
             assert_eq!(
                 reward[0],
                 -(p * p + 0.1 * (one[2] * one[2]) + 1e-4 * (4.0 + 0.25))
