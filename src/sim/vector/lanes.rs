@@ -9,7 +9,6 @@
 
 use nalgebra::Vector2;
 
-use super::observation::{pose_error, position_of};
 use super::{step_command, task_command, PlantBatch, TaskOutputs, TrackingTask};
 use crate::error::Result;
 use crate::fastmath::lanes::Lanes;
@@ -69,20 +68,10 @@ impl PlantBatch<UnicycleDynamics> {
             task.period,
             task.substeps,
         )?;
+        // the scoring stays scalar: on lanes it measured no faster (gathering each copy's
+        // measurement and reference sample into lanes costs what the shared sin/cos saves)
         let mut out = out;
-        let scored = match engine.width() {
-            Some(w) => {
-                let scoring = Scoring {
-                    task,
-                    actions,
-                    fresh,
-                    reference: &reference,
-                };
-                Kernel::for_width(w)?.score_plants(self, &scoring, &mut out)
-            }
-            None => 0,
-        };
-        self.score(task, actions, fresh, reference, &mut out, scored);
+        self.score(task, actions, fresh, reference, &mut out);
         Ok(())
     }
 
@@ -160,89 +149,6 @@ impl Kernel {
             _ => unreachable!("only the portable copy is chosen off x86-64"),
         }
     }
-}
-
-/// What scoring a step of the task reads (see [`PlantBatch::step_task`]).
-struct Scoring<'a, R> {
-    task: &'a TrackingTask,
-    actions: &'a [f64],
-    fresh: &'a [bool],
-    reference: &'a R,
-}
-
-impl Kernel {
-    /// Score the copies in passes of the kernel's width, as [`PlantBatch::score`] scores each;
-    /// returns how many were scored (the rest, fewer than a pass, are left to it).
-    fn score_plants<R: Fn(f64) -> RefSample>(
-        self,
-        batch: &PlantBatch<UnicycleDynamics>,
-        scoring: &Scoring<'_, R>,
-        out: &mut TaskOutputs<'_>,
-    ) -> usize {
-        match self {
-            Kernel::Portable => score_portable::<1, R>(batch, scoring, out),
-            // SAFETY: `Kernel::for_width` picks an AVX2 copy only where the CPU has AVX2.
-            #[cfg(target_arch = "x86_64")]
-            Kernel::Avx2x4 => unsafe { score_avx2::<4, R>(batch, scoring, out) },
-            #[cfg(target_arch = "x86_64")]
-            Kernel::Avx2x8 => unsafe { score_avx2::<8, R>(batch, scoring, out) },
-            #[cfg(not(target_arch = "x86_64"))]
-            _ => unreachable!("only the portable copy is chosen off x86-64"),
-        }
-    }
-}
-
-/// [`score_passes`] compiled for AVX2.
-///
-/// # Safety
-///
-/// The CPU must have AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn score_avx2<const L: usize, R: Fn(f64) -> RefSample>(
-    batch: &PlantBatch<UnicycleDynamics>,
-    scoring: &Scoring<'_, R>,
-    out: &mut TaskOutputs<'_>,
-) -> usize {
-    score_passes::<L, R>(batch, scoring, out)
-}
-
-/// [`score_passes`] for any CPU.
-fn score_portable<const L: usize, R: Fn(f64) -> RefSample>(
-    batch: &PlantBatch<UnicycleDynamics>,
-    scoring: &Scoring<'_, R>,
-    out: &mut TaskOutputs<'_>,
-) -> usize {
-    score_passes::<L, R>(batch, scoring, out)
-}
-
-/// Score copies `L` at a time: each lane's pose error is [`super::tracking_observation`]'s
-/// ([`pose_error`] on lanes), the rest is [`PlantBatch::score_copy`].
-#[inline(always)]
-fn score_passes<const L: usize, R: Fn(f64) -> RefSample>(
-    batch: &PlantBatch<UnicycleDynamics>,
-    scoring: &Scoring<'_, R>,
-    out: &mut TaskOutputs<'_>,
-) -> usize {
-    let n = batch.len() / L * L;
-    let command = task_command(scoring.task, scoring.actions, scoring.fresh);
-    for start in (0..n).step_by(L) {
-        let m: [_; L] = std::array::from_fn(|i| batch.plant(start + i).measure());
-        let r: [_; L] = std::array::from_fn(|i| (scoring.reference)(batch.plant(start + i).time()));
-        let q = [0, 1, 2].map(|j| Lanes::<L>::from_fn(|i| m[i].q[j]));
-        let qd = [0, 1, 2].map(|j| Lanes::<L>::from_fn(|i| r[i].q[j]));
-        let e = pose_error(q, qd);
-        let p = position_of(e[0], e[1]);
-        for i in 0..L {
-            let c = start + i;
-            let row = &mut out.obs[c * 7..(c + 1) * 7];
-            row[..3].copy_from_slice(&[e[0].0[i], e[1].0[i], e[2].0[i]]);
-            row[3..].copy_from_slice(&[m[i].v[0], m[i].v[1], r[i].v[0], r[i].v[1]]);
-            let tau = command(c).unwrap_or_else(Vector2::zeros);
-            batch.score_copy(c, scoring.task, tau, scoring.fresh[c], p.0[i], out);
-        }
-    }
-    n
 }
 
 /// [`step_group`] compiled for AVX2.

@@ -5,6 +5,9 @@
 //! exactly as alone: copy i of a batch and the same plant stepped by itself with the same
 //! torques are equal bit for bit (tested). A copy that diverges is flagged and left at its last
 //! finite state; the others go on.
+//!
+//! The unicycle's batch also steps on the lanes ([`PlantBatch::step_with`],
+//! [`PlantBatch::step_task_with`]): four copies per AVX2 instruction, the same numbers.
 
 use nalgebra::Vector2;
 
@@ -297,7 +300,7 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
             task.substeps,
         )?;
         let mut out = out;
-        self.score(task, actions, fresh, reference, &mut out, 0);
+        self.score(task, actions, fresh, reference, &mut out);
         Ok(())
     }
 
@@ -334,7 +337,7 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
     }
 
     /// Each copy's observation, reward, termination and truncation after a step of the task
-    /// (see [`PlantBatch::step_task`]), for the copies from `first` on.
+    /// (see [`PlantBatch::step_task`]).
     fn score(
         &self,
         task: &TrackingTask,
@@ -342,10 +345,9 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
         fresh: &[bool],
         reference: impl Fn(f64) -> RefSample<N>,
         out: &mut TaskOutputs<'_>,
-        first: usize,
     ) {
         let command = task_command(task, actions, fresh);
-        for (i, plant) in self.plants.iter().enumerate().skip(first) {
+        for (i, plant) in self.plants.iter().enumerate() {
             let m = plant.measure();
             let t = plant.time();
             let row = &mut out.obs[i * (N + 4)..(i + 1) * (N + 4)];
