@@ -7,7 +7,8 @@ the crate.
 
 It first checks that the two agree (observations and rewards over 200 steps of random
 torques, to 1e-9), then prints env steps per second for N = 8, 64, 1024, 4096 (nhtrack with
-its default lanes and with lanes="off") and the ratio of the default to numpy.
+its default lanes and with lanes="off") and the ratio of the default to numpy, then the cost
+per robot of PlantBatch's step and step_task at N = 1024, with and without the lanes.
 """
 
 from __future__ import annotations
@@ -113,6 +114,25 @@ def rate(env, n: int, steps: int, repeat: int) -> float:
     return n * steps / best
 
 
+def per_robot(n: int, lanes: str, steps: int, repeat: int) -> tuple[float, float]:
+    """ns per robot of PlantBatch.step (the plant alone) and of step_task (also observed and
+    scored), best of `repeat`."""
+    batch = nhtrack.PlantBatch(num_envs=n)
+    batch.set_task(LIMIT, DT, 1, [1.0, 0.1, 1e-4], 10.0, 10**9)
+    actions = np.random.default_rng(1).uniform(-0.01, 0.01, (n, 2))
+    fresh = np.zeros(n, dtype=np.bool_)
+    out = []
+    for call in (lambda: batch.step(actions, DT, lanes=lanes), lambda: batch.step_task(actions, fresh, lanes=lanes)):
+        best = float("inf")
+        for _ in range(repeat):
+            start = time.perf_counter()
+            for _ in range(steps):
+                call()
+            best = min(best, time.perf_counter() - start)
+        out.append(best / steps / n * 1e9)
+    return out[0], out[1]
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--steps", type=int, default=2000)
@@ -130,6 +150,10 @@ def main() -> None:
         off = rate(TrackingVectorEnv(n, copy=False, lanes="off"), n, steps, args.repeat)
         theirs = rate(NumpyTrackingVectorEnv(n), n, steps, args.repeat)
         print(f"{n:>6} {ours:>18.3e} {off:>10.3e} {theirs:>16.3e} {ours / theirs:>7.1f}")
+    print("per robot at N = 1024 (PlantBatch): step = the plant's RK4 step; step_task = also observed and scored")
+    for lanes in ("auto", "off"):
+        step, task = per_robot(1024, lanes, max(50, args.steps // 8), args.repeat)
+        print(f"  lanes={lanes!r:>6}: step {step:6.0f} ns, step_task {task:6.0f} ns")
 
 
 if __name__ == "__main__":
