@@ -9,7 +9,7 @@
 
 use nalgebra::Vector2;
 
-use super::{step_command, task_command, PlantBatch, TaskOutputs, TrackingTask};
+use super::{Command, PlantBatch, TaskOutputs, TrackingTask};
 use crate::error::Result;
 use crate::fastmath::lanes::Lanes;
 use crate::plant::UnicycleDynamics;
@@ -40,8 +40,9 @@ impl PlantBatch<UnicycleDynamics> {
         substeps: usize,
         active: Option<&[bool]>,
     ) -> Result<()> {
-        self.check_step(tau, active)?;
-        self.step_lanes(engine, step_command(tau, active), dt, substeps)
+        self.step_by(tau, dt, substeps, active, |b, c, dt, n| {
+            b.step_lanes(engine, c, dt, n)
+        })
     }
 
     /// [`PlantBatch::step_task`] with the copies stepped on `engine`'s lanes: the same
@@ -60,19 +61,11 @@ impl PlantBatch<UnicycleDynamics> {
         reference: impl Fn(f64) -> RefSample,
         out: TaskOutputs<'_>,
     ) -> Result<()> {
-        self.check_task(actions, fresh)?;
-        self.count_steps(fresh, out.steps);
-        self.step_lanes(
-            engine,
-            task_command(task, actions, fresh),
-            task.period,
-            task.substeps,
-        )?;
         // the scoring stays scalar: on lanes it measured no faster (gathering each copy's
         // measurement and reference sample into lanes costs what the shared sin/cos saves)
-        let mut out = out;
-        self.score(task, actions, fresh, reference, &mut out);
-        Ok(())
+        self.step_task_by(task, actions, fresh, reference, out, |b, c, dt, n| {
+            b.step_lanes(engine, c, dt, n)
+        })
     }
 
     /// Hold `command(i)` on copy i as [`PlantBatch::step_scalar`] does, the copies that
@@ -80,7 +73,7 @@ impl PlantBatch<UnicycleDynamics> {
     fn step_lanes(
         &mut self,
         engine: Engine,
-        command: impl Fn(usize) -> Option<Vector2<f64>>,
+        command: &Command<'_>,
         dt: f64,
         substeps: usize,
     ) -> Result<()> {

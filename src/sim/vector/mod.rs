@@ -133,8 +133,22 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
         substeps: usize,
         active: Option<&[bool]>,
     ) -> Result<()> {
+        self.step_by(tau, dt, substeps, active, |b, c, dt, n| {
+            b.step_scalar(c, dt, n)
+        })
+    }
+
+    /// [`PlantBatch::step`] with the copies held under their commands by `step`.
+    pub(crate) fn step_by(
+        &mut self,
+        tau: &[f64],
+        dt: f64,
+        substeps: usize,
+        active: Option<&[bool]>,
+        step: impl FnOnce(&mut Self, &Command<'_>, f64, usize) -> Result<()>,
+    ) -> Result<()> {
         self.check_step(tau, active)?;
-        self.step_scalar(step_command(tau, active), dt, substeps)
+        step(self, &step_command(tau, active), dt, substeps)
     }
 
     /// [`PlantBatch::step`]'s checks of its arguments.
@@ -166,12 +180,7 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
 
     /// Hold `command(i)` on copy i for `dt` in `substeps` steps, one copy after the other, for
     /// every copy with a command that has not diverged.
-    fn step_scalar(
-        &mut self,
-        command: impl Fn(usize) -> Option<Vector2<f64>>,
-        dt: f64,
-        substeps: usize,
-    ) -> Result<()> {
+    fn step_scalar(&mut self, command: &Command<'_>, dt: f64, substeps: usize) -> Result<()> {
         for i in 0..self.plants.len() {
             if self.diverged[i] {
                 continue;
@@ -292,14 +301,25 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
         reference: impl Fn(f64) -> RefSample<N>,
         out: TaskOutputs<'_>,
     ) -> Result<()> {
+        self.step_task_by(task, actions, fresh, reference, out, |b, c, dt, n| {
+            b.step_scalar(c, dt, n)
+        })
+    }
+
+    /// [`PlantBatch::step_task`] with the copies held under their commands by `step`.
+    pub(crate) fn step_task_by(
+        &mut self,
+        task: &TrackingTask,
+        actions: &[f64],
+        fresh: &[bool],
+        reference: impl Fn(f64) -> RefSample<N>,
+        mut out: TaskOutputs<'_>,
+        step: impl FnOnce(&mut Self, &Command<'_>, f64, usize) -> Result<()>,
+    ) -> Result<()> {
         self.check_task(actions, fresh)?;
         self.count_steps(fresh, out.steps);
-        self.step_scalar(
-            task_command(task, actions, fresh),
-            task.period,
-            task.substeps,
-        )?;
-        let mut out = out;
+        let command = task_command(task, actions, fresh);
+        step(self, &command, task.period, task.substeps)?;
         self.score(task, actions, fresh, reference, &mut out);
         Ok(())
     }
@@ -390,6 +410,9 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
         }
     }
 }
+
+/// The torque a step holds on copy i, None for a copy it leaves alone.
+pub(crate) type Command<'a> = dyn Fn(usize) -> Option<Vector2<f64>> + 'a;
 
 /// The torque [`PlantBatch::step`] holds on copy i: row i of `tau` where `active` (None: all).
 fn step_command<'a>(

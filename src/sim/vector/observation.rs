@@ -15,10 +15,10 @@ pub(crate) fn wrap(a: f64) -> f64 {
 
 /// The tracking observation of a measured state against a reference sample, written into
 /// `out` (length N + 4): the position error q_d - q rotated by -theta_d (along and across the
-/// reference's heading) \[m\], the heading error theta_d - theta wrapped to (-pi, pi]
-/// ([`wrap`]) \[rad\], for the car the steering error phi_d - phi \[rad\], then the measured v
-/// and the reference's v_d.
-/// Returns the position error's norm \[m\].
+/// reference's heading) \[m\], the heading error theta_d - theta wrapped to (-pi, pi] by whole
+/// turns (exact inside the interval) \[rad\], for the car the steering error phi_d - phi
+/// \[rad\], then the measured v and the reference's v_d. Returns the position error's norm
+/// \[m\].
 ///
 /// # Panics
 ///
