@@ -305,8 +305,9 @@ class PlantBatch:
         lanes: Union[str, int, None] = None,
     ) -> None:
         """Hold row i of ``tau`` (num_envs, 2) on robot i for ``dt`` [s] (only where ``active``);
-        a robot that diverges is flagged in ``diverged`` and the others go on. ``lanes``
-        ("auto", "off", 1, 4, 8): unicycles per instruction; the same numbers for each."""
+        a robot that diverges is flagged in ``diverged`` and the others go on (the rows of the
+        others are not read). ``lanes`` ("auto" or None, "off", 1, 4, 8): RK4 unicycles per
+        instruction; the same numbers for each."""
     def observe(self, out: npt.NDArray[np.float64], times: npt.NDArray[np.float64]) -> None:
         """Write each robot's tracking observation into the rows of ``out`` (num_envs,
         observation_size) and its time into ``times`` (num_envs,)."""

@@ -213,7 +213,7 @@ def sweep(
     ``{"choices": [...]}``). Returns a :class:`Table` with one column per swept key
     and one per metric. ``engine="dask"`` sends chunks of scenarios to a dask.distributed
     cluster (``scheduler`` address, or a LocalCluster); results are identical. ``lanes`` is
-    :func:`run_batch`'s (the local engine's).
+    :func:`run_batch`'s (for the Dask engine, applied to each chunk on its worker).
     """
     points, scenarios = sweep_scenarios(base, grid, sample, n, seed)
     result: Mapping[str, Any]
@@ -222,7 +222,8 @@ def sweep(
     elif engine == "dask":
         from .dask_engine import run_batch_dask
 
-        result = run_batch_dask(scenarios, scheduler=scheduler, chunk=chunk, thresholds=thresholds, progress=progress)
+        result = run_batch_dask(scenarios, scheduler=scheduler, chunk=chunk, thresholds=thresholds, progress=progress,
+                                lanes=lanes)
     else:
         raise ValueError(f"engine must be 'local' or 'dask', got {engine!r}")
     columns: dict[str, Any] = {k: [p[k] for p in points] for k in points[0]}

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import logging
-from typing import Any, Optional, Sequence
+from typing import Any, Optional, Sequence, Union
 
 import numpy as np
 
@@ -14,10 +14,10 @@ from .table import Table
 logger = logging.getLogger(__name__)
 
 
-def _run_chunk(tomls: list[str], thresholds: Sequence[float]) -> dict[str, Any]:
+def _run_chunk(tomls: list[str], thresholds: Sequence[float], lanes: Union[str, int] = "auto") -> dict[str, Any]:
     # runs on a worker: one thread per task, dask provides the parallelism
     scenarios = [_core.Scenario.from_toml_str(t) for t in tomls]
-    raw = _core.run_batch(scenarios, 1, "metrics", None, thresholds, None)
+    raw = _core.run_batch(scenarios, 1, "metrics", None, thresholds, None, lanes)
     raw.pop("n", None)
     return raw
 
@@ -28,9 +28,14 @@ def run_batch_dask(
     chunk: int = 16,
     thresholds: Sequence[float] = (0.1, 0.01),
     progress: bool = False,
+    lanes: Union[str, int] = "auto",
 ) -> Table:
     """Like :func:`nhtrack.run_batch` (metrics only), with chunks of ``chunk`` scenarios sent to
-    the dask scheduler at ``scheduler`` (None: a LocalCluster on this machine)."""
+    the dask scheduler at ``scheduler`` (None: a LocalCluster on this machine). ``lanes`` is
+    :func:`nhtrack.run_batch`'s, applied on each worker to its chunk (so a chunk of ``chunk``
+    runs is grouped into lanes by itself)."""
+    # validate everything here first, so a bad argument or scenario is named before any work
+    _core.run_batch([], 1, "metrics", None, thresholds, None, lanes)
     try:
         from dask import distributed
     except ImportError as exc:
@@ -39,8 +44,6 @@ def run_batch_dask(
         raise ValueError(f"chunk must be >= 1, got {chunk}")
     dd: Any = distributed  # untyped: its calls are Any to the type checker
 
-    # validate everything here first, so a bad scenario is named by its index before any work
-    _core.run_batch([], 1, "metrics", None, thresholds, None)
     for i, s in enumerate(scenarios):
         try:
             s.validate()
@@ -57,7 +60,7 @@ def run_batch_dask(
     else:
         client = dd.Client(scheduler)
     try:
-        futures = client.map(_run_chunk, chunks, thresholds=list(thresholds), pure=False)
+        futures = client.map(_run_chunk, chunks, thresholds=list(thresholds), lanes=lanes, pure=False)
         if progress:
             dd.progress(futures)
         parts = client.gather(futures)

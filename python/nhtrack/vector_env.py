@@ -46,9 +46,11 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
     ``copy`` (default True): return copies of the observation array, as Gymnasium's vector
     envs do; with False the same preallocated array is returned (and overwritten) each step.
 
-    ``lanes`` (default "auto"): how many unicycles one instruction steps ("auto", "off", 1, 4
-    or 8), as for :func:`nhtrack.run_batch`. Every value gives the same numbers, bit for bit;
-    "auto" is 4 on a CPU with AVX2. The car is stepped one robot at a time.
+    ``lanes`` (default "auto"; None is "auto"): how many unicycles one instruction steps
+    ("auto", "off", 1, 4 or 8), as for :func:`nhtrack.run_batch`. Every value gives the same
+    numbers, bit for bit; "auto" is 4 on a CPU with AVX2. The lanes take the unicycles that
+    integrate with RK4 (the scenarios' default); the car, and other integrators, are stepped
+    one robot at a time.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
@@ -63,7 +65,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         initial_noise: float = 0.0,
         reward_weights: tuple[float, float, float] = (1.0, 0.1, 1e-4),
         copy: bool = True,
-        lanes: Union[str, int] = "auto",
+        lanes: Union[str, int, None] = "auto",
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
             raise TypeError(f"num_envs must be an integer, got {type(num_envs).__name__}")

@@ -416,9 +416,10 @@ impl PlantBatch {
     /// Hold row i of `tau` (num_envs, 2) [N m] (after the torque limit) on robot i for `dt`
     /// [s] in `substeps` equal steps of the scenario's integrator. A robot that diverges is
     /// flagged in `diverged` and left at its last finite state; the others go on. With
-    /// `active` (num_envs,) bool, only the robots where it is true are stepped. `lanes`
-    /// ("auto", "off", 1, 4 or 8) sets how many unicycles one instruction steps, as for
-    /// `run_batch`: the numbers are the same for every value.
+    /// `active` (num_envs,) bool, only the robots where it is true are stepped (the other rows
+    /// of `tau` are not read). `lanes` ("auto" or None, "off", 1, 4 or 8) sets how many
+    /// unicycles that integrate with RK4 one instruction steps, as for `run_batch`: the
+    /// numbers are the same for every value.
     #[pyo3(signature = (tau, dt, substeps = None, active = None, lanes = None))]
     fn step(
         &mut self,

@@ -164,8 +164,19 @@ def test_dask_engine_matches_local():
     grid = {"robot.mass": [0.5, 1.0, 2.0], "robot.inertia": [0.5, 1.5]}
     local = nhtrack.sweep(base, grid=grid)
     remote = nhtrack.sweep(base, grid=grid, engine="dask", chunk=2)
+    # chunks of 6: each worker puts its chunk in lanes (or not): the same numbers
+    lanes = nhtrack.sweep(base, grid=grid, engine="dask", chunk=6, lanes=4)
     for k in local:
         assert np.array_equal(np.asarray(local[k]), np.asarray(remote[k]), equal_nan=True), k
+        assert np.array_equal(np.asarray(local[k]), np.asarray(lanes[k]), equal_nan=True), k
+
+
+def test_the_dask_engine_refuses_bad_lanes_before_any_work():
+    base = nhtrack.Scenario.paper().with_values({"simulation.t_end": 0.05})
+    with pytest.raises(ValueError, match="lanes"):
+        nhtrack.sweep(base, grid={"robot.mass": [0.5]}, engine="dask", lanes="fast")
+    with pytest.raises(TypeError, match="lanes"):
+        nhtrack.sweep(base, grid={"robot.mass": [0.5]}, engine="dask", lanes=4.0)
 
 
 def test_scenarios_and_simulators_pickle():

@@ -246,3 +246,25 @@ def test_the_tracking_observation_is_written_out_and_names_bad_input():
         nhtrack._core.tracking_observation([0, 0, 0], [0, 0], [0, 0, 0], [0])
     with pytest.raises(ValueError, match="q must have 3"):
         nhtrack._core.tracking_observation([0, 0], [0, 0], [0, 0], [0, 0])
+
+
+def test_the_heading_error_is_itself_inside_and_stays_in_the_interval_outside():
+    def heading(h):
+        return nhtrack._core.tracking_observation([0.0, 0.0, 0.0], [0, 0], [0.0, 0.0, h], [0, 0])[0][2]
+
+    inside = float(np.nextafter(-np.pi, 0.0))
+    assert heading(inside) == inside and heading(np.pi) == np.pi and heading(-np.pi) == np.pi
+    for h in [13 * np.pi, -5 * np.pi + 1e-15, -41 * np.pi, 40 * np.pi + 1e-12, 1e6, 123.4]:
+        w = heading(h)
+        assert -np.pi < w <= np.pi, h
+        assert abs(w - np.arctan2(np.sin(h), np.cos(h))) < 1e-15 or abs(abs(w) - np.pi) < 1e-15, h
+
+
+def test_a_step_reads_only_the_rows_of_the_robots_it_steps():
+    b = nhtrack.PlantBatch(num_envs=3)
+    tau = np.zeros((3, 2))
+    tau[1] = np.nan
+    b.step(tau, 1e-3, active=np.array([True, False, True]))
+    assert b.states()[0][1].tolist() == nhtrack.PlantBatch(num_envs=3).states()[0][1].tolist()
+    with pytest.raises(ValueError, match=r"tau\[1, 0\]"):
+        b.step(tau, 1e-3)

@@ -124,8 +124,9 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
     /// # Errors
     ///
     /// [`Error::Length`] naming `tau` when it is not 2 len() long (or `active` when it is not
-    /// len() long), [`Error::NonFinite`] naming `tau[i]` (nothing is stepped then), and the
-    /// step's own errors naming `dt` or `substeps`.
+    /// len() long), [`Error::NonFinite`] naming `tau[i, j]` of a copy to be stepped (nothing
+    /// is stepped then; the rows of copies left out are not read), and the step's own errors
+    /// naming `dt` or `substeps`.
     pub fn step(
         &mut self,
         tau: &[f64],
@@ -169,7 +170,9 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
                 got: tau.len(),
             });
         }
-        if let Some(i) = tau.iter().position(|x| !x.is_finite()) {
+        // the rows of copies left out of the step are not read
+        let stepped = |i: usize| active.is_none_or(|a| a[i / 2]);
+        if let Some(i) = (0..tau.len()).find(|&i| stepped(i) && !tau[i].is_finite()) {
             return Err(Error::NonFinite {
                 field: format!("tau[{}, {}]", i / 2, i % 2),
                 value: tau[i],
@@ -606,6 +609,11 @@ mod tests {
             .unwrap_err();
         assert!(err.to_string().starts_with("tau[1, 0]"), "{err}");
         assert_eq!(batch.plant(0).time(), 0.0);
+        // a row left out of the step is not read
+        batch
+            .step(&[0.5, 1.0, f64::NAN, 0.0], 1e-3, 1, Some(&[true, false]))
+            .unwrap();
+        assert_eq!((batch.plant(0).time(), batch.plant(1).time()), (1e-3, 0.0));
         let err = batch.step(&[0.0; 3], 1e-3, 1, None).unwrap_err();
         assert!(err.to_string().contains("tau"), "{err}");
         assert!(PlantBatch::<UnicycleDynamics>::new(vec![])
