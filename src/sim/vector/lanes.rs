@@ -77,11 +77,12 @@ impl PlantBatch<UnicycleDynamics> {
         dt: f64,
         substeps: usize,
     ) -> Result<()> {
-        let width = match engine.width() {
-            Some(w) => w,
+        let kernel = match engine.width() {
+            Some(w) => Kernel::for_width(w)?,
             None => return self.step_scalar(command, dt, substeps),
         };
-        let kernel = Kernel::for_width(width)?;
+        // the kernel's own width: without AVX2, lanes of 4 are one robot per pass
+        let width = kernel.width();
         // arguments a step refuses: the copies give their own errors
         if substeps == 0 || validate::positive("dt", dt).is_err() {
             return self.step_scalar(command, dt, substeps);
@@ -120,7 +121,7 @@ impl PlantBatch<UnicycleDynamics> {
 
 /// One pass of the lanes: which copies, their commands (before the torque limit), the step and
 /// its substeps.
-pub(crate) struct Group<'a> {
+struct Group<'a> {
     copies: &'a [usize],
     commands: &'a [[f64; 2]],
     dt: f64,
