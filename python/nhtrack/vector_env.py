@@ -190,5 +190,6 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         # the restored batch has arrays of its own: read them again
+        state.setdefault("lanes", "auto")  # an env pickled before `lanes` existed
         self.__dict__.update(state)
         self._out = self.batch.outputs()
