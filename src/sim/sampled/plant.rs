@@ -204,9 +204,9 @@ impl<P: Plant<N>, const N: usize> PlantSimulator<P, N> {
     }
 
     /// What a step taken elsewhere (the vector environment's lanes) reads: the plant, the
-    /// state [q, v], the time and the divergence bound.
-    pub(crate) fn step_inputs(&self) -> (&P, &[f64], f64, f64) {
-        (&self.system.plant, &self.x, self.t, self.bound)
+    /// state [q, v] and the time.
+    pub(crate) fn step_inputs(&self) -> (&P, &[f64], f64) {
+        (&self.system.plant, &self.x, self.t)
     }
 
     /// Take a step computed elsewhere as [`PlantSimulator::step`] would end it: the torque

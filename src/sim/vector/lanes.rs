@@ -221,6 +221,7 @@ fn step_group<const L: usize>(plants: &mut Copies, group: &Group<'_>, diverged: 
 mod tests {
     use nalgebra::{Vector2, Vector3};
 
+    use super::super::tests::{task, Outputs};
     use super::*;
     use crate::chained::model::{Geometry, Inertia};
     use crate::plant::{BandLimitedNoise, PlantState, SensorNoise, SinusoidalDisturbance};
@@ -339,55 +340,11 @@ mod tests {
     #[test]
     fn every_engine_gives_the_task_outputs_of_the_scalar_step() {
         let circle = Circle::new(2.0, 1.0).unwrap();
-        let task = TrackingTask {
-            torque_limit: 3.0,
-            period: 1e-3,
-            substeps: 2,
-            weights: [1.0, 0.1, 1e-4],
-            max_error: 10.0,
-            steps_per_episode: 50,
-        };
+        let task = task(3.0, 2, 50);
         let n = 9;
-        type Out = (
-            Vec<f64>,
-            Vec<f64>,
-            Vec<bool>,
-            Vec<bool>,
-            Vec<f64>,
-            Vec<f64>,
-            Vec<bool>,
-            Vec<f64>,
-            Vec<u64>,
-        );
-        let fresh_out = || -> Out {
-            (
-                vec![0.0; 7 * n],
-                vec![0.0; n],
-                vec![false; n],
-                vec![false; n],
-                vec![0.0; n],
-                vec![0.0; n],
-                vec![false; n],
-                vec![0.0; 3 * n],
-                vec![0; n],
-            )
-        };
-        fn outputs(o: &mut Out) -> TaskOutputs<'_> {
-            TaskOutputs {
-                obs: &mut o.0,
-                reward: &mut o.1,
-                terminated: &mut o.2,
-                truncated: &mut o.3,
-                times: &mut o.4,
-                position: &mut o.5,
-                diverged: &mut o.6,
-                q: &mut o.7,
-                steps: &mut o.8,
-            }
-        }
         for engine in engines() {
             let (mut alone, mut lanes) = (batch(n), batch(n));
-            let (mut oa, mut ol) = (fresh_out(), fresh_out());
+            let (mut oa, mut ol) = (Outputs::new(n), Outputs::new(n));
             for k in 0..120u32 {
                 let actions: Vec<f64> = (0..2 * n as u32)
                     .map(|j| (f64::from(k * 18 + j) * 0.71).cos() * 5.0)
@@ -395,10 +352,10 @@ mod tests {
                 let fresh: Vec<bool> = (0..n).map(|i| (i as u32 + k).is_multiple_of(11)).collect();
                 let sample = |t: f64| circle.sample(t);
                 alone
-                    .step_task(&task, &actions, &fresh, sample, outputs(&mut oa))
+                    .step_task(&task, &actions, &fresh, sample, oa.view())
                     .unwrap();
                 lanes
-                    .step_task_with(engine, &task, &actions, &fresh, sample, outputs(&mut ol))
+                    .step_task_with(engine, &task, &actions, &fresh, sample, ol.view())
                     .unwrap();
                 assert_eq!(format!("{oa:?}"), format!("{ol:?}"), "{engine:?} step {k}");
                 assert_eq!(held(&alone), held(&lanes));
@@ -406,8 +363,8 @@ mod tests {
             // copy i restarts whenever (i + k) % 11 == 0: its count and reward say when
             for i in 0..n {
                 let since = (119 + i as u64) % 11;
-                assert_eq!(ol.8[i], since, "copy {i}");
-                assert_eq!(ol.1[i] == 0.0, since == 0, "copy {i}");
+                assert_eq!(ol.steps[i], since, "copy {i}");
+                assert_eq!(ol.reward[i] == 0.0, since == 0, "copy {i}");
             }
         }
     }

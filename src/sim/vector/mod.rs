@@ -140,7 +140,7 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
     }
 
     /// [`PlantBatch::step`] with the copies held under their commands by `step`.
-    pub(crate) fn step_by(
+    fn step_by(
         &mut self,
         tau: &[f64],
         dt: f64,
@@ -310,7 +310,7 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
     }
 
     /// [`PlantBatch::step_task`] with the copies held under their commands by `step`.
-    pub(crate) fn step_task_by(
+    fn step_task_by(
         &mut self,
         task: &TrackingTask,
         actions: &[f64],
@@ -323,7 +323,7 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
         self.count_steps(fresh, out.steps);
         let command = task_command(task, actions, fresh);
         step(self, &command, task.period, task.substeps)?;
-        self.score(task, actions, fresh, reference, &mut out);
+        self.score(task, &command, fresh, reference, &mut out);
         Ok(())
     }
 
@@ -360,62 +360,43 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
     }
 
     /// Each copy's observation, reward, termination and truncation after a step of the task
-    /// (see [`PlantBatch::step_task`]).
+    /// (see [`PlantBatch::step_task`]) under the torques of `command`.
     fn score(
         &self,
         task: &TrackingTask,
-        actions: &[f64],
+        command: &Command<'_>,
         fresh: &[bool],
         reference: impl Fn(f64) -> RefSample<N>,
         out: &mut TaskOutputs<'_>,
     ) {
-        let command = task_command(task, actions, fresh);
+        let [wp, wh, wt] = task.weights;
         for (i, plant) in self.plants.iter().enumerate() {
             let m = plant.measure();
             let t = plant.time();
             let row = &mut out.obs[i * (N + 4)..(i + 1) * (N + 4)];
             let p = tracking_observation(m.q.as_slice(), m.v.as_slice(), &reference(t), row);
-            let tau = command(i).unwrap_or_else(Vector2::zeros);
-            self.score_copy(i, task, tau, fresh[i], p, out);
-        }
-    }
-
-    /// Copy i's time, position error `p`, true pose, reward (under the held torque `tau`),
-    /// termination and truncation, its observation row written.
-    #[inline(always)]
-    fn score_copy(
-        &self,
-        i: usize,
-        task: &TrackingTask,
-        tau: Vector2<f64>,
-        fresh: bool,
-        p: f64,
-        out: &mut TaskOutputs<'_>,
-    ) {
-        let plant = &self.plants[i];
-        let row = &out.obs[i * (N + 4)..(i + 1) * (N + 4)];
-        let [wp, wh, wt] = task.weights;
-        let torque = tau[0] * tau[0] + tau[1] * tau[1];
-        let heading = row[2];
-        let finite = row.iter().all(|x| x.is_finite());
-        out.times[i] = plant.time();
-        out.position[i] = p;
-        out.diverged[i] = !fresh && self.diverged[i];
-        out.q[i * N..(i + 1) * N].copy_from_slice(plant.state().q.as_slice());
-        if fresh {
-            out.reward[i] = 0.0;
-            out.terminated[i] = false;
-            out.truncated[i] = false;
-        } else {
-            out.reward[i] = -(wp * (p * p) + wh * (heading * heading) + wt * torque);
-            out.terminated[i] = out.diverged[i] || p > task.max_error || !finite;
-            out.truncated[i] = out.steps[i] >= task.steps_per_episode;
+            out.times[i] = t;
+            out.position[i] = p;
+            out.diverged[i] = !fresh[i] && self.diverged[i];
+            out.q[i * N..(i + 1) * N].copy_from_slice(plant.state().q.as_slice());
+            if fresh[i] {
+                out.reward[i] = 0.0;
+                out.terminated[i] = false;
+                out.truncated[i] = false;
+            } else {
+                let tau = command(i).unwrap_or_else(Vector2::zeros);
+                let torque = tau[0] * tau[0] + tau[1] * tau[1];
+                out.reward[i] = -(wp * (p * p) + wh * (row[2] * row[2]) + wt * torque);
+                out.terminated[i] =
+                    out.diverged[i] || p > task.max_error || !row.iter().all(|x| x.is_finite());
+                out.truncated[i] = out.steps[i] >= task.steps_per_episode;
+            }
         }
     }
 }
 
 /// The torque a step holds on copy i, None for a copy it leaves alone.
-pub(crate) type Command<'a> = dyn Fn(usize) -> Option<Vector2<f64>> + 'a;
+type Command<'a> = dyn Fn(usize) -> Option<Vector2<f64>> + 'a;
 
 /// The torque [`PlantBatch::step`] holds on copy i: row i of `tau` where `active` (None: all).
 fn step_command<'a>(
@@ -469,6 +450,63 @@ mod tests {
         .unwrap();
         let start = PlantState::new(Vector3::new(x0, 0.0, 0.5), Vector2::zeros());
         PlantSimulator::new(dynamics, start, 0.0, Method::Rk4).unwrap()
+    }
+
+    /// A task of the given action box, substeps and episode length (period 1 ms, the
+    /// default reward weights, max_error 10 m).
+    pub(super) fn task(torque_limit: f64, substeps: usize, steps_per_episode: u64) -> TrackingTask {
+        TrackingTask {
+            torque_limit,
+            period: 1e-3,
+            substeps,
+            weights: [1.0, 0.1, 1e-4],
+            max_error: 10.0,
+            steps_per_episode,
+        }
+    }
+
+    /// The arrays a task step of `n` unicycles writes into.
+    #[derive(Debug)]
+    pub(super) struct Outputs {
+        pub obs: Vec<f64>,
+        pub reward: Vec<f64>,
+        pub terminated: Vec<bool>,
+        pub truncated: Vec<bool>,
+        pub times: Vec<f64>,
+        pub position: Vec<f64>,
+        pub diverged: Vec<bool>,
+        pub q: Vec<f64>,
+        pub steps: Vec<u64>,
+    }
+
+    impl Outputs {
+        pub(super) fn new(n: usize) -> Self {
+            Self {
+                obs: vec![0.0; 7 * n],
+                reward: vec![0.0; n],
+                terminated: vec![true; n],
+                truncated: vec![true; n],
+                times: vec![0.0; n],
+                position: vec![0.0; n],
+                diverged: vec![true; n],
+                q: vec![0.0; 3 * n],
+                steps: vec![0; n],
+            }
+        }
+
+        pub(super) fn view(&mut self) -> TaskOutputs<'_> {
+            TaskOutputs {
+                obs: &mut self.obs,
+                reward: &mut self.reward,
+                terminated: &mut self.terminated,
+                truncated: &mut self.truncated,
+                times: &mut self.times,
+                position: &mut self.position,
+                diverged: &mut self.diverged,
+                q: &mut self.q,
+                steps: &mut self.steps,
+            }
+        }
     }
 
     /// The tracking observation of a plant stepped alone, and its measurement.
@@ -550,54 +588,38 @@ mod tests {
     fn a_task_step_scores_as_written_and_ignores_fresh_copies() {
         let mut batch = PlantBatch::new(vec![plant(3.0), plant(3.0)]).unwrap();
         let circle = Circle::new(2.0, 1.0).unwrap();
-        let task = TrackingTask {
-            torque_limit: 2.0,
-            period: 1e-3,
-            substeps: 1,
-            weights: [1.0, 0.1, 1e-4],
-            max_error: 10.0,
-            steps_per_episode: 2,
-        };
-        let (mut obs, mut reward, mut times, mut position) =
-            (vec![0.0; 14], vec![0.0; 2], vec![0.0; 2], vec![0.0; 2]);
-        let (mut terminated, mut truncated, mut diverged) =
-            (vec![true; 2], vec![true; 2], vec![true; 2]);
-        let (mut q, mut steps) = (vec![0.0; 6], vec![0u64; 2]);
+        let task = task(2.0, 1, 2);
+        let mut o = Outputs::new(2);
         let mut alone = plant(3.0);
         for k in 0..2 {
-            let out = TaskOutputs {
-                obs: &mut obs,
-                reward: &mut reward,
-                terminated: &mut terminated,
-                truncated: &mut truncated,
-                times: &mut times,
-                position: &mut position,
-                diverged: &mut diverged,
-                q: &mut q,
-                steps: &mut steps,
-            };
             let actions = [5.0, -0.5, f64::NAN, 0.0];
             batch
-                .step_task(&task, &actions, &[false, true], |t| circle.sample(t), out)
+                .step_task(
+                    &task,
+                    &actions,
+                    &[false, true],
+                    |t| circle.sample(t),
+                    o.view(),
+                )
                 .unwrap();
             alone.step(&Vector2::new(2.0, -0.5), 1e-3, 1).unwrap(); // clipped to the box
             assert_eq!(batch.plant(0).state(), alone.state());
             assert_eq!(batch.plant(1).time(), 0.0);
             let (one, _) = observed(&alone, &circle);
-            assert_eq!(&obs[..7], &one);
+            assert_eq!(&o.obs[..7], &one);
             let p = (one[0] * one[0] + one[1] * one[1]).sqrt();
-            assert_eq!(position[0], p);
+            assert_eq!(o.position[0], p);
             assert!((p - one[0].hypot(one[1])).abs() < 1e-15);
             assert_eq!(
-                reward[0],
+                o.reward[0],
                 -(p * p + 0.1 * (one[2] * one[2]) + 1e-4 * (4.0 + 0.25))
             );
             assert_eq!(
-                (reward[1], terminated[1], truncated[1], steps[1]),
+                (o.reward[1], o.terminated[1], o.truncated[1], o.steps[1]),
                 (0.0, false, false, 0)
             );
-            assert_eq!((steps[0], truncated[0]), (k + 1, k == 1));
-            assert!(!terminated[0] && !diverged[0]);
+            assert_eq!((o.steps[0], o.truncated[0]), (k + 1, k == 1));
+            assert!(!o.terminated[0] && !o.diverged[0]);
         }
     }
 
