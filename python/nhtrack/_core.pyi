@@ -330,9 +330,10 @@ class PlantBatch:
         terminated, truncated, time, position_error, diverged, q, steps."""
     def step_task(
         self, actions: npt.ArrayLike, fresh: npt.ArrayLike, lanes: Union[str, int, None] = None
-    ) -> None:
+    ) -> bool:
         """One step of the task on every robot (not stepped where ``fresh``), results into
-        ``outputs()``; ``lanes`` as for ``step``."""
+        ``outputs()``; ``lanes`` as for ``step``. Returns whether some robot is now terminated
+        or truncated."""
     @property
     def diverged(self) -> npt.NDArray[np.bool_]: ...
     def states(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:

@@ -44,7 +44,8 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
     :class:`nhtrack.PlantBatch`.
 
     ``copy`` (default True): return copies of the observation array, as Gymnasium's vector
-    envs do; with False the same preallocated array is returned (and overwritten) each step.
+    envs do; with False the same preallocated arrays, in the same tuple with the same info
+    dict, are returned (and overwritten) each step.
 
     ``lanes`` (default "auto"; None is "auto"): how many unicycles one instruction steps
     ("auto", "off", 1, 4 or 8), as for :func:`nhtrack.run_batch`. Every value gives the same
@@ -91,12 +92,21 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         self.render_mode = None
         self.batch.set_task(t.torque_limit, t.period, t.substeps, list(t.reward_weights), t.max_error,
                             t.steps_per_episode)
-        # the arrays Rust writes every step (the same objects each time)
-        self._out: dict[str, Any] = self.batch.outputs()
         n = self.num_envs
         self._autoreset = np.zeros(n, dtype=np.bool_)
+        # whether some sub-env finished in the last step (so `_autoreset` has a True)
+        self._pending = False
         self._masks = {f"_{k}": np.ones(n, dtype=np.bool_) for k in ("time", "q", "position_error", "diverged")}
         self._rngs: list[Optional[np.random.Generator]] = [None] * n
+        self._bind_outputs()
+
+    def _bind_outputs(self) -> None:
+        """Read the arrays Rust writes every step (the same objects each time) and, for
+        ``copy=False``, build once the tuple every step returns."""
+        out = self._out = self.batch.outputs()
+        info = {key: out[key] for key in ("time", "q", "position_error", "diverged")}
+        info.update(self._masks)
+        self._shared = (out["obs"], out["reward"], out["terminated"], out["truncated"], info)
 
     # -- seeding and resets, per sub-env as TrackingEnv does them -----------------------------
     def _seeds(self, seed: _Seed) -> list[Optional[int]]:
@@ -146,50 +156,57 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         self._autoreset[:] = True
         self.batch.step_task(np.zeros((self.num_envs, 2)), self._autoreset, lanes=self.lanes)
         self._autoreset[:] = False
-        return self._result()[0], self._info()
+        self._pending = False
+        obs, *_, info = self._result()
+        return obs, info
 
     def step(
         self, actions: Any
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.bool_],
                npt.NDArray[np.bool_], dict[str, Any]]:
         """One control period of every sub-env under ``actions`` (num_envs, 2) [N m]."""
+        fresh = self._autoreset
+        restarting = self._pending
+        if restarting:
+            # checked before any sub-env restarts; a sub-env that restarts ignores its action
+            actions = self._checked(actions)
+            for k in np.flatnonzero(fresh):
+                self._reset_one(int(k))
+        # clip, hold for one period, observe, reward, done: one call for every robot (which
+        # checks the actions itself when no sub-env restarts)
+        self._pending = self.batch.step_task(actions, fresh, lanes=self.lanes)
+        out = self._out
+        if self._pending:
+            np.logical_or(out["terminated"], out["truncated"], out=fresh)
+        elif restarting:
+            fresh[:] = False
+        return self._result()
+
+    def _checked(self, actions: Any) -> npt.NDArray[np.float64]:
+        """``actions`` as a (num_envs, 2) float64 array, finite where a sub-env is stepped."""
         try:
             a = np.asarray(actions, dtype=np.float64)
         except (TypeError, ValueError) as e:
-            raise TypeError(f"actions must be (num_envs, 2) wheel torques, got {actions!r}") from e
+            raise TypeError(f"actions must be an array of numbers of shape ({self.num_envs}, 2), "
+                            f"got {type(actions).__name__}") from e
         if a.shape != (self.num_envs, 2):
             raise ValueError(f"actions must have shape ({self.num_envs}, 2), got {a.shape}")
-        fresh = self._autoreset
-        # checked before any sub-env restarts; a sub-env that restarts ignores its action
-        if not np.isfinite(a).all():
-            bad = np.argwhere(~np.isfinite(a) & ~fresh[:, None])
-            if bad.size:
-                row, col = (int(x) for x in bad[0])
-                raise ValueError(f"actions[{row}, {col}] must be finite, got {a[row, col]!r}")
-        if fresh.any():
-            for k in np.flatnonzero(fresh):
-                self._reset_one(int(k))
-        # clip, hold for one period, observe, reward, done: one call for every robot
-        self.batch.step_task(a, fresh, lanes=self.lanes)
-        out = self._out
-        np.logical_or(out["terminated"], out["truncated"], out=self._autoreset)
-        return (*self._result(), self._info())
+        bad = np.argwhere(~np.isfinite(a) & ~self._autoreset[:, None])
+        if bad.size:
+            row, col = (int(x) for x in bad[0])
+            raise ValueError(f"actions[{row}, {col}] must be finite, got {a[row, col]!r}")
+        return a
 
-    def _result(self) -> tuple[Any, Any, Any, Any]:
-        out = self._out
-        arrays = (out["obs"], out["reward"], out["terminated"], out["truncated"])
-        return (tuple(x.copy() for x in arrays) if self.copy else arrays)
-
-    def _info(self) -> dict[str, Any]:
-        out = self._out
-        info = {key: out[key] for key in ("time", "q", "position_error", "diverged")}
-        info.update(self._masks)
-        if self.copy:
-            info = {k: v.copy() for k, v in info.items()}
-        return info
+    def _result(self) -> tuple[Any, Any, Any, Any, dict[str, Any]]:
+        """(obs, reward, terminated, truncated, info): the batch's arrays, or copies of them."""
+        if not self.copy:
+            return self._shared
+        *arrays, info = self._shared
+        return (*(x.copy() for x in arrays), {k: v.copy() for k, v in info.items()})
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         # the restored batch has arrays of its own: read them again
         state.setdefault("lanes", "auto")  # an env pickled before `lanes` existed
+        state.setdefault("_pending", bool(state["_autoreset"].any()))
         self.__dict__.update(state)
-        self._out = self.batch.outputs()
+        self._bind_outputs()

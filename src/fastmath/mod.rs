@@ -5,6 +5,9 @@
 //! overflows past 709.78); NaN propagates. The RBF activations only take arguments <= 0.
 
 pub mod lanes;
+mod wrap;
+
+pub use wrap::wrap_angle;
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod simd;
 

@@ -152,6 +152,14 @@ fn seed_of(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u64> {
 /// An argument as `rows` x `cols` float64 numbers (any array-like numpy converts), copied, or
 /// an error naming `name` and the shape it needs.
 fn float_rows(name: &str, v: &Bound<'_, PyAny>, rows: usize, cols: usize) -> PyResult<Vec<f64>> {
+    // an array of the right kind already (a step's usual argument): read as it is
+    if let Ok(a) = v.cast::<PyArray2<f64>>() {
+        if a.shape() == [rows, cols] {
+            if let Ok(s) = a.readonly().as_slice() {
+                return Ok(s.to_vec());
+            }
+        }
+    }
     let np = v.py().import("numpy")?;
     let a = np
         .call_method1("ascontiguousarray", (v, "float64"))
@@ -239,15 +247,29 @@ fn no_task() -> PyErr {
     PyValueError::new_err("no task: call set_task(...) first")
 }
 
-/// A writable view of one of the task's output arrays.
-macro_rules! writable {
-    ($py:expr, $a:expr) => {
-        $a.bind($py).try_readwrite().map_err(|_| {
-            PyValueError::new_err(
-                "the arrays of outputs() must stay writeable and not be passed back as inputs",
-            )
-        })?
-    };
+/// One of the task's output arrays as a slice for this step to write, after checking that it
+/// is still writeable and contiguous.
+///
+/// The arrays are the batch's own (made by `set_task`, handed out by `outputs()`), and each is
+/// taken once per step after the inputs are copied, so no other Rust borrow of them is alive;
+/// this is why rust-numpy's borrow tracking (about 0.3 us per array, the larger part of a step
+/// of a few robots) is not asked.
+fn output<'a, T: numpy::Element, D: numpy::ndarray::Dimension>(
+    a: &'a Bound<'_, numpy::PyArray<T, D>>,
+) -> PyResult<&'a mut [T]> {
+    // SAFETY: `as_array_ptr` points to the live array `a` holds, whose fields numpy gives.
+    let flags =
+        unsafe { (*numpy::npyffi::objects::_PyArray_GET_ITEM_DATA(a.as_array_ptr())).flags };
+    if flags & numpy::npyffi::NPY_ARRAY_WRITEABLE == 0 {
+        return Err(PyValueError::new_err(
+            "the arrays of outputs() must stay writeable",
+        ));
+    }
+    // SAFETY: see above: the array is the batch's own and no other borrow of it is alive
+    // while the step writes it (Python threads that read it meanwhile see a step half done,
+    // as they would with any array another thread writes).
+    unsafe { a.as_slice_mut() }
+        .map_err(|_| PyValueError::new_err("the arrays of outputs() must stay contiguous"))
 }
 
 impl PlantBatch {
@@ -575,7 +597,8 @@ impl PlantBatch {
     /// 2) clipped to the action box and held for one period, unless `fresh[i]` (just reset:
     /// not stepped, its action ignored, reward 0, not done); then observations, rewards,
     /// terminations and truncations into `outputs()`. A robot that diverged stays terminated
-    /// until it is reset. `lanes` as for `step`.
+    /// until it is reset. `lanes` as for `step`. Returns whether some robot is now terminated
+    /// or truncated (the next step's autoreset has work to do).
     #[pyo3(signature = (actions, fresh, lanes = None))]
     fn step_task(
         &mut self,
@@ -583,7 +606,7 @@ impl PlantBatch {
         actions: &Bound<'_, PyAny>,
         fresh: &Bound<'_, PyAny>,
         lanes: Option<Bound<'_, PyAny>>,
-    ) -> PyResult<()> {
+    ) -> PyResult<bool> {
         let engine = lanes_engine(lanes)?;
         let n = self.len();
         // copies first: an input may be one of the output arrays
@@ -591,23 +614,16 @@ impl PlantBatch {
         let fresh = flags("fresh", fresh, n)?;
         let (task, o) = self.task.as_ref().ok_or_else(no_task)?;
         let task = *task;
-        let (mut obs, mut reward) = (writable!(py, o.obs), writable!(py, o.reward));
-        let (mut terminated, mut truncated) =
-            (writable!(py, o.terminated), writable!(py, o.truncated));
-        let (mut times, mut position) = (writable!(py, o.times), writable!(py, o.position));
-        let (mut diverged, mut q) = (writable!(py, o.diverged), writable!(py, o.q));
-        let mut steps = writable!(py, o.steps);
-        let bad = |_| PyValueError::new_err("the arrays of outputs() must stay contiguous");
         let out = TaskOutputs {
-            obs: obs.as_slice_mut().map_err(bad)?,
-            reward: reward.as_slice_mut().map_err(bad)?,
-            terminated: terminated.as_slice_mut().map_err(bad)?,
-            truncated: truncated.as_slice_mut().map_err(bad)?,
-            times: times.as_slice_mut().map_err(bad)?,
-            position: position.as_slice_mut().map_err(bad)?,
-            diverged: diverged.as_slice_mut().map_err(bad)?,
-            q: q.as_slice_mut().map_err(bad)?,
-            steps: steps.as_slice_mut().map_err(bad)?,
+            obs: output(o.obs.bind(py))?,
+            reward: output(o.reward.bind(py))?,
+            terminated: output(o.terminated.bind(py))?,
+            truncated: output(o.truncated.bind(py))?,
+            times: output(o.times.bind(py))?,
+            position: output(o.position.bind(py))?,
+            diverged: output(o.diverged.bind(py))?,
+            q: output(o.q.bind(py))?,
+            steps: output(o.steps.bind(py))?,
         };
         let inner = &mut self.inner;
         py.detach(|| match inner {
@@ -616,7 +632,9 @@ impl PlantBatch {
             }
             Batch::Car(b, r) => b.step_task(&task, &actions, &fresh, |t| r.sample(t), out),
         })
-        .map_err(to_py)
+        .map_err(to_py)?;
+        let done = |a: &Py<PyArray1<bool>>| output(a.bind(py)).map(|s| s.contains(&true));
+        Ok(done(&o.terminated)? || done(&o.truncated)?)
     }
 
     /// (num_envs,) which robots have diverged since their last reset.

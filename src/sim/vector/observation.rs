@@ -1,31 +1,13 @@
 //! The tracking observation of a vector environment's robot (and of `TrackingEnv`, which
 //! calls it from Python): one computation for both.
 
-use std::f64::consts::{PI, TAU};
-
 use crate::fastmath;
 use crate::reference::RefSample;
-
-/// An angle taken to (-pi, pi]: the angle itself inside the interval, else atan2(sin a, cos a)
-/// (the standard library's, whose argument reduction is exact for large angles) with -pi
-/// taken to pi; NaN for a non-finite angle.
-#[inline(always)]
-pub(crate) fn wrap(a: f64) -> f64 {
-    if -PI < a && a <= PI {
-        return a;
-    }
-    let w = a.sin().atan2(a.cos());
-    if w <= -PI {
-        w + TAU
-    } else {
-        w
-    }
-}
 
 /// The tracking observation of a measured state against a reference sample, written into
 /// `out` (length N + 4): the position error q_d - q rotated by -theta_d (along and across the
 /// reference's heading) \[m\], the heading error theta_d - theta wrapped to (-pi, pi] (the
-/// error itself inside the interval, atan2(sin, cos) outside) \[rad\], for the car the steering error phi_d - phi
+/// error itself inside the interval; see [`fastmath::wrap_angle`]) \[rad\], for the car the steering error phi_d - phi
 /// \[rad\], then the measured v and the reference's v_d. Returns the position error's norm
 /// \[m\].
 ///
@@ -44,7 +26,7 @@ pub fn tracking_observation<const N: usize>(
     let (s, c) = fastmath::sin_cos(qd[2]);
     out[0] = c * dx + s * dy;
     out[1] = -s * dx + c * dy;
-    out[2] = wrap(qd[2] - q[2]);
+    out[2] = fastmath::wrap_angle(qd[2] - q[2]);
     for i in 3..N {
         out[i] = qd[i] - q[i];
     }
@@ -58,34 +40,6 @@ pub fn tracking_observation<const N: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_wrap_is_exact_inside_and_lands_in_the_half_open_interval() {
-        let just_above_minus_pi = f64::from_bits((-PI).to_bits() - 1);
-        for a in [0.0, 1e-300, -3.0, 3.1, PI, just_above_minus_pi, 2.5] {
-            assert_eq!(wrap(a), a, "{a} is inside");
-        }
-        assert_eq!(wrap(-PI), PI);
-        for k in -5000..=5000 {
-            let turns = TAU * f64::from(k);
-            // about odd multiples of pi too, where a rounded turn could land past pi
-            for a in [-3.0, -1.0, 0.3, 2.9, PI, -PI, PI - 1e-15, -PI + 1e-15] {
-                let b = a + turns;
-                let w = wrap(b);
-                assert!(w > -PI && w <= PI, "{b} -> {w}");
-                if b > -PI && b <= PI {
-                    assert_eq!(w, b);
-                } else {
-                    let (s, c) = b.sin_cos();
-                    assert!((w - s.atan2(c)).abs() < 1e-15 || (w - s.atan2(c) - TAU).abs() < 1e-15);
-                }
-            }
-        }
-        // a large angle keeps its accuracy: sin and cos reduce it exactly
-        let big = 1e6f64;
-        assert_eq!(wrap(big), big.sin().atan2(big.cos()));
-        assert!(wrap(f64::NAN).is_nan() && wrap(f64::INFINITY).is_nan());
-    }
 
     #[test]
     fn the_observation_is_written_out() {
