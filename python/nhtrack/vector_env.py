@@ -201,8 +201,9 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         """(obs, reward, terminated, truncated, info): the batch's arrays, or copies of them."""
         if not self.copy:
             return self._shared
-        *arrays, info = self._shared
-        return (*(x.copy() for x in arrays), {k: v.copy() for k, v in info.items()})
+        obs, reward, terminated, truncated, info = self._shared
+        return (obs.copy(), reward.copy(), terminated.copy(), truncated.copy(),
+                {k: v.copy() for k, v in info.items()})
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         # the restored batch has arrays of its own: read them again

@@ -155,8 +155,8 @@ fn float_rows(name: &str, v: &Bound<'_, PyAny>, rows: usize, cols: usize) -> PyR
     // an array of the right kind already (a step's usual argument): read as it is
     if let Ok(a) = v.cast::<PyArray2<f64>>() {
         if a.shape() == [rows, cols] {
-            if let Ok(s) = a.readonly().as_slice() {
-                return Ok(s.to_vec());
+            if let Some(values) = copied(a) {
+                return Ok(values);
             }
         }
     }
@@ -181,13 +181,37 @@ fn float_rows(name: &str, v: &Bound<'_, PyAny>, rows: usize, cols: usize) -> PyR
     Ok(values)
 }
 
+/// The numbers of a C-contiguous array, copied; None for another layout.
+///
+/// The array is read and copied at once with the GIL held, without rust-numpy's borrow
+/// tracking (about 0.3 us per array, much of a step of a few robots): no Python code runs
+/// meanwhile, and this crate holds no mutable borrow of an argument.
+fn copied<T: numpy::Element + Copy, D: numpy::ndarray::Dimension>(
+    a: &Bound<'_, numpy::PyArray<T, D>>,
+) -> Option<Vec<T>> {
+    if !a.is_c_contiguous() {
+        return None;
+    }
+    // SAFETY: see above: under the GIL, no mutable borrow of `a` is alive while it is copied.
+    unsafe { a.as_slice() }.ok().map(<[T]>::to_vec)
+}
+
+/// `f`, with the GIL released when the batch is large enough for other threads to gain from
+/// it (releasing and taking it back costs about as much as stepping a robot).
+fn detached<T: Send>(py: Python<'_>, n: usize, f: impl FnOnce() -> T + Send) -> T {
+    if n >= 64 {
+        py.detach(f)
+    } else {
+        f()
+    }
+}
+
 /// An argument as `n` booleans (a numpy bool array or a sequence of bools), copied.
 fn flags(name: &str, v: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<bool>> {
     let values: Vec<bool> = if let Ok(a) = v.cast::<PyArray1<bool>>() {
-        let a = a.readonly();
-        match a.as_slice() {
-            Ok(s) => s.to_vec(),
-            Err(_) => a.as_array().to_vec(),
+        match copied(a) {
+            Some(values) => values,
+            None => a.readonly().as_array().to_vec(),
         }
     } else {
         v.extract().map_err(|_| {
@@ -265,11 +289,14 @@ fn output<'a, T: numpy::Element, D: numpy::ndarray::Dimension>(
             "the arrays of outputs() must stay writeable",
         ));
     }
+    let contiguous = || PyValueError::new_err("the arrays of outputs() must stay contiguous");
+    if !a.is_c_contiguous() {
+        return Err(contiguous());
+    }
     // SAFETY: see above: the array is the batch's own and no other borrow of it is alive
     // while the step writes it (Python threads that read it meanwhile see a step half done,
     // as they would with any array another thread writes).
-    unsafe { a.as_slice_mut() }
-        .map_err(|_| PyValueError::new_err("the arrays of outputs() must stay contiguous"))
+    unsafe { a.as_slice_mut() }.map_err(|_| contiguous())
 }
 
 impl PlantBatch {
@@ -462,7 +489,7 @@ impl PlantBatch {
         let tau = float_rows("tau", tau, n, 2)?;
         let active = active.map(|a| flags("active", a, n)).transpose()?;
         let active = active.as_deref();
-        py.detach(|| match &mut self.inner {
+        detached(py, n, || match &mut self.inner {
             Batch::Unicycle(b, _) => b.step_with(engine, &tau, dt, substeps, active),
             Batch::Car(b, _) => b.step(&tau, dt, substeps, active),
         })
@@ -626,7 +653,7 @@ impl PlantBatch {
             steps: output(o.steps.bind(py))?,
         };
         let inner = &mut self.inner;
-        py.detach(|| match inner {
+        detached(py, n, || match inner {
             Batch::Unicycle(b, r) => {
                 b.step_task_with(engine, &task, &actions, &fresh, |t| r.sample(t), out)
             }

@@ -268,3 +268,43 @@ def test_a_step_reads_only_the_rows_of_the_robots_it_steps():
     assert b.states()[0][1].tolist() == nhtrack.PlantBatch(num_envs=3).states()[0][1].tolist()
     with pytest.raises(ValueError, match=r"tau\[1, 0\]"):
         b.step(tau, 1e-3)
+
+
+def test_any_layout_of_actions_gives_the_same_step_and_the_step_says_when_some_robot_is_done():
+    rng = np.random.default_rng(4)
+    actions = [rng.uniform(-3.0, 3.0, (5, 2)) for _ in range(30)]
+    layouts = {
+        "C": lambda a: np.ascontiguousarray(a),
+        "Fortran": lambda a: np.asfortranarray(a),  # (5, 2) in column order: read by index
+        "transposed view": lambda a: np.ascontiguousarray(a.T).T,
+        "strided view": lambda a: np.repeat(a, 2, axis=1)[:, ::2],
+        "list": lambda a: a.tolist(),
+    }
+    runs = {}
+    for name, layout in layouts.items():
+        b = nhtrack.PlantBatch(num_envs=5)
+        b.set_task(100.0, 1e-3, 1, [1.0, 0.1, 1e-4], 10.0, 25)
+        fresh = np.zeros(5, dtype=np.bool_)
+        out = b.outputs()
+        rows = []
+        for a in actions:
+            done = b.step_task(layout(a), fresh)
+            # the return value is whether some robot is now terminated or truncated
+            assert done == bool((out["terminated"] | out["truncated"]).any())
+            rows.append((out["obs"].copy(), out["terminated"].copy(), out["truncated"].copy(), done))
+        runs[name] = rows
+    assert any(done for *_, done in runs["C"]) and not all(done for *_, done in runs["C"])
+    for name, rows in runs.items():
+        for (o, te, tr, d), (o0, te0, tr0, d0) in zip(rows, runs["C"]):
+            np.testing.assert_array_equal(o, o0, err_msg=name)
+            assert (te == te0).all() and (tr == tr0).all() and d == d0, name
+    # the vector env the same way, and with copy=False the same tuple every step
+    envs = {name: TrackingVectorEnv(5, copy=False) for name in ("C", "Fortran")}
+    for env in envs.values():
+        env.reset(seed=2)
+    first = envs["C"].step(actions[0])
+    assert envs["C"].step(actions[1]) is first
+    envs["Fortran"].step(np.asfortranarray(actions[0]))
+    envs["Fortran"].step(np.asfortranarray(actions[1]))
+    np.testing.assert_array_equal(envs["Fortran"].step(np.asfortranarray(actions[2]))[0],
+                                  envs["C"].step(actions[2])[0])

@@ -12,6 +12,7 @@
 use nalgebra::Vector2;
 
 use crate::error::{Error, Result};
+use crate::fastmath;
 use crate::plant::Plant;
 use crate::reference::RefSample;
 use crate::sim::sampled::PlantSimulator;
@@ -19,6 +20,7 @@ use crate::sim::sampled::PlantSimulator;
 mod lanes;
 mod observation;
 
+use observation::observe;
 pub use observation::tracking_observation;
 
 /// `len` copies of one robot, each with its own state and clock.
@@ -370,11 +372,22 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
         out: &mut TaskOutputs<'_>,
     ) {
         let [wp, wh, wt] = task.weights;
+        let sampled = |t: f64| {
+            let r = reference(t);
+            let trig = fastmath::sin_cos(r.q[2]);
+            (t, r, trig)
+        };
+        // the reference at the last copy's time: copies that share a time (a batch reset
+        // together) sample it once
+        let mut last = sampled(self.plants[0].time());
         for (i, plant) in self.plants.iter().enumerate() {
             let m = plant.measure();
             let t = plant.time();
+            if t.to_bits() != last.0.to_bits() {
+                last = sampled(t);
+            }
             let row = &mut out.obs[i * (N + 4)..(i + 1) * (N + 4)];
-            let p = tracking_observation(m.q.as_slice(), m.v.as_slice(), &reference(t), row);
+            let p = observe(m.q.as_slice(), m.v.as_slice(), &last.1, last.2, row);
             out.times[i] = t;
             out.position[i] = p;
             out.diverged[i] = !fresh[i] && self.diverged[i];
@@ -621,6 +634,47 @@ mod tests {
             assert_eq!((o.steps[0], o.truncated[0]), (k + 1, k == 1));
             assert!(!o.terminated[0] && !o.diverged[0]);
         }
+    }
+
+    /// Copies that share a time share one sample of the reference, and every row is what the
+    /// copy's own time gives.
+    #[test]
+    fn copies_at_one_time_sample_the_reference_once() {
+        let mut batch = PlantBatch::new((0..6).map(|i| plant(i as f64)).collect()).unwrap();
+        // times 0.5, 0.5, 1.25, 1.25, 0.5, 2.0 after the step below
+        for (i, t) in [(2, 1.249), (3, 1.249), (5, 1.999)] {
+            let s = batch.plant(i).state();
+            batch.plant_mut(i).set_state(s, t).unwrap();
+        }
+        for i in [0, 1, 4] {
+            let s = batch.plant(i).state();
+            batch.plant_mut(i).set_state(s, 0.499).unwrap();
+        }
+        let circle = Circle::new(2.0, 1.0).unwrap();
+        let calls = std::cell::Cell::new(0);
+        let reference = |t| {
+            calls.set(calls.get() + 1);
+            circle.sample(t)
+        };
+        let mut o = Outputs::new(6);
+        let actions = [0.5; 12];
+        batch
+            .step_task(
+                &task(2.0, 1, 100),
+                &actions,
+                &[false; 6],
+                reference,
+                o.view(),
+            )
+            .unwrap();
+        assert_eq!(calls.get(), 4, "one sample per run of equal times");
+        for i in 0..6 {
+            let (one, _) = observed(batch.plant(i), &circle);
+            assert_eq!(&o.obs[7 * i..7 * (i + 1)], &one, "copy {i}");
+            assert_eq!(o.times[i], batch.plant(i).time());
+        }
+        assert_eq!(o.times[0], o.times[4]);
+        assert_ne!(o.times[0], o.times[2]);
     }
 
     #[test]

@@ -20,10 +20,22 @@ pub fn tracking_observation<const N: usize>(
     reference: &RefSample<N>,
     out: &mut [f64],
 ) -> f64 {
+    observe(q, v, reference, fastmath::sin_cos(reference.q[2]), out)
+}
+
+/// [`tracking_observation`] with the sine and cosine of the reference's heading given (a
+/// batch whose copies share a time computes them once).
+#[inline]
+pub(crate) fn observe<const N: usize>(
+    q: &[f64],
+    v: &[f64],
+    reference: &RefSample<N>,
+    (s, c): (f64, f64),
+    out: &mut [f64],
+) -> f64 {
     assert_eq!(out.len(), N + 4, "an observation of N + 4 numbers");
     let qd = &reference.q;
     let (dx, dy) = (qd[0] - q[0], qd[1] - q[1]);
-    let (s, c) = fastmath::sin_cos(qd[2]);
     out[0] = c * dx + s * dy;
     out[1] = -s * dx + c * dy;
     out[2] = fastmath::wrap_angle(qd[2] - q[2]);
