@@ -24,7 +24,7 @@ pub fn wrap_angle(x: f64) -> f64 {
     if -PI < x && x <= PI {
         return x;
     }
-    if !(x.abs() < FAST_WRAP_LIMIT) {
+    if x.is_nan() || x.abs() >= FAST_WRAP_LIMIT {
         let w = x.sin().atan2(x.cos());
         return if w <= -PI { w + TAU } else { w };
     }

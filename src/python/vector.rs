@@ -272,13 +272,19 @@ fn no_task() -> PyErr {
 }
 
 /// One of the task's output arrays as a slice for this step to write, after checking that it
-/// is still writeable and contiguous.
+/// is still writeable and C-contiguous.
 ///
-/// The arrays are the batch's own (made by `set_task`, handed out by `outputs()`), and each is
-/// taken once per step after the inputs are copied, so no other Rust borrow of them is alive;
-/// this is why rust-numpy's borrow tracking (about 0.3 us per array, the larger part of a step
-/// of a few robots) is not asked.
-fn output<'a, T: numpy::Element, D: numpy::ndarray::Dimension>(
+/// The arrays are the batch's own (made by `set_task`, handed out by `outputs()`) and are
+/// taken once per step after the inputs are copied, so rust-numpy's borrow tracking (about
+/// 0.3 us per array, the larger part of a step of a few robots) is not asked. Python threads
+/// that read an array while a step writes it see a step half done, as with any array another
+/// thread writes.
+///
+/// # Safety
+///
+/// No other borrow of the array may be alive while the slice is.
+#[allow(clippy::mut_from_ref)]
+unsafe fn output<'a, T: numpy::Element, D: numpy::ndarray::Dimension>(
     a: &'a Bound<'_, numpy::PyArray<T, D>>,
 ) -> PyResult<&'a mut [T]> {
     // SAFETY: `as_array_ptr` points to the live array `a` holds, whose fields numpy gives.
@@ -293,9 +299,7 @@ fn output<'a, T: numpy::Element, D: numpy::ndarray::Dimension>(
     if !a.is_c_contiguous() {
         return Err(contiguous());
     }
-    // SAFETY: see above: the array is the batch's own and no other borrow of it is alive
-    // while the step writes it (Python threads that read it meanwhile see a step half done,
-    // as they would with any array another thread writes).
+    // SAFETY: the caller's promise: no other borrow of the array is alive.
     unsafe { a.as_slice_mut() }.map_err(|_| contiguous())
 }
 
@@ -641,16 +645,20 @@ impl PlantBatch {
         let fresh = flags("fresh", fresh, n)?;
         let (task, o) = self.task.as_ref().ok_or_else(no_task)?;
         let task = *task;
-        let out = TaskOutputs {
-            obs: output(o.obs.bind(py))?,
-            reward: output(o.reward.bind(py))?,
-            terminated: output(o.terminated.bind(py))?,
-            truncated: output(o.truncated.bind(py))?,
-            times: output(o.times.bind(py))?,
-            position: output(o.position.bind(py))?,
-            diverged: output(o.diverged.bind(py))?,
-            q: output(o.q.bind(py))?,
-            steps: output(o.steps.bind(py))?,
+        // SAFETY: the arrays are the batch's own, each taken once, after the inputs were
+        // copied, and no Rust borrow of them is alive (see `output`).
+        let out = unsafe {
+            TaskOutputs {
+                obs: output(o.obs.bind(py))?,
+                reward: output(o.reward.bind(py))?,
+                terminated: output(o.terminated.bind(py))?,
+                truncated: output(o.truncated.bind(py))?,
+                times: output(o.times.bind(py))?,
+                position: output(o.position.bind(py))?,
+                diverged: output(o.diverged.bind(py))?,
+                q: output(o.q.bind(py))?,
+                steps: output(o.steps.bind(py))?,
+            }
         };
         let inner = &mut self.inner;
         detached(py, n, || match inner {
@@ -660,7 +668,9 @@ impl PlantBatch {
             Batch::Car(b, r) => b.step_task(&task, &actions, &fresh, |t| r.sample(t), out),
         })
         .map_err(to_py)?;
-        let done = |a: &Py<PyArray1<bool>>| output(a.bind(py)).map(|s| s.contains(&true));
+        // SAFETY: the step's slices are gone; each flag array is read alone
+        let done =
+            |a: &Py<PyArray1<bool>>| unsafe { output(a.bind(py)) }.map(|s| s.contains(&true));
         Ok(done(&o.terminated)? || done(&o.truncated)?)
     }
 

@@ -220,10 +220,12 @@ impl<P: Plant<N>, const N: usize> PlantSimulator<P, N> {
         k1: &[f64],
         next: f64,
     ) -> bool {
-        self.before.copy_from_slice(&self.x);
+        // `before` takes the state the step started from (a swap, not a copy)
+        std::mem::swap(&mut self.before, &mut self.x);
         self.system.tau = applied;
         self.integrator.set_last_derivative(k1);
         if out_of_bounds(x, self.bound).is_some() {
+            self.x.copy_from_slice(&self.before);
             return true;
         }
         self.x.copy_from_slice(x);
