@@ -334,6 +334,9 @@ class PlantBatch:
         """One step of the task on every robot (not stepped where ``fresh``), results into
         ``outputs()``; ``lanes`` as for ``step``. Returns whether some robot is now terminated
         or truncated."""
+    def observe_restarted(self, which: npt.ArrayLike) -> None:
+        """Write the rows of ``outputs()`` of the robots where ``which`` as a fresh robot's
+        (first observation, step count 0); their scores and the other rows stay."""
     @property
     def diverged(self) -> npt.NDArray[np.bool_]: ...
     def states(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:

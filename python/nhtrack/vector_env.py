@@ -16,6 +16,10 @@ Python object per env::
 
 Autoreset is Gymnasium's default, next-step: the step after sub-env i terminates or truncates
 resets it (its action ignored, reward 0, not done) and returns its first observation.
+``autoreset_mode="SameStep"`` resets it in the step that finishes it (its last observation and
+info in ``info["final_obs"]`` and ``info["final_info"]``), and ``"Disabled"`` leaves it to
+``reset(options={"reset_mask": mask})``, as Gymnasium's ``SyncVectorEnv`` does in each mode
+(tested side by side).
 """
 
 from __future__ import annotations
@@ -35,6 +39,9 @@ from .gym import TrackingEnv
 
 __all__ = ["TrackingVectorEnv"]
 
+# the keys of a sub-env's info (TrackingEnv's), each an array over the sub-envs here
+_INFO_KEYS = ("time", "q", "position_error", "diverged")
+
 _Seed = Union[None, int, Sequence[Optional[int]]]
 
 
@@ -46,6 +53,13 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
     ``copy`` (default True): return copies of the observation array, as Gymnasium's vector
     envs do; with False the same preallocated arrays, in the same tuple with the same info
     dict, are returned (and overwritten) each step.
+
+    ``autoreset_mode`` (default next-step; an ``AutoresetMode`` or its value "NextStep",
+    "SameStep" or "Disabled"): Gymnasium's three modes, as ``SyncVectorEnv`` runs them.
+    Same-step resets a sub-env in the step that finishes it and puts its last observation
+    and info in ``info["final_obs"]`` and ``info["final_info"]``; disabled never resets by
+    itself: ``reset(options={"reset_mask": mask})`` resets the sub-envs where ``mask`` is
+    true (in every mode), and stepping a finished sub-env is a ValueError.
 
     ``lanes`` (default "auto"; None is "auto"): how many unicycles one instruction steps
     ("auto", "off", 1, 4 or 8), as for :func:`nhtrack.run_batch`. Every value gives the same
@@ -67,6 +81,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         reward_weights: tuple[float, float, float] = (1.0, 0.1, 1e-4),
         copy: bool = True,
         lanes: Union[str, int, None] = "auto",
+        autoreset_mode: Union[AutoresetMode, str] = AutoresetMode.NEXT_STEP,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
             raise TypeError(f"num_envs must be an integer, got {type(num_envs).__name__}")
@@ -74,6 +89,13 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
         if not isinstance(copy, bool):
             raise TypeError(f"copy must be a bool, got {type(copy).__name__}")
+        try:
+            self.autoreset_mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            modes = ", ".join(repr(m.value) for m in AutoresetMode)
+            raise ValueError(f"autoreset_mode must be an AutoresetMode or one of {modes}, "
+                             f"got {autoreset_mode!r}") from None
+        self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
         # one env validates the arguments and defines the spaces, the period and the episode
         self.template = TrackingEnv(scenario, torque_limit=torque_limit, max_error=max_error,
                                     initial_noise=initial_noise, reward_weights=reward_weights)
@@ -96,7 +118,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         self._autoreset = np.zeros(n, dtype=np.bool_)
         # whether some sub-env finished in the last step (so `_autoreset` has a True)
         self._pending = False
-        self._masks = {f"_{k}": np.ones(n, dtype=np.bool_) for k in ("time", "q", "position_error", "diverged")}
+        self._masks = {f"_{k}": np.ones(n, dtype=np.bool_) for k in _INFO_KEYS}
         self._rngs: list[Optional[np.random.Generator]] = [None] * n
         self._bind_outputs()
 
@@ -104,7 +126,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         """Read the arrays Rust writes every step (the same objects each time) and, for
         ``copy=False``, build once the tuple every step returns."""
         out = self._out = self.batch.outputs()
-        info = {key: out[key] for key in ("time", "q", "position_error", "diverged")}
+        info = {key: out[key] for key in _INFO_KEYS}
         info.update(self._masks)
         self._shared = (out["obs"], out["reward"], out["terminated"], out["truncated"], info)
 
@@ -149,16 +171,53 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
     def reset(
         self, *, seed: _Seed = None, options: Optional[dict[str, Any]] = None
     ) -> tuple[npt.NDArray[np.float64], dict[str, Any]]:
-        """Reset every sub-env (seed: an int s seeds sub-env i with s + i; a list, one each)."""
-        for i, s in enumerate(self._seeds(seed)):
-            self._reset_one(i, s)
-        # every robot is fresh: observed, not stepped
-        self._autoreset[:] = True
-        self.batch.step_task(np.zeros((self.num_envs, 2)), self._autoreset, lanes=self.lanes)
-        self._autoreset[:] = False
-        self._pending = False
+        """Reset every sub-env (seed: an int s seeds sub-env i with s + i; a list, one each),
+        or with ``options={"reset_mask": mask}`` ((num_envs,) bool, some true) those where
+        ``mask`` is true, each with its own seed; the others go on where they are."""
+        seeds = self._seeds(seed)
+        mask = self._reset_mask(options)
+        if mask is None:
+            for i, s in enumerate(seeds):
+                self._reset_one(i, s)
+            # every robot is fresh: observed, not stepped
+            self._autoreset[:] = True
+            self.batch.step_task(np.zeros((self.num_envs, 2)), self._autoreset, lanes=self.lanes)
+            self._autoreset[:] = False
+            self._pending = False
+            obs, *_, info = self._result()
+            return obs, info
+        for k in np.flatnonzero(mask):
+            self._reset_one(int(k), seeds[k])
+        self._restarted(mask)
+        self._autoreset[mask] = False
+        self._pending = bool(self._autoreset.any())
         obs, *_, info = self._result()
+        # the info of the sub-envs reset only
+        info = {**info, **{f"_{k}": mask.copy() for k in _INFO_KEYS}}
         return obs, info
+
+    def _reset_mask(self, options: Optional[dict[str, Any]]) -> Optional[npt.NDArray[np.bool_]]:
+        """``options["reset_mask"]`` checked as ``SyncVectorEnv`` checks it (None: reset all)."""
+        if options is None or "reset_mask" not in options:
+            return None
+        mask = options["reset_mask"]
+        if not isinstance(mask, np.ndarray):
+            raise TypeError(f"options['reset_mask'] must be a numpy array, got {type(mask).__name__}")
+        if mask.shape != (self.num_envs,):
+            raise ValueError(f"options['reset_mask'] must have shape ({self.num_envs},), got {mask.shape}")
+        if mask.dtype != np.bool_:
+            raise TypeError(f"options['reset_mask'] must have dtype bool, got {mask.dtype}")
+        if not mask.any():
+            raise ValueError("options['reset_mask'] must have at least one True value")
+        return mask.copy()
+
+    def _restarted(self, which: npt.NDArray[np.bool_]) -> None:
+        """The outputs of the sub-envs just reset where ``which``: their first observations,
+        not terminated nor truncated (the others' rows stay)."""
+        self.batch.observe_restarted(which)
+        out = self._out
+        out["terminated"][which] = False
+        out["truncated"][which] = False
 
     def step(
         self, actions: Any
@@ -168,6 +227,10 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         fresh = self._autoreset
         restarting = self._pending
         if restarting:
+            if self.autoreset_mode is AutoresetMode.DISABLED:
+                raise ValueError(f"sub-env {int(np.flatnonzero(fresh)[0])} has terminated or truncated: "
+                                 "with autoreset_mode Disabled, reset it (reset(options={'reset_mask': "
+                                 "mask})) before the next step")
             # checked before any sub-env restarts; a sub-env that restarts ignores its action
             actions = self._checked(actions)
             for k in np.flatnonzero(fresh):
@@ -178,9 +241,37 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         out = self._out
         if self._pending:
             np.logical_or(out["terminated"], out["truncated"], out=fresh)
+            if self.autoreset_mode is AutoresetMode.SAME_STEP:
+                return self._restart_now(fresh)
         elif restarting:
             fresh[:] = False
         return self._result()
+
+    def _restart_now(self, done: npt.NDArray[np.bool_]) -> tuple[Any, Any, Any, Any, dict[str, Any]]:
+        """Same-step autoreset: the finished sub-envs' last observations and infos into
+        ``final_obs`` and ``final_info`` (as ``SyncVectorEnv`` builds them), then those
+        sub-envs reset and observed."""
+        out, n = self._out, self.num_envs
+        mask = done.copy()
+        idx = np.flatnonzero(done)
+        final_obs = np.full(n, None, dtype=object)
+        for k in idx:
+            final_obs[k] = out["obs"][k].copy()
+        final_info: dict[str, Any] = {}
+        for key in _INFO_KEYS:
+            values = np.zeros_like(out[key])
+            values[idx] = out[key][idx]
+            final_info[key], final_info[f"_{key}"] = values, mask.copy()
+        for k in idx:
+            self._reset_one(int(k))
+        # their observations are the new episodes'; reward, terminated, truncated this step's
+        self.batch.observe_restarted(done)
+        done[:] = False
+        self._pending = False
+        obs, reward, terminated, truncated, info = self._result()
+        info = {**info, "final_obs": final_obs, "_final_obs": mask, "final_info": final_info,
+                "_final_info": mask.copy()}
+        return obs, reward, terminated, truncated, info
 
     def _checked(self, actions: Any) -> npt.NDArray[np.float64]:
         """``actions`` as a (num_envs, 2) float64 array, finite where a sub-env is stepped."""
@@ -208,6 +299,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
     def __setstate__(self, state: dict[str, Any]) -> None:
         # the restored batch has arrays of its own: read them again
         state.setdefault("lanes", "auto")  # an env pickled before `lanes` existed
+        state.setdefault("autoreset_mode", AutoresetMode.NEXT_STEP)  # or autoreset modes
         state.setdefault("_pending", bool(state["_autoreset"].any()))
         self.__dict__.update(state)
         self._bind_outputs()

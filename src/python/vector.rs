@@ -111,6 +111,30 @@ struct Outputs {
     steps: Py<PyArray1<u64>>,
 }
 
+impl Outputs {
+    /// The arrays as slices for one call to write.
+    ///
+    /// # Safety
+    ///
+    /// As [`output`]: no other borrow of the arrays may be alive while the slices are.
+    unsafe fn view<'a>(&'a self, py: Python<'a>) -> PyResult<TaskOutputs<'a>> {
+        // SAFETY: the caller's promise; each array is taken once
+        unsafe {
+            Ok(TaskOutputs {
+                obs: output(self.obs.bind(py))?,
+                reward: output(self.reward.bind(py))?,
+                terminated: output(self.terminated.bind(py))?,
+                truncated: output(self.truncated.bind(py))?,
+                times: output(self.times.bind(py))?,
+                position: output(self.position.bind(py))?,
+                diverged: output(self.diverged.bind(py))?,
+                q: output(self.q.bind(py))?,
+                steps: output(self.steps.bind(py))?,
+            })
+        }
+    }
+}
+
 fn seeded(scenario: &Scenario, seed: u64) -> Scenario {
     let mut s = scenario.clone();
     s.simulation.seed = seed;
@@ -645,21 +669,8 @@ impl PlantBatch {
         let fresh = flags("fresh", fresh, n)?;
         let (task, o) = self.task.as_ref().ok_or_else(no_task)?;
         let task = *task;
-        // SAFETY: the arrays are the batch's own, each taken once, after the inputs were
-        // copied, and no Rust borrow of them is alive (see `output`).
-        let out = unsafe {
-            TaskOutputs {
-                obs: output(o.obs.bind(py))?,
-                reward: output(o.reward.bind(py))?,
-                terminated: output(o.terminated.bind(py))?,
-                truncated: output(o.truncated.bind(py))?,
-                times: output(o.times.bind(py))?,
-                position: output(o.position.bind(py))?,
-                diverged: output(o.diverged.bind(py))?,
-                q: output(o.q.bind(py))?,
-                steps: output(o.steps.bind(py))?,
-            }
-        };
+        // SAFETY: the inputs were copied, and no Rust borrow of the arrays is alive
+        let out = unsafe { o.view(py) }?;
         let inner = &mut self.inner;
         detached(py, n, || match inner {
             Batch::Unicycle(b, r) => {
@@ -672,6 +683,23 @@ impl PlantBatch {
         let done =
             |a: &Py<PyArray1<bool>>| unsafe { output(a.bind(py)) }.map(|s| s.contains(&true));
         Ok(done(&o.terminated)? || done(&o.truncated)?)
+    }
+
+    /// Write the rows of `outputs()` of the robots where `which` (num_envs,) is true as
+    /// `step_task` writes a fresh robot's (one just reset with `reset_env`): its first
+    /// observation, time, position error and configuration, not diverged, step count 0.
+    /// Their rewards, terminations and truncations, and the rows of the other robots, are left
+    /// as they are; nothing is stepped.
+    fn observe_restarted(&self, py: Python<'_>, which: &Bound<'_, PyAny>) -> PyResult<()> {
+        let which = flags("which", which, self.len())?;
+        let (_, o) = self.task.as_ref().ok_or_else(no_task)?;
+        // SAFETY: the input was copied, and no Rust borrow of the arrays is alive
+        let out = unsafe { o.view(py) }?;
+        match &self.inner {
+            Batch::Unicycle(b, r) => b.observe_restarted(&which, |t| r.sample(t), out),
+            Batch::Car(b, r) => b.observe_restarted(&which, |t| r.sample(t), out),
+        }
+        .map_err(to_py)
     }
 
     /// (num_envs,) which robots have diverged since their last reset.

@@ -308,3 +308,91 @@ def test_any_layout_of_actions_gives_the_same_step_and_the_step_says_when_some_r
     envs["Fortran"].step(np.asfortranarray(actions[1]))
     np.testing.assert_array_equal(envs["Fortran"].step(np.asfortranarray(actions[2]))[0],
                                   envs["C"].step(actions[2])[0])
+
+
+def assert_same_info(a, b, where=""):
+    """Two Gymnasium vector infos equal: the same keys, arrays equal, nested dicts and object
+    arrays of observations compared entry by entry."""
+    assert set(a) == set(b), (where, sorted(set(a) ^ set(b)))
+    for key in a:
+        x, y = a[key], b[key]
+        if isinstance(x, dict):
+            assert_same_info(x, y, f"{where}{key}.")
+        elif x.dtype == object:
+            assert [None if v is None else v.tolist() for v in x] == \
+                   [None if v is None else v.tolist() for v in y], where + key
+        else:
+            assert x.dtype == y.dtype, (where + key, x.dtype, y.dtype)
+            np.testing.assert_array_equal(x, y, err_msg=where + key)
+
+
+@pytest.mark.parametrize("name", [None, "car_lane_change"])
+def test_every_autoreset_mode_is_sync_vector_envs_bit_for_bit(name):
+    from gymnasium.vector import AutoresetMode, SyncVectorEnv
+
+    scenario = short(name, 0.03)  # episodes of 30 steps, some ended early by max_error
+    n = 6
+    kwargs = dict(initial_noise=0.3, max_error=3.62)
+    for mode in (AutoresetMode.SAME_STEP, AutoresetMode.NEXT_STEP, AutoresetMode.DISABLED):
+        for copy in (True, False):
+            vec = TrackingVectorEnv(n, scenario, copy=copy, autoreset_mode=mode.value, **kwargs)
+            ref = SyncVectorEnv([lambda: TrackingEnv(scenario, **kwargs) for _ in range(n)],
+                                autoreset_mode=mode)
+            assert vec.metadata["autoreset_mode"] is mode
+            assert TrackingVectorEnv.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
+            (obs_v, info_v), (obs_r, info_r) = vec.reset(seed=3), ref.reset(seed=3)
+            np.testing.assert_array_equal(obs_v, obs_r)
+            rng = np.random.default_rng(1)
+            finals = partial = 0
+            for step in range(90):
+                a = rng.uniform(-40.0, 40.0, (n, 2))
+                out_v, out_r = vec.step(a), ref.step(a)
+                for label, x, y in zip(("obs", "reward", "terminated", "truncated"), out_v[:4], out_r[:4]):
+                    np.testing.assert_array_equal(x, y, err_msg=f"{mode} {label} step {step}")
+                info_v, info_r = out_v[4], out_r[4]
+                if mode is AutoresetMode.SAME_STEP:
+                    assert_same_info(info_v, info_r, f"{mode} step {step}: ")
+                    finals += int("final_obs" in info_r)
+                else:
+                    for key in ("time", "q", "position_error", "diverged"):
+                        np.testing.assert_array_equal(info_v[key], info_r[key], err_msg=key)
+                done = out_r[2] | out_r[3]
+                if mode is AutoresetMode.DISABLED and done.any():
+                    with pytest.raises(ValueError, match="has terminated or truncated"):
+                        vec.step(a)
+                    (o_v, i_v), (o_r, i_r) = (vec.reset(seed=list(range(50 + step, 50 + step + n)),
+                                                        options={"reset_mask": done}),
+                                              ref.reset(seed=list(range(50 + step, 50 + step + n)),
+                                                        options={"reset_mask": done.copy()}))
+                    np.testing.assert_array_equal(o_v[done], o_r[done])
+                    for key in ("time", "q", "position_error", "diverged"):
+                        np.testing.assert_array_equal(i_v[key][done], i_r[key][done], err_msg=key)
+                        np.testing.assert_array_equal(i_v[f"_{key}"], done)
+                    partial += 1
+            assert finals >= 3 or mode is not AutoresetMode.SAME_STEP
+            assert partial >= 3 or mode is not AutoresetMode.DISABLED
+    # a partial reset in the next-step mode: sub-env 1 starts over, the others go on
+    vec = TrackingVectorEnv(3, scenario, **kwargs)
+    ref = SyncVectorEnv([lambda: TrackingEnv(scenario, **kwargs) for _ in range(3)])
+    vec.reset(seed=0), ref.reset(seed=0)
+    for _ in range(5):
+        vec.step(np.ones((3, 2))), ref.step(np.ones((3, 2)))
+    mask = np.array([False, True, False])
+    o_v, _ = vec.reset(seed=9, options={"reset_mask": mask})
+    o_r, _ = ref.reset(seed=9, options={"reset_mask": mask.copy()})
+    np.testing.assert_array_equal(o_v, o_r)
+    for _ in range(5):
+        np.testing.assert_array_equal(vec.step(np.ones((3, 2)))[0], ref.step(np.ones((3, 2)))[0])
+
+
+def test_bad_autoreset_modes_and_reset_masks_are_named():
+    with pytest.raises(ValueError, match="autoreset_mode must be an AutoresetMode or one of 'NextStep'"):
+        TrackingVectorEnv(2, autoreset_mode="same_step")
+    env = TrackingVectorEnv(2)
+    env.reset(seed=0)
+    for mask, error, text in [([True, False], TypeError, "must be a numpy array"),
+                              (np.ones(3, bool), ValueError, r"must have shape \(2,\)"),
+                              (np.ones(2, int), TypeError, "must have dtype bool"),
+                              (np.zeros(2, bool), ValueError, "must have at least one True")]:
+        with pytest.raises(error, match=r"options\['reset_mask'\] " + text):
+            env.reset(options={"reset_mask": mask})

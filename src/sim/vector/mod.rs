@@ -372,6 +372,77 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
         out: &mut TaskOutputs<'_>,
     ) {
         let [wp, wh, wt] = task.weights;
+        self.observe_rows(
+            |_| true,
+            fresh,
+            reference,
+            out,
+            |i, p, out| {
+                let row = &out.obs[i * (N + 4)..(i + 1) * (N + 4)];
+                if fresh[i] {
+                    out.reward[i] = 0.0;
+                    out.terminated[i] = false;
+                    out.truncated[i] = false;
+                } else {
+                    let tau = command(i).unwrap_or_else(Vector2::zeros);
+                    let torque = tau[0] * tau[0] + tau[1] * tau[1];
+                    out.reward[i] = -(wp * (p * p) + wh * (row[2] * row[2]) + wt * torque);
+                    out.terminated[i] =
+                        out.diverged[i] || p > task.max_error || !row.iter().all(|x| x.is_finite());
+                    out.truncated[i] = out.steps[i] >= task.steps_per_episode;
+                }
+            },
+        );
+    }
+
+    /// Write the rows of the copies where `which` is true as [`PlantBatch::step_task`] writes
+    /// a fresh copy's (one just reset): its first observation, time, position error and
+    /// configuration, not diverged, step count 0. Their rewards, terminations and truncations,
+    /// and every row of the other copies, are left as they are; nothing is stepped.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Length`] naming `which` when it is not len() long.
+    ///
+    /// # Panics
+    ///
+    /// When an output is not of the batch's size.
+    pub fn observe_restarted(
+        &self,
+        which: &[bool],
+        reference: impl Fn(f64) -> RefSample<N>,
+        mut out: TaskOutputs<'_>,
+    ) -> Result<()> {
+        if which.len() != self.plants.len() {
+            return Err(Error::Length {
+                field: "which".into(),
+                expected: self.plants.len(),
+                got: which.len(),
+            });
+        }
+        self.observe_rows(
+            |i| which[i],
+            which,
+            reference,
+            &mut out,
+            |i, _, out| {
+                out.steps[i] = 0;
+            },
+        );
+        Ok(())
+    }
+
+    /// The observation, time, position error, divergence flag (false for a `fresh` copy) and
+    /// configuration of each copy `rows` takes, into its rows of `out`; then `then(i, p, out)`
+    /// for it, p its position error.
+    fn observe_rows(
+        &self,
+        rows: impl Fn(usize) -> bool,
+        fresh: &[bool],
+        reference: impl Fn(f64) -> RefSample<N>,
+        out: &mut TaskOutputs<'_>,
+        mut then: impl FnMut(usize, f64, &mut TaskOutputs<'_>),
+    ) {
         let sampled = |t: f64| {
             let r = reference(t);
             let trig = fastmath::sin_cos(r.q[2]);
@@ -379,31 +450,24 @@ impl<P: Plant<N>, const N: usize> PlantBatch<P, N> {
         };
         // the reference at the last copy's time: copies that share a time (a batch reset
         // together) sample it once
-        let mut last = sampled(self.plants[0].time());
+        let mut last: Option<(f64, RefSample<N>, (f64, f64))> = None;
         for (i, plant) in self.plants.iter().enumerate() {
+            if !rows(i) {
+                continue;
+            }
             let m = plant.measure();
             let t = plant.time();
-            if t.to_bits() != last.0.to_bits() {
-                last = sampled(t);
-            }
+            let (_, sample, trig) = match last {
+                Some(ref l) if l.0.to_bits() == t.to_bits() => l,
+                _ => last.insert(sampled(t)),
+            };
             let row = &mut out.obs[i * (N + 4)..(i + 1) * (N + 4)];
-            let p = observe(m.q.as_slice(), m.v.as_slice(), &last.1, last.2, row);
+            let p = observe(m.q.as_slice(), m.v.as_slice(), sample, *trig, row);
             out.times[i] = t;
             out.position[i] = p;
             out.diverged[i] = !fresh[i] && self.diverged[i];
             out.q[i * N..(i + 1) * N].copy_from_slice(plant.state().q.as_slice());
-            if fresh[i] {
-                out.reward[i] = 0.0;
-                out.terminated[i] = false;
-                out.truncated[i] = false;
-            } else {
-                let tau = command(i).unwrap_or_else(Vector2::zeros);
-                let torque = tau[0] * tau[0] + tau[1] * tau[1];
-                out.reward[i] = -(wp * (p * p) + wh * (row[2] * row[2]) + wt * torque);
-                out.terminated[i] =
-                    out.diverged[i] || p > task.max_error || !row.iter().all(|x| x.is_finite());
-                out.truncated[i] = out.steps[i] >= task.steps_per_episode;
-            }
+            then(i, p, out);
         }
     }
 }
@@ -675,6 +739,53 @@ mod tests {
         }
         assert_eq!(o.times[0], o.times[4]);
         assert_ne!(o.times[0], o.times[2]);
+    }
+
+    /// Restarted copies get a fresh copy's rows; the others, and every score, stay.
+    #[test]
+    fn restarted_copies_are_observed_alone() {
+        let mut batch = PlantBatch::new((0..4).map(|i| plant(i as f64)).collect()).unwrap();
+        let circle = Circle::new(2.0, 1.0).unwrap();
+        let task = task(2.0, 1, 100);
+        let mut o = Outputs::new(4);
+        for _ in 0..3 {
+            batch
+                .step_task(
+                    &task,
+                    &[0.7; 8],
+                    &[false; 4],
+                    |t| circle.sample(t),
+                    o.view(),
+                )
+                .unwrap();
+        }
+        let before = (
+            o.obs.clone(),
+            o.reward.clone(),
+            o.terminated.clone(),
+            o.steps.clone(),
+        );
+        batch.replace(1, plant(-1.0));
+        batch.replace(3, plant(5.0));
+        let which = [false, true, false, true];
+        batch
+            .observe_restarted(&which, |t| circle.sample(t), o.view())
+            .unwrap();
+        for i in 0..4 {
+            let rows = 7 * i..7 * (i + 1);
+            if which[i] {
+                let (one, _) = observed(batch.plant(i), &circle);
+                assert_eq!(&o.obs[rows], &one, "copy {i}");
+                assert_eq!((o.steps[i], o.times[i], o.diverged[i]), (0, 0.0, false));
+            } else {
+                assert_eq!(&o.obs[rows.clone()], &before.0[rows], "copy {i}");
+                assert_eq!(o.steps[i], before.3[i]);
+            }
+        }
+        assert_eq!((o.reward, o.terminated), (before.1, before.2));
+        assert!(batch
+            .observe_restarted(&which[..3], |t| circle.sample(t), Outputs::new(4).view())
+            .is_err());
     }
 
     #[test]
