@@ -771,9 +771,9 @@ mod tests {
         batch
             .observe_restarted(&which, |t| circle.sample(t), o.view())
             .unwrap();
-        for i in 0..4 {
+        for (i, &restarted) in which.iter().enumerate() {
             let rows = 7 * i..7 * (i + 1);
-            if which[i] {
+            if restarted {
                 let (one, _) = observed(batch.plant(i), &circle);
                 assert_eq!(&o.obs[rows], &one, "copy {i}");
                 assert_eq!((o.steps[i], o.times[i], o.diverged[i]), (0, 0.0, false));
