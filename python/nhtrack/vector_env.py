@@ -24,7 +24,7 @@ info in ``info["final_obs"]`` and ``info["final_info"]``), and ``"Disabled"`` le
 
 from __future__ import annotations
 
-from typing import Any, Optional, Sequence, Union
+from typing import TYPE_CHECKING, Any, Optional, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -35,7 +35,9 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from ._core import PlantBatch
-from .gym import TrackingEnv
+
+if TYPE_CHECKING:
+    from .gym import TrackingEnv
 
 __all__ = ["TrackingVectorEnv"]
 
@@ -51,8 +53,8 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
     :class:`nhtrack.PlantBatch`.
 
     ``copy`` (default True): return copies of the observation array, as Gymnasium's vector
-    envs do; with False the same preallocated arrays, in the same tuple with the same info
-    dict, are returned (and overwritten) each step.
+    envs do; with False the same preallocated arrays are returned (and overwritten) each
+    step, in a new info dict each time.
 
     ``autoreset_mode`` (default next-step; an ``AutoresetMode`` or its value "NextStep",
     "SameStep" or "Disabled"): Gymnasium's three modes, as ``SyncVectorEnv`` runs them.
@@ -96,8 +98,11 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
             raise ValueError(f"autoreset_mode must be an AutoresetMode or one of {modes}, "
                              f"got {autoreset_mode!r}") from None
         self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
+        # here, not at the top: nhtrack.gym imports this module at its end
+        from .gym import TrackingEnv
+
         # one env validates the arguments and defines the spaces, the period and the episode
-        self.template = TrackingEnv(scenario, torque_limit=torque_limit, max_error=max_error,
+        self.template: TrackingEnv = TrackingEnv(scenario, torque_limit=torque_limit, max_error=max_error,
                                     initial_noise=initial_noise, reward_weights=reward_weights)
         t = self.template
         # the batch first: it refuses a num_envs beyond the memory budget, naming it
@@ -116,15 +121,16 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
                             t.steps_per_episode)
         n = self.num_envs
         self._autoreset = np.zeros(n, dtype=np.bool_)
-        # whether some sub-env finished in the last step (so `_autoreset` has a True)
-        self._pending = False
+        # `_pending`: some sub-env finished and is still to restart; `_fresh`: `_autoreset` has
+        # a True (the restarted sub-envs are not stepped in the next call)
+        self._pending = self._fresh = False
         self._masks = {f"_{k}": np.ones(n, dtype=np.bool_) for k in _INFO_KEYS}
         self._rngs: list[Optional[np.random.Generator]] = [None] * n
         self._bind_outputs()
 
     def _bind_outputs(self) -> None:
-        """Read the arrays Rust writes every step (the same objects each time) and, for
-        ``copy=False``, build once the tuple every step returns."""
+        """Read the arrays Rust writes every step (the same objects each time) and build once
+        what every step returns of them."""
         out = self._out = self.batch.outputs()
         info = {key: out[key] for key in _INFO_KEYS}
         info.update(self._masks)
@@ -181,16 +187,18 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
                 self._reset_one(i, s)
             # every robot is fresh: observed, not stepped
             self._autoreset[:] = True
-            self.batch.step_task(np.zeros((self.num_envs, 2)), self._autoreset, lanes=self.lanes)
-            self._autoreset[:] = False
-            self._pending = False
+            try:
+                self.batch.step_task(np.zeros((self.num_envs, 2)), self._autoreset, lanes=self.lanes)
+            finally:
+                self._autoreset[:] = False
+                self._pending = self._fresh = False
             obs, *_, info = self._result()
             return obs, info
         for k in np.flatnonzero(mask):
             self._reset_one(int(k), seeds[k])
         self._restarted(mask)
         self._autoreset[mask] = False
-        self._pending = bool(self._autoreset.any())
+        self._pending = self._fresh = bool(self._autoreset.any())
         obs, *_, info = self._result()
         # the info of the sub-envs reset only
         info = {**info, **{f"_{k}": mask.copy() for k in _INFO_KEYS}}
@@ -225,8 +233,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
                npt.NDArray[np.bool_], dict[str, Any]]:
         """One control period of every sub-env under ``actions`` (num_envs, 2) [N m]."""
         fresh = self._autoreset
-        restarting = self._pending
-        if restarting:
+        if self._pending:
             if self.autoreset_mode is AutoresetMode.DISABLED:
                 raise ValueError(f"sub-env {int(np.flatnonzero(fresh)[0])} has terminated or truncated: "
                                  "with autoreset_mode Disabled, reset it (reset(options={'reset_mask': "
@@ -235,16 +242,19 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
             actions = self._checked(actions)
             for k in np.flatnonzero(fresh):
                 self._reset_one(int(k))
+            # restarted: a step that fails from here on does not restart them again
+            self._pending = False
         # clip, hold for one period, observe, reward, done: one call for every robot (which
         # checks the actions itself when no sub-env restarts)
-        self._pending = self.batch.step_task(actions, fresh, lanes=self.lanes)
+        done = self.batch.step_task(actions, fresh, lanes=self.lanes)
         out = self._out
-        if self._pending:
+        if done:
             np.logical_or(out["terminated"], out["truncated"], out=fresh)
-            if self.autoreset_mode is AutoresetMode.SAME_STEP:
-                return self._restart_now(fresh)
-        elif restarting:
+        elif self._fresh:
             fresh[:] = False
+        self._pending = self._fresh = done
+        if done and self.autoreset_mode is AutoresetMode.SAME_STEP:
+            return self._restart_now(fresh)
         return self._result()
 
     def _restart_now(self, done: npt.NDArray[np.bool_]) -> tuple[Any, Any, Any, Any, dict[str, Any]]:
@@ -267,7 +277,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         # their observations are the new episodes'; reward, terminated, truncated this step's
         self.batch.observe_restarted(done)
         done[:] = False
-        self._pending = False
+        self._pending = self._fresh = False
         obs, reward, terminated, truncated, info = self._result()
         info = {**info, "final_obs": final_obs, "_final_obs": mask, "final_info": final_info,
                 "_final_info": mask.copy()}
@@ -285,14 +295,16 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         bad = np.argwhere(~np.isfinite(a) & ~self._autoreset[:, None])
         if bad.size:
             row, col = (int(x) for x in bad[0])
-            raise ValueError(f"actions[{row}, {col}] must be finite, got {a[row, col]!r}")
+            x = float(a[row, col])
+            raise ValueError(f"actions[{row}, {col}] must be finite, got {'NaN' if x != x else x}")
         return a
 
     def _result(self) -> tuple[Any, Any, Any, Any, dict[str, Any]]:
-        """(obs, reward, terminated, truncated, info): the batch's arrays, or copies of them."""
-        if not self.copy:
-            return self._shared
+        """(obs, reward, terminated, truncated, info): the batch's arrays, or copies of them;
+        the info dict is a new one each time (wrappers add keys to it)."""
         obs, reward, terminated, truncated, info = self._shared
+        if not self.copy:
+            return obs, reward, terminated, truncated, dict(info)
         return (obs.copy(), reward.copy(), terminated.copy(), truncated.copy(),
                 {k: v.copy() for k, v in info.items()})
 
@@ -301,5 +313,6 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         state.setdefault("lanes", "auto")  # an env pickled before `lanes` existed
         state.setdefault("autoreset_mode", AutoresetMode.NEXT_STEP)  # or autoreset modes
         state.setdefault("_pending", bool(state["_autoreset"].any()))
+        state.setdefault("_fresh", state["_pending"])
         self.__dict__.update(state)
         self._bind_outputs()

@@ -3,7 +3,9 @@
 
 use nalgebra::{SVector, Vector2};
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayMethods, PyUntypedArrayMethods,
+};
 use pyo3::exceptions::{PyIndexError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -85,8 +87,9 @@ pub(crate) fn tracking_observation<'py>(
 
 /// `num_envs` copies of a scenario's robot (default: the paper's), each with its own noise
 /// seed, state and clock, stepped together under a batch of held torques in one call (the GIL
-/// released). Copy i is stepped exactly as a `Plant` of the scenario with `simulation.seed`
-/// = `seeds[i]` would be, bit for bit.
+/// released for 64 robots or more). Copy i is stepped exactly as a `Plant` of the scenario
+/// with `simulation.seed` = `seeds[i]` would be, bit for bit. One thread at a time: a call
+/// from another thread while a batch is being stepped raises RuntimeError (already borrowed).
 ///
 /// `seeds` (default: the scenario's seed plus i) seed each copy's disturbance noise and sensor
 /// model. Keyword arguments override single numbers, as for `Plant`.
@@ -184,15 +187,18 @@ fn float_rows(name: &str, v: &Bound<'_, PyAny>, rows: usize, cols: usize) -> PyR
             }
         }
     }
+    // a new C-ordered, aligned array (numpy's ascontiguousarray would keep a misaligned one,
+    // and make a scalar 1-d)
     let np = v.py().import("numpy")?;
-    let a = np
-        .call_method1("ascontiguousarray", (v, "float64"))
-        .map_err(|_| {
-            PyTypeError::new_err(format!(
-                "{name} must be an array of numbers of shape ({rows}, {cols}), got {}",
-                type_name(v)
-            ))
-        })?;
+    let kwargs = PyDict::new(v.py());
+    kwargs.set_item("dtype", "float64")?;
+    kwargs.set_item("order", "C")?;
+    let a = np.call_method("array", (v,), Some(&kwargs)).map_err(|_| {
+        PyTypeError::new_err(format!(
+            "{name} must be an array of numbers of shape ({rows}, {cols}), got {}",
+            type_name(v)
+        ))
+    })?;
     let a = a.cast_into::<numpy::PyUntypedArray>()?;
     if a.shape() != [rows, cols] {
         return Err(PyValueError::new_err(format!(
@@ -543,7 +549,8 @@ impl PlantBatch {
                     type_name(v)
                 ))
             })?;
-            if a.shape() != shape || !a.is_c_contiguous() || a.dtype().str()? != "<f8" {
+            let float64 = a.dtype().is_equiv_to(&numpy::dtype::<f64>(v.py()));
+            if a.shape() != shape || !a.is_c_contiguous() || !float64 {
                 return Err(PyValueError::new_err(format!(
                     "{name} must be a C-contiguous float64 array of shape {}, got {} of shape {}",
                     shape_text(shape),

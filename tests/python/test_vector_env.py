@@ -298,12 +298,15 @@ def test_any_layout_of_actions_gives_the_same_step_and_the_step_says_when_some_r
         for (o, te, tr, d), (o0, te0, tr0, d0) in zip(rows, runs["C"]):
             np.testing.assert_array_equal(o, o0, err_msg=name)
             assert (te == te0).all() and (tr == tr0).all() and d == d0, name
-    # the vector env the same way, and with copy=False the same tuple every step
+    # the vector env the same way, and with copy=False the same arrays every step (in a new
+    # info dict each time)
     envs = {name: TrackingVectorEnv(5, copy=False) for name in ("C", "Fortran")}
     for env in envs.values():
         env.reset(seed=2)
     first = envs["C"].step(actions[0])
-    assert envs["C"].step(actions[1]) is first
+    second = envs["C"].step(actions[1])
+    assert all(x is y for x, y in zip(first[:4], second[:4])) and first[4] is not second[4]
+    assert all(first[4][k] is second[4][k] for k in first[4])
     envs["Fortran"].step(np.asfortranarray(actions[0]))
     envs["Fortran"].step(np.asfortranarray(actions[1]))
     np.testing.assert_array_equal(envs["Fortran"].step(np.asfortranarray(actions[2]))[0],
@@ -396,3 +399,94 @@ def test_bad_autoreset_modes_and_reset_masks_are_named():
                               (np.zeros(2, bool), ValueError, "must have at least one True")]:
         with pytest.raises(error, match=r"options\['reset_mask'\] " + text):
             env.reset(options={"reset_mask": mask})
+
+
+def test_wrappers_that_add_to_info_work_with_shared_arrays():
+    from gymnasium.wrappers.vector import RecordEpisodeStatistics
+
+    scenario = short(None, 0.003)  # episodes of 3 steps
+    for copy in (False, True):
+        env = RecordEpisodeStatistics(TrackingVectorEnv(2, scenario, max_error=4.0, copy=copy))
+        env.reset(seed=0)
+        ends = []
+        for _ in range(10):
+            *_, truncated, info = env.step(np.zeros((2, 2)))
+            assert ("episode" in info) == bool(truncated.any())  # only where an episode ended
+            ends.append(bool(truncated.any()))
+        assert ends.count(True) == 2  # steps 3 and 7 (step 4 restarts)
+
+
+def test_plant_batch_observe_writes_what_the_task_writes():
+    b = nhtrack.PlantBatch(num_envs=3)
+    b.set_task(100.0, 1e-3, 1, [1.0, 0.1, 1e-4], 10.0, 100)
+    b.step_task(np.full((3, 2), 0.5), np.zeros(3, dtype=bool))
+    out, times = np.empty((3, 7)), np.empty(3)
+    b.observe(out, times)
+    np.testing.assert_array_equal(out, b.outputs()["obs"])
+    np.testing.assert_array_equal(times, b.outputs()["time"])
+    with pytest.raises(ValueError, match=r"^out must be a C-contiguous float64 array of shape \(3, 7\)"):
+        b.observe(np.empty((3, 7)).astype(">f8"), times)
+
+
+def test_a_step_that_fails_after_its_restarts_does_not_restart_again():
+    scenario = short(None, 0.005)  # episodes of 5 steps
+    a, b = TrackingVectorEnv(2, scenario, copy=False), TrackingVectorEnv(2, scenario, copy=False)
+    z = np.zeros((2, 2))
+    for env in (a, b):
+        env.reset(seed=1)
+        for _ in range(5):
+            *_, truncated, _ = env.step(z)
+    assert truncated.all()
+    obs = a._out["obs"]
+    obs.flags.writeable = False
+    with pytest.raises(ValueError, match="must stay writeable"):
+        a.step(z)  # the sub-envs restarted before the batch refused its read-only output
+    obs.flags.writeable = True
+    for _ in range(7):
+        x, y = a.step(z), b.step(z)
+        np.testing.assert_array_equal(x[0], y[0])
+        np.testing.assert_array_equal(x[1], y[1])
+        np.testing.assert_array_equal(x[4]["time"], y[4]["time"])
+    # a reset that fails leaves no sub-env marked fresh: the next step steps them all
+    obs.flags.writeable = False
+    with pytest.raises(ValueError, match="must stay writeable"):
+        a.reset(seed=4)
+    obs.flags.writeable = True
+    *_, info = a.step(z)
+    assert (info["time"] > 0).all()
+
+
+def test_odd_action_arrays_and_the_two_checks_say_the_same():
+    env = TrackingVectorEnv(2)
+    env.reset(seed=0)
+    buf = np.zeros(4 * 8 + 1, dtype=np.uint8)
+    misaligned = np.frombuffer(buf.data, np.float64, count=4, offset=1).reshape(2, 2)
+    assert not misaligned.flags.aligned and misaligned.flags.c_contiguous
+    reference = TrackingVectorEnv(2)
+    reference.reset(seed=0)
+    np.testing.assert_array_equal(env.step(misaligned)[0], reference.step(np.zeros((2, 2)))[0])
+    # the same messages whether a sub-env restarts in this step (checked in Python) or not
+    restarting = TrackingVectorEnv(2, torque_limit=1e6)
+    restarting.reset(seed=0)
+    for _ in range(300):  # sub-env 0 driven off: it restarts in the next step, sub-env 1 goes on
+        if restarting.step([[1e6, 1e6], [0.0, 0.0]])[2][0]:
+            break
+    assert restarting._pending and restarting._autoreset.tolist() == [True, False]
+    for bad, error in [([[0.0, 0.0], [np.nan, 0.0]], ValueError), ([[0.0, 0.0], [0.0, -np.inf]], ValueError),
+                       (None, ValueError), (3.0, ValueError), ("ab", TypeError), (np.zeros((2, 3)), ValueError)]:
+        messages = []
+        for e in (env, restarting):
+            with pytest.raises(error) as caught:
+                e.step(bad)
+            messages.append(str(caught.value))
+        assert messages[0] == messages[1], messages
+        assert messages[0].startswith("actions"), messages
+
+
+def test_the_vector_env_module_imports_first(tmp_path):
+    import subprocess
+    import sys
+
+    code = "from nhtrack.vector_env import TrackingVectorEnv; print(TrackingVectorEnv(1).num_envs)"
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert run.returncode == 0 and run.stdout.strip() == "1", run.stderr
