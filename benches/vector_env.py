@@ -3,7 +3,7 @@ in numpy (the env a Gym author would write: the paper's unicycle, RK4 under a he
 the tracking observation and reward), side by side in one process. Written independently of
 the crate.
 
-    python benches/vector_env.py [--steps 2000] [--repeat 3]
+    python benches/vector_env.py [--steps 2000] [--repeat 5]
 
 It first checks that the two agree (observations and rewards over 200 steps of random
 torques, to 1e-9), then prints env steps per second for N = 8, 64, 1024, 4096 (nhtrack with
@@ -136,7 +136,7 @@ def per_robot(n: int, lanes: str, steps: int, repeat: int) -> tuple[float, float
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--steps", type=int, default=2000)
-    p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--repeat", type=int, default=5)
     args = p.parse_args()
     worst = agree()
     print(f"nhtrack {nhtrack.__version__}, numpy {np.__version__}, {platform.processor() or platform.machine()}, "
@@ -145,7 +145,7 @@ def main() -> None:
     assert worst < 1e-9, worst
     print(f"{'N':>6} {'nhtrack [steps/s]':>18} {'lanes off':>10} {'numpy [steps/s]':>16} {'ratio':>7}")
     for n in (8, 64, 1024, 4096):
-        steps = max(50, args.steps * 64 // max(n, 64))
+        steps = max(250, args.steps * 64 // max(n, 64))
         ours = rate(TrackingVectorEnv(n, copy=False), n, steps, args.repeat)
         off = rate(TrackingVectorEnv(n, copy=False, lanes="off"), n, steps, args.repeat)
         theirs = rate(NumpyTrackingVectorEnv(n), n, steps, args.repeat)

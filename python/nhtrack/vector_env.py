@@ -245,12 +245,20 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
             # restarted: a step that fails from here on does not restart them again
             self._pending = False
         # clip, hold for one period, observe, reward, done: one call for every robot (which
-        # checks the actions itself when no sub-env restarts)
-        done = self.batch.step_task(actions, fresh, lanes=self.lanes)
-        out = self._out
+        # checks the actions itself when no sub-env restarts; `lanes` passed by position, as
+        # keywords cost a step of a few robots a fifth more)
+        done = self.batch.step_task(actions, fresh, self.lanes)
+        if done or self._fresh:
+            return self._settle(done)
+        return self._result()
+
+    def _settle(self, done: bool) -> tuple[Any, Any, Any, Any, dict[str, Any]]:
+        """After a step in which some sub-env finished (``done``) or restarted: mark which
+        restart next (``_autoreset``), or, same-step, restart them now."""
+        fresh, out = self._autoreset, self._out
         if done:
             np.logical_or(out["terminated"], out["truncated"], out=fresh)
-        elif self._fresh:
+        else:
             fresh[:] = False
         self._pending = self._fresh = done
         if done and self.autoreset_mode is AutoresetMode.SAME_STEP:
