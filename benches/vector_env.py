@@ -7,8 +7,8 @@ the crate.
 
 It first checks that the two agree (observations and rewards over 200 steps of random
 torques, to 1e-9), then prints env steps per second for N = 8, 64, 1024, 4096 (nhtrack with
-its default lanes and with lanes="off") and the ratio of the default to numpy, then the cost
-per robot of PlantBatch's step and step_task at N = 1024, with and without the lanes.
+copy=False, with shared=True, and shared with lanes="off") and the ratios to numpy, then the
+cost per robot of PlantBatch's step and step_task at N = 1024, with and without the lanes.
 """
 
 from __future__ import annotations
@@ -143,13 +143,18 @@ def main() -> None:
           f"{os.cpu_count()} cores; one process, one thread")
     print(f"agreement over 200 steps: max |difference| of observations and rewards = {worst:.2e}")
     assert worst < 1e-9, worst
-    print(f"{'N':>6} {'nhtrack [steps/s]':>18} {'lanes off':>10} {'numpy [steps/s]':>16} {'ratio':>7}")
+    print("env steps per second; copy=False: Gymnasium's (the observation array shared, new arrays for the rest);")
+    print("shared: shared=True (every array the batch's own); ratios to numpy")
+    print(f"{'N':>6} {'copy=False':>11} {'shared':>10} {'shared, lanes off':>18} {'numpy':>10} "
+          f"{'ratio':>6} {'ratio shared':>13}")
     for n in (8, 64, 1024, 4096):
         steps = max(250, args.steps * 64 // max(n, 64))
         ours = rate(TrackingVectorEnv(n, copy=False), n, steps, args.repeat)
-        off = rate(TrackingVectorEnv(n, copy=False, lanes="off"), n, steps, args.repeat)
+        shared = rate(TrackingVectorEnv(n, copy=False, shared=True), n, steps, args.repeat)
+        off = rate(TrackingVectorEnv(n, copy=False, shared=True, lanes="off"), n, steps, args.repeat)
         theirs = rate(NumpyTrackingVectorEnv(n), n, steps, args.repeat)
-        print(f"{n:>6} {ours:>18.3e} {off:>10.3e} {theirs:>16.3e} {ours / theirs:>7.1f}")
+        print(f"{n:>6} {ours:>11.3e} {shared:>10.3e} {off:>18.3e} {theirs:>10.3e} "
+              f"{ours / theirs:>6.1f} {shared / theirs:>13.1f}")
     print("per robot at N = 1024 (PlantBatch): step = the plant's RK4 step; step_task = also observed and scored")
     for lanes in ("auto", "off"):
         step, task = per_robot(1024, lanes, max(50, args.steps // 8), args.repeat)

@@ -52,9 +52,13 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
     TrackingEnv's; ``render_mode`` is not supported) stepped together by
     :class:`nhtrack.PlantBatch`.
 
-    ``copy`` (default True): return copies of the observation array, as Gymnasium's vector
-    envs do; with False the same preallocated arrays are returned (and overwritten) each
-    step, in a new info dict each time.
+    ``copy`` (default True): as for Gymnasium's vector envs, whether the observations
+    returned are a copy; with False they are the batch's own array, overwritten by the next
+    step. Rewards, terminations, truncations and the info's arrays are new arrays each step
+    either way. ``shared=True`` (with ``copy=False``) returns the batch's own arrays for all
+    of them too, overwritten by the next step (in a new info dict each time): the fastest,
+    for a loop that copies what it keeps (a rollout buffer that writes ``buffer[t] =
+    reward``, not one that appends ``reward``).
 
     ``autoreset_mode`` (default next-step; an ``AutoresetMode`` or its value "NextStep",
     "SameStep" or "Disabled"): Gymnasium's three modes, as ``SyncVectorEnv`` runs them.
@@ -82,6 +86,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         initial_noise: float = 0.0,
         reward_weights: tuple[float, float, float] = (1.0, 0.1, 1e-4),
         copy: bool = True,
+        shared: bool = False,
         lanes: Union[str, int, None] = "auto",
         autoreset_mode: Union[AutoresetMode, str] = AutoresetMode.NEXT_STEP,
     ) -> None:
@@ -89,8 +94,11 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
             raise TypeError(f"num_envs must be an integer, got {type(num_envs).__name__}")
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
-        if not isinstance(copy, bool):
-            raise TypeError(f"copy must be a bool, got {type(copy).__name__}")
+        for name, flag in (("copy", copy), ("shared", shared)):
+            if not isinstance(flag, bool):
+                raise TypeError(f"{name} must be a bool, got {type(flag).__name__}")
+        if shared and copy:
+            raise ValueError("shared=True returns the batch's own arrays: pass copy=False with it")
         try:
             self.autoreset_mode = AutoresetMode(autoreset_mode)
         except ValueError:
@@ -109,6 +117,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         self.batch = PlantBatch(t.scenario, num_envs=int(num_envs))
         self.num_envs = int(num_envs)
         self.copy = copy
+        self.shared = shared
         # a step of no robot: checks `lanes` (a ValueError or TypeError naming it) now
         self.batch.step(np.zeros((self.num_envs, 2)), 1.0, active=np.zeros(self.num_envs, np.bool_), lanes=lanes)
         self.lanes = lanes
@@ -200,8 +209,12 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         self._autoreset[mask] = False
         self._pending = self._fresh = bool(self._autoreset.any())
         obs, *_, info = self._result()
-        # the info of the sub-envs reset only
-        info = {**info, **{f"_{k}": mask.copy() for k in _INFO_KEYS}}
+        # the info of the sub-envs reset only (zeros elsewhere, as SyncVectorEnv builds it)
+        info = dict(info)
+        for key in _INFO_KEYS:
+            values = np.zeros_like(info[key])
+            values[mask] = info[key][mask]
+            info[key], info[f"_{key}"] = values, mask.copy()
         return obs, info
 
     def _reset_mask(self, options: Optional[dict[str, Any]]) -> Optional[npt.NDArray[np.bool_]]:
@@ -311,14 +324,15 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         """(obs, reward, terminated, truncated, info): the batch's arrays, or copies of them;
         the info dict is a new one each time (wrappers add keys to it)."""
         obs, reward, terminated, truncated, info = self._shared
-        if not self.copy:
+        if self.shared:
             return obs, reward, terminated, truncated, dict(info)
-        return (obs.copy(), reward.copy(), terminated.copy(), truncated.copy(),
+        return (obs.copy() if self.copy else obs, reward.copy(), terminated.copy(), truncated.copy(),
                 {k: v.copy() for k, v in info.items()})
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         # the restored batch has arrays of its own: read them again
         state.setdefault("lanes", "auto")  # an env pickled before `lanes` existed
+        state.setdefault("shared", not state["copy"])  # `copy=False` shared every array then
         state.setdefault("autoreset_mode", AutoresetMode.NEXT_STEP)  # or autoreset modes
         state.setdefault("_pending", bool(state["_autoreset"].any()))
         state.setdefault("_fresh", state["_pending"])

@@ -298,15 +298,20 @@ def test_any_layout_of_actions_gives_the_same_step_and_the_step_says_when_some_r
         for (o, te, tr, d), (o0, te0, tr0, d0) in zip(rows, runs["C"]):
             np.testing.assert_array_equal(o, o0, err_msg=name)
             assert (te == te0).all() and (tr == tr0).all() and d == d0, name
-    # the vector env the same way, and with copy=False the same arrays every step (in a new
-    # info dict each time)
-    envs = {name: TrackingVectorEnv(5, copy=False) for name in ("C", "Fortran")}
+    # the vector env the same way; shared=True returns the same arrays every step (in a new
+    # info dict each time), copy=False the same observation array only
+    envs = {name: TrackingVectorEnv(5, copy=False, shared=True) for name in ("C", "Fortran")}
     for env in envs.values():
         env.reset(seed=2)
     first = envs["C"].step(actions[0])
     second = envs["C"].step(actions[1])
     assert all(x is y for x, y in zip(first[:4], second[:4])) and first[4] is not second[4]
     assert all(first[4][k] is second[4][k] for k in first[4])
+    unshared = TrackingVectorEnv(5, copy=False)
+    unshared.reset(seed=2)
+    first, second = unshared.step(actions[0]), unshared.step(actions[1])
+    assert first[0] is second[0] and not any(x is y for x, y in zip(first[1:4], second[1:4]))
+    assert not any(first[4][k] is second[4][k] for k in first[4])
     envs["Fortran"].step(np.asfortranarray(actions[0]))
     envs["Fortran"].step(np.asfortranarray(actions[1]))
     np.testing.assert_array_equal(envs["Fortran"].step(np.asfortranarray(actions[2]))[0],
@@ -368,9 +373,7 @@ def test_every_autoreset_mode_is_sync_vector_envs_bit_for_bit(name):
                                               ref.reset(seed=list(range(50 + step, 50 + step + n)),
                                                         options={"reset_mask": done.copy()}))
                     np.testing.assert_array_equal(o_v[done], o_r[done])
-                    for key in ("time", "q", "position_error", "diverged"):
-                        np.testing.assert_array_equal(i_v[key][done], i_r[key][done], err_msg=key)
-                        np.testing.assert_array_equal(i_v[f"_{key}"], done)
+                    assert_same_info(i_v, i_r, f"{mode} partial reset at step {step}: ")
                     partial += 1
             assert finals >= 3 or mode is not AutoresetMode.SAME_STEP
             assert partial >= 3 or mode is not AutoresetMode.DISABLED
@@ -381,9 +384,10 @@ def test_every_autoreset_mode_is_sync_vector_envs_bit_for_bit(name):
     for _ in range(5):
         vec.step(np.ones((3, 2))), ref.step(np.ones((3, 2)))
     mask = np.array([False, True, False])
-    o_v, _ = vec.reset(seed=9, options={"reset_mask": mask})
-    o_r, _ = ref.reset(seed=9, options={"reset_mask": mask.copy()})
+    o_v, i_v = vec.reset(seed=9, options={"reset_mask": mask})
+    o_r, i_r = ref.reset(seed=9, options={"reset_mask": mask.copy()})
     np.testing.assert_array_equal(o_v, o_r)
+    assert_same_info(i_v, i_r, "partial reset: ")  # zeros for the sub-envs not reset
     for _ in range(5):
         np.testing.assert_array_equal(vec.step(np.ones((3, 2)))[0], ref.step(np.ones((3, 2)))[0])
 
@@ -405,8 +409,8 @@ def test_wrappers_that_add_to_info_work_with_shared_arrays():
     from gymnasium.wrappers.vector import RecordEpisodeStatistics
 
     scenario = short(None, 0.003)  # episodes of 3 steps
-    for copy in (False, True):
-        env = RecordEpisodeStatistics(TrackingVectorEnv(2, scenario, max_error=4.0, copy=copy))
+    for copy, shared in ((False, True), (False, False), (True, False)):
+        env = RecordEpisodeStatistics(TrackingVectorEnv(2, scenario, max_error=4.0, copy=copy, shared=shared))
         env.reset(seed=0)
         ends = []
         for _ in range(10):
@@ -490,3 +494,24 @@ def test_the_vector_env_module_imports_first(tmp_path):
     code = "from nhtrack.vector_env import TrackingVectorEnv; print(TrackingVectorEnv(1).num_envs)"
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
     assert run.returncode == 0 and run.stdout.strip() == "1", run.stderr
+
+
+def test_copy_false_shares_the_observations_only_as_gymnasium_does():
+    from gymnasium.vector import SyncVectorEnv
+
+    scenario = short(None, 0.002)
+    kept = {}
+    for label, env in [("nhtrack", TrackingVectorEnv(2, scenario, copy=False)),
+                       ("sync", SyncVectorEnv([lambda: TrackingEnv(scenario)] * 2, copy=False))]:
+        env.reset(seed=0)
+        kept[label] = [env.step(np.ones((2, 2))) for _ in range(3)]
+    for (*a, ia), (*b, ib) in zip(kept["nhtrack"], kept["sync"]):
+        for x, y in zip(a[1:], b[1:]):  # rewards and flags kept as they were in their step
+            np.testing.assert_array_equal(x, y)
+        for key in ("time", "q", "position_error", "diverged"):
+            np.testing.assert_array_equal(ia[key], ib[key])
+    assert any(t.any() for *_, t, _ in kept["nhtrack"])
+    with pytest.raises(ValueError, match="shared=True returns the batch's own arrays"):
+        TrackingVectorEnv(2, shared=True)
+    with pytest.raises(TypeError, match="^shared must be a bool"):
+        TrackingVectorEnv(2, copy=False, shared=1)
