@@ -1,6 +1,21 @@
+import signal
+
 import pytest
 
 import nhtrack
+
+
+@pytest.fixture(autouse=True)
+def ctrl_c_is_a_keyboard_interrupt():
+    """Ctrl-C raises KeyboardInterrupt during every test, as in an interactive session, even
+    when pytest was started with SIGINT ignored (a background job of a non-interactive shell,
+    where `_thread.interrupt_main` does nothing)."""
+    before = signal.getsignal(signal.SIGINT)
+    if before is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    if before is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, before)
 
 
 @pytest.fixture(scope="session")
