@@ -334,6 +334,11 @@ class PlantBatch:
         """One step of the task on every robot (not stepped where ``fresh``), results into
         ``outputs()``; ``lanes`` as for ``step``. Returns whether some robot is now terminated
         or truncated."""
+    def results(self, copy_obs: bool) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64],
+                                               npt.NDArray[np.bool_], npt.NDArray[np.bool_], dict[str, Any]]:
+        """New copies of the task's outputs as a vector env returns them: (obs, reward,
+        terminated, truncated, info with time, q, position_error, diverged and their masks);
+        obs is the batch's own array unless ``copy_obs``."""
     def observe_restarted(self, which: npt.ArrayLike) -> None:
         """Write the rows of ``outputs()`` of the robots where ``which`` as a fresh robot's
         (first observation, step count 0); their scores and the other rows stay."""

@@ -655,6 +655,55 @@ impl PlantBatch {
         Ok(d)
     }
 
+    /// Copies of the task's outputs as a vector env returns them: (obs, reward, terminated,
+    /// truncated, info), info a dict of time, q, position_error and diverged with a mask each
+    /// (`_time`, ...: all true), every array new (obs the batch's own unless `copy_obs`).
+    fn results<'py>(&self, py: Python<'py>, copy_obs: bool) -> PyResult<Bound<'py, PyTuple>> {
+        fn copied_out<'py, T: numpy::Element + Copy, D: numpy::ndarray::Dimension>(
+            py: Python<'py>,
+            a: &Py<numpy::PyArray<T, D>>,
+        ) -> PyResult<Bound<'py, PyAny>> {
+            let a = a.bind(py);
+            Ok(match copied(a) {
+                // SAFETY (in `copied`): read under the GIL, no mutable borrow alive
+                Some(values) => {
+                    let flat = PyArray1::from_vec(py, values);
+                    if a.ndim() == 1 {
+                        flat.into_any()
+                    } else {
+                        flat.reshape(a.shape())?.into_any()
+                    }
+                }
+                None => a.call_method0("copy")?,
+            })
+        }
+        let (_, o) = self.task.as_ref().ok_or_else(no_task)?;
+        let info = PyDict::new(py);
+        info.set_item("time", copied_out(py, &o.times)?)?;
+        info.set_item("q", copied_out(py, &o.q)?)?;
+        info.set_item("position_error", copied_out(py, &o.position)?)?;
+        info.set_item("diverged", copied_out(py, &o.diverged)?)?;
+        let n = self.len();
+        for key in ["_time", "_q", "_position_error", "_diverged"] {
+            info.set_item(key, PyArray1::from_vec(py, vec![true; n]))?;
+        }
+        let obs = if copy_obs {
+            copied_out(py, &o.obs)?
+        } else {
+            o.obs.bind(py).clone().into_any()
+        };
+        PyTuple::new(
+            py,
+            [
+                obs,
+                copied_out(py, &o.reward)?,
+                copied_out(py, &o.terminated)?,
+                copied_out(py, &o.truncated)?,
+                info.into_any(),
+            ],
+        )
+    }
+
     /// One step of the task on every robot (see `set_task`): row i of `actions` (num_envs,
     /// 2) clipped to the action box and held for one period, unless `fresh[i]` (just reset:
     /// not stepped, its action ignored, reward 0, not done); then observations, rewards,

@@ -515,3 +515,24 @@ def test_copy_false_shares_the_observations_only_as_gymnasium_does():
         TrackingVectorEnv(2, shared=True)
     with pytest.raises(TypeError, match="^shared must be a bool"):
         TrackingVectorEnv(2, copy=False, shared=1)
+
+
+def test_plant_batch_results_are_new_arrays_equal_to_the_outputs():
+    b = nhtrack.PlantBatch(num_envs=3)
+    with pytest.raises(ValueError, match="no task"):
+        b.results(True)
+    b.set_task(100.0, 1e-3, 1, [1.0, 0.1, 1e-4], 10.0, 100)
+    b.step_task(np.full((3, 2), 0.5), np.zeros(3, dtype=bool))
+    out = b.outputs()
+    for copy_obs in (True, False):
+        obs, reward, terminated, truncated, info = b.results(copy_obs)
+        assert (obs is out["obs"]) == (not copy_obs)
+        for got, key in [(obs, "obs"), (reward, "reward"), (terminated, "terminated"), (truncated, "truncated"),
+                         (info["time"], "time"), (info["q"], "q"), (info["position_error"], "position_error"),
+                         (info["diverged"], "diverged")]:
+            assert got.dtype == out[key].dtype and got.shape == out[key].shape, key
+            np.testing.assert_array_equal(got, out[key])
+            if key != "obs" or copy_obs:
+                assert not np.shares_memory(got, out[key]), key
+        assert all(info[f"_{k}"].dtype == np.bool_ and info[f"_{k}"].all() and info[f"_{k}"].shape == (3,)
+                   for k in ("time", "q", "position_error", "diverged"))
