@@ -44,6 +44,17 @@ __all__ = ["TrackingVectorEnv"]
 # the keys of a sub-env's info (TrackingEnv's), each an array over the sub-envs here
 _INFO_KEYS = ("time", "q", "position_error", "diverged")
 
+
+def _masked(source: Any, mask: npt.NDArray[np.bool_]) -> dict[str, Any]:
+    """The info of the sub-envs where ``mask`` from ``source``'s arrays (zeros elsewhere), each
+    with its mask, as ``SyncVectorEnv`` builds the info of some sub-envs."""
+    info: dict[str, Any] = {}
+    for key in _INFO_KEYS:
+        values = np.zeros_like(source[key])
+        values[mask] = source[key][mask]
+        info[key], info[f"_{key}"] = values, mask.copy()
+    return info
+
 _Seed = Union[None, int, Sequence[Optional[int]]]
 
 
@@ -191,31 +202,20 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         ``mask`` is true, each with its own seed; the others go on where they are."""
         seeds = self._seeds(seed)
         mask = self._reset_mask(options)
+        every = mask is None
         if mask is None:
-            for i, s in enumerate(seeds):
-                self._reset_one(i, s)
-            # every robot is fresh: observed, not stepped
-            self._autoreset[:] = True
-            try:
-                self.batch.step_task(np.zeros((self.num_envs, 2)), self._autoreset, lanes=self.lanes)
-            finally:
-                self._autoreset[:] = False
-                self._pending = self._fresh = False
-            obs, *_, info = self._result()
-            return obs, info
+            mask = np.ones(self.num_envs, dtype=np.bool_)
         for k in np.flatnonzero(mask):
             self._reset_one(int(k), seeds[k])
-        self._restarted(mask)
-        self._autoreset[mask] = False
-        self._pending = self._fresh = bool(self._autoreset.any())
+        try:
+            self._restarted(mask)
+        finally:
+            # reset, observed or not: none of them restarts again or is left unstepped
+            self._autoreset[mask] = False
+            self._pending = self._fresh = bool(self._autoreset.any())
         obs, *_, info = self._result()
-        # the info of the sub-envs reset only (zeros elsewhere, as SyncVectorEnv builds it)
-        info = dict(info)
-        for key in _INFO_KEYS:
-            values = np.zeros_like(info[key])
-            values[mask] = info[key][mask]
-            info[key], info[f"_{key}"] = values, mask.copy()
-        return obs, info
+        # a partial reset's info is of the sub-envs reset only, as SyncVectorEnv builds it
+        return obs, (info if every else _masked(info, mask))
 
     def _reset_mask(self, options: Optional[dict[str, Any]]) -> Optional[npt.NDArray[np.bool_]]:
         """``options["reset_mask"]`` checked as ``SyncVectorEnv`` checks it (None: reset all)."""
@@ -288,11 +288,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         final_obs = np.full(n, None, dtype=object)
         for k in idx:
             final_obs[k] = out["obs"][k].copy()
-        final_info: dict[str, Any] = {}
-        for key in _INFO_KEYS:
-            values = np.zeros_like(out[key])
-            values[idx] = out[key][idx]
-            final_info[key], final_info[f"_{key}"] = values, mask.copy()
+        final_info = _masked(out, mask)
         for k in idx:
             self._reset_one(int(k))
         # their observations are the new episodes'; reward, terminated, truncated this step's
@@ -327,8 +323,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
             obs, reward, terminated, truncated, info = self._shared
             return obs, reward, terminated, truncated, dict(info)
         # new arrays, made in one call (eleven numpy copies cost about 3 us)
-        obs, reward, terminated, truncated, info = self.batch.results(self.copy)
-        return obs, reward, terminated, truncated, info
+        return self.batch.results(self.copy)
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         # the restored batch has arrays of its own: read them again
