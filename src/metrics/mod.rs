@@ -270,12 +270,17 @@ impl Metrics {
             .psi_max
             .iter()
             .fold(0.0, |a, &b| if b > a { b } else { a });
-        m.max_abs_weight = log
-            .weights
-            .iter()
-            .fold(0.0, |a, &b| if b.abs() > a { b.abs() } else { a });
+        m.max_abs_weight = largest_abs(&log.weights);
         Ok(m)
     }
+}
+
+/// The largest |w| of `values`, 0 for none; NaN entries are passed over (a NaN loses every
+/// comparison), as every maximum of the metrics takes them.
+pub(crate) fn largest_abs(values: &[f64]) -> f64 {
+    values
+        .iter()
+        .fold(0.0, |a, &b| if b.abs() > a { b.abs() } else { a })
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@
 //! order).
 
 use crate::error::Result;
-use crate::metrics::{torque_step, wrap_angle, ErrorIntegrals, Metrics};
+use crate::metrics::{largest_abs, torque_step, wrap_angle, ErrorIntegrals, Metrics};
 use crate::plant::traction::{Traction, WheelTraction, GRAVITY};
 use crate::sim::log::Log;
 
@@ -66,7 +66,7 @@ impl Integrals {
 
 /// One record of a run, as [`MetricsStream`] reads it: the time, the configuration (x, y,
 /// heading first) and its reference, the velocities, the commanded and the applied torque, the
-/// largest activation and the weights.
+/// largest activation and the largest |weight| ([`largest_abs`] of the weights).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Record<'a> {
     pub t: f64,
@@ -76,7 +76,7 @@ pub(crate) struct Record<'a> {
     pub tau: [f64; 2],
     pub applied: [f64; 2],
     pub psi_max: f64,
-    pub weights: &'a [f64],
+    pub max_abs_weight: f64,
 }
 
 /// The metrics of a run whose records arrive in order, from `t0` to `t_end`.
@@ -160,7 +160,7 @@ impl MetricsStream {
                 tau: [log.tau[2 * k], log.tau[2 * k + 1]],
                 applied: [log.tau_applied[2 * k], log.tau_applied[2 * k + 1]],
                 psi_max: log.psi_max[k],
-                weights: &log.weights[nw * k..nw * (k + 1)],
+                max_abs_weight: largest_abs(&log.weights[nw * k..nw * (k + 1)]),
             });
         }
     }
@@ -209,10 +209,10 @@ impl MetricsStream {
         if r.psi_max > self.max_activation {
             self.max_activation = r.psi_max;
         }
-        for &w in r.weights {
-            if w.abs() > self.max_abs_weight {
-                self.max_abs_weight = w.abs();
-            }
+        // the largest of the record's then of every record's: the same number as the largest
+        // over every weight of every record taken one at a time
+        if r.max_abs_weight > self.max_abs_weight {
+            self.max_abs_weight = r.max_abs_weight;
         }
         self.count += 1;
         if !self.traction {

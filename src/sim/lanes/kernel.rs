@@ -10,12 +10,12 @@
 
 use crate::fastmath::lanes::{Lanes, Mask};
 
+use super::circle::{LaneChained, LaneCircle};
 use super::plant::LanePlant;
 use super::rk4::{stage_input, update};
 use super::LaneParts;
 use crate::control::input_map::InputMap;
 use crate::control::Switching;
-use crate::reference::ChainedReference;
 
 type V<const L: usize> = Lanes<L>;
 
@@ -74,6 +74,8 @@ pub(crate) struct LaneLoop<'a, const L: usize> {
     parts: [LaneParts<'a>; L],
     /// the plant (29)
     plant: LanePlant<'a, L>,
+    /// the reference
+    circle: LaneCircle<L>,
     // the planner (17)-(18)
     gain_x1: V<L>,
     inv_r2: V<L>,
@@ -118,6 +120,7 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
         let zeros = || vec![Lanes::splat(0.0); dim];
         Self {
             plant: LanePlant::new(std::array::from_fn(|i| parts[i].plant)),
+            circle: LaneCircle::new(std::array::from_fn(|i| parts[i].reference)),
             gain_x1: gather(&parts, |p| p.planner.gains().0),
             inv_r2: gather(&parts, |p| p.planner.gains().1),
             p_pos: gather_matrix(&parts, |p| *p.planner.p(1.0)),
@@ -155,9 +158,9 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
         }
     }
 
-    /// The robots' parts.
-    pub(crate) fn parts(&self) -> &[LaneParts<'a>; L] {
-        &self.parts
+    /// The robots' references.
+    pub(crate) fn circle(&self) -> &LaneCircle<L> {
+        &self.circle
     }
 
     /// Length of each robot's joint state [q, v, W].
@@ -181,16 +184,12 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
         let x = [q[2], q[0] * sin - q[1] * cos, q[0] * cos + q[1] * sin];
         let u = [v[1], v[0] - v[1] * x[1]];
         let zero = Lanes::splat(0.0);
-        let (mut rx, mut rx_dot, mut ru, mut ru_dot) = ([zero; 3], [zero; 3], [zero; 2], [zero; 2]);
-        for (i, part) in parts.iter().enumerate() {
-            let r = part.reference.chained(t);
-            for j in 0..3 {
-                (rx[j].0[i], rx_dot[j].0[i]) = (r.x[j], r.x_dot[j]);
-            }
-            for j in 0..2 {
-                (ru[j].0[i], ru_dot[j].0[i]) = (r.u[j], r.u_dot[j]);
-            }
-        }
+        let LaneChained {
+            x: rx,
+            x_dot: rx_dot,
+            u: ru,
+            u_dot: ru_dot,
+        } = self.circle.chained(t);
         // the chained kinematics (11)
         let x_dot = [u[0], x[2] * u[0], u[1]];
         // the planner (17)
@@ -202,12 +201,9 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
         ];
         let (u1d, u1d_dot) = (ru[0], ru_dot[0]);
         let negative = u1d.lt(Lanes::splat(0.0));
-        let mut p = self.p_pos;
-        for (row, neg) in p.iter_mut().zip(&self.p_neg) {
-            for (e, n) in row.iter_mut().zip(neg) {
-                *e = Lanes::select(negative, *n, *e);
-            }
-        }
+        let p: [[V<L>; 3]; 3] = std::array::from_fn(|r| {
+            std::array::from_fn(|c| Lanes::select(negative, self.p_neg[r][c], self.p_pos[r][c]))
+        });
         let (p_xe, p_xe_dot) = (mat_vec(&p, &x_e), mat_vec(&p, &x_e_dot));
         let k1 = self.gain_x1;
         let g = u1d.abs() * self.inv_r2;
@@ -262,33 +258,14 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
             psi_max: zero,
         };
         let input = NodeInput { mean, spread, e };
-        let mut blocks = self
+        // blocks of four nodes, node j into accumulator j % 4, with the last block partial
+        let blocks = self
             .centers
-            .chunks_exact(4)
-            .zip(self.inv_width_sq.chunks_exact(4))
-            .zip(w.chunks_exact(8).zip(w_dot.chunks_exact_mut(8)));
-        for ((c, iw), (wb, wdb)) in &mut blocks {
-            // a fixed count: unrolled, the accumulators stay in registers
-            for k in 0..4 {
-                self.node(
-                    &mut sums,
-                    &input,
-                    k,
-                    (c[k], iw[k]),
-                    &wb[2 * k..],
-                    &mut wdb[2 * k..],
-                );
-            }
-        }
-        let full = self.centers.len() / 4 * 4;
-        let (w_rest, w_dot_rest) = (&w[2 * full..], &mut w_dot[2 * full..]);
-        for (k, ((c, iw), (wb, wdb))) in self.centers[full..]
-            .iter()
-            .zip(&self.inv_width_sq[full..])
-            .zip(w_rest.chunks_exact(2).zip(w_dot_rest.chunks_exact_mut(2)))
-            .enumerate()
-        {
-            self.node(&mut sums, &input, k, (*c, *iw), wb, wdb);
+            .chunks(4)
+            .zip(self.inv_width_sq.chunks(4))
+            .zip(w.chunks(8).zip(w_dot.chunks_mut(8)));
+        for ((c, iw), (wb, wdb)) in blocks {
+            self.block(&mut sums, &input, c, iw, wb, wdb);
         }
         let Sums {
             nn: [nn0, nn1],
@@ -317,6 +294,33 @@ impl<'a, const L: usize> LaneLoop<'a, L> {
         self.plant.derivative(|_| t, v, (sin, cos), applied, dy);
         let capture = KEEP.then_some(Capture { tau, psi_max });
         (applied, capture)
+    }
+
+    /// Up to four nodes (`c`, `iw` their centers and widths, `w`, `w_dot` their rows), node k
+    /// of the block into accumulator k. Each node is its own call with a constant k, so the
+    /// accumulators are values the compiler keeps in registers (a loop over k indexed them in
+    /// memory, and the largest activation became a masked store).
+    #[inline(always)]
+    fn block(
+        &self,
+        sums: &mut Sums<L>,
+        input: &NodeInput<L>,
+        c: &[V<L>],
+        iw: &[V<L>],
+        w: &[V<L>],
+        w_dot: &mut [V<L>],
+    ) {
+        let n = c.len();
+        self.node(sums, input, 0, (c[0], iw[0]), &w[..2], &mut w_dot[..2]);
+        if n > 1 {
+            self.node(sums, input, 1, (c[1], iw[1]), &w[2..4], &mut w_dot[2..4]);
+        }
+        if n > 2 {
+            self.node(sums, input, 2, (c[2], iw[2]), &w[4..6], &mut w_dot[4..6]);
+        }
+        if n > 3 {
+            self.node(sums, input, 3, (c[3], iw[3]), &w[6..8], &mut w_dot[6..8]);
+        }
     }
 
     /// Node j's activation (10) with its center and width `cw`, its share of W^T psi (into

@@ -19,6 +19,8 @@
 #[cfg(feature = "scenario")]
 mod batch;
 #[cfg(feature = "scenario")]
+mod circle;
+#[cfg(feature = "scenario")]
 mod kernel;
 pub(crate) mod plant;
 pub(crate) mod rk4;

@@ -8,7 +8,6 @@ use crate::error::{Error, Result};
 use crate::fastmath::lanes::Lanes;
 use crate::metrics::stream::{MetricsStream, Record};
 use crate::metrics::Metrics;
-use crate::reference::Reference;
 use crate::scenario::within;
 use crate::sim::continuous::{
     divergence, divides, grid_time, out_of_bounds, records_for, steps_between,
@@ -110,23 +109,17 @@ fn run<const L: usize>(
             y_prev.copy_from_slice(&y);
             let (capture, applied) = lp.step(t, &mut y, h);
             if k % log_every == 0 {
-                record(
-                    &lp,
-                    &mut streams,
-                    &active,
-                    t,
-                    &y_prev,
-                    &capture,
-                    &applied,
-                    &mut scratch,
-                );
+                record(&lp, &mut streams, &active, t, &y_prev, &capture, &applied);
             }
             // the divergence check of each lane still running; a lane that stopped is held at
             // its last finite state
+            // as `out_of_bounds` tests (NaN is out), without branches so that it vectorises
             let mut bad = [false; L];
             for v in &y {
                 for (b, (x, m)) in bad.iter_mut().zip(v.0.iter().zip(&bound.0)) {
-                    *b |= x.is_nan() || x.abs() > *m;
+                    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                    let out = !(x.abs() <= *m);
+                    *b |= out;
                 }
             }
             for i in 0..L {
@@ -156,16 +149,7 @@ fn run<const L: usize>(
         now = if n == 0 { t_start } else { t_piece };
         if last {
             let (capture, applied) = lp.evaluate(now, &y);
-            record(
-                &lp,
-                &mut streams,
-                &active,
-                now,
-                &y,
-                &capture,
-                &applied,
-                &mut scratch,
-            );
+            record(&lp, &mut streams, &active, now, &y, &capture, &applied);
             break;
         }
         done += per;
@@ -196,8 +180,8 @@ fn lane_of<const L: usize>(y: &[Lanes<L>], i: usize, out: &mut [f64]) {
 }
 
 /// Feed each running lane's record at time `t`: the state `y` at `t`, the step's capture and
-/// the torque applied over it.
-#[allow(clippy::too_many_arguments)]
+/// the torque applied over it. What is the same operation in every lane (the reference, the
+/// largest |weight|) is taken on the lanes.
 #[inline(always)]
 fn record<const L: usize>(
     lp: &LaneLoop<'_, L>,
@@ -207,23 +191,27 @@ fn record<const L: usize>(
     y: &[Lanes<L>],
     c: &Capture<L>,
     applied: &[Lanes<L>; 2],
-    scratch: &mut [f64],
 ) {
+    let q_ref = lp.circle().position(t);
+    // `largest_abs` of each lane's weights, its rule on the lanes
+    let mut max_abs_weight = Lanes::splat(0.0);
+    for w in &y[5..] {
+        let a = w.abs();
+        max_abs_weight = Lanes::select(a.gt(max_abs_weight), a, max_abs_weight);
+    }
     for i in 0..L {
         if !active[i] {
             continue;
         }
-        lane_of(y, i, scratch);
-        let q_ref = lp.parts()[i].reference.sample(t).q;
         streams[i].push(&Record {
             t,
-            q: &scratch[..3],
-            q_ref: q_ref.as_slice(),
-            v: [scratch[3], scratch[4]],
+            q: &[y[0].0[i], y[1].0[i], y[2].0[i]],
+            q_ref: &[q_ref[0].0[i], q_ref[1].0[i], q_ref[2].0[i]],
+            v: [y[3].0[i], y[4].0[i]],
             tau: [c.tau[0].0[i], c.tau[1].0[i]],
             applied: [applied[0].0[i], applied[1].0[i]],
             psi_max: c.psi_max.0[i],
-            weights: &scratch[5..],
+            max_abs_weight: max_abs_weight.0[i],
         });
     }
 }
