@@ -1,7 +1,8 @@
 //! Criterion benches of the lane-parallel engine: the cost of one robot-step (one RK4 step of
 //! one robot's closed loop, with its metrics) by the scalar loop and by each compiled copy of
-//! the lanes (1, 4 and 8 robots per pass), and that cost across batch sizes from 16 to 100,000
-//! runs.
+//! the lanes (1, 4 and 8 robots per pass), that cost across batch sizes from 16 to 100,000
+//! runs, and a floor under it: the exponentials of a robot-step alone (`exp_floor`), which
+//! every lane must compute as the run alone does.
 //!
 //! cargo bench --bench lanes
 
@@ -11,7 +12,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use nhtrack::scenario::Scenario;
 use nhtrack::sim::batch::{run_batch_with, Engine, Keep};
-use nhtrack::sim::lanes::{run_metrics, Kernel};
+use nhtrack::sim::lanes::{run_metrics, Kernel, Lanes};
 
 /// `n` paper runs of `t_end` seconds whose masses differ (metrics only, a record every step).
 fn batch(n: usize, t_end: f64) -> Vec<Scenario> {
@@ -68,5 +69,45 @@ fn flat(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, robot_step, flat);
+/// The exponentials of `steps` robot-steps of four robots on AVX2 lanes, as the kernel takes
+/// them: per RK4 stage, one four-wide exp per node (9, the paper's network) of the node's
+/// distance to the stage's input, and the next stage's input depending on this stage's sum
+/// (the loop's chain). Nothing else of the step.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn exps_of_steps(steps: usize, x0: Lanes<4>) -> Lanes<4> {
+    let centers: [f64; 9] = std::array::from_fn(|j| -1.0 + 0.25 * j as f64);
+    let mut input = x0;
+    for _ in 0..4 * steps {
+        let mut sum = Lanes::splat(0.0);
+        for c in centers {
+            let off = input - c;
+            sum += (-(off * off) * 2.0).exp();
+        }
+        input = sum * 1e-3 + x0;
+    }
+    input
+}
+
+/// One thread: the floor the exponentials set under a robot-step of the four-lane copy (what
+/// `robot_step/Avx2x4` costs beyond it is the rest of the step).
+fn exp_floor(c: &mut Criterion) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        let mut group = c.benchmark_group("exp_floor");
+        let steps = 10_000;
+        // four robots per pass
+        group.throughput(Throughput::Elements(4 * steps as u64));
+        let x0 = Lanes([-0.3, -0.2, -0.1, -0.4]);
+        group.bench_function("Avx2x4", |b| {
+            // SAFETY: the CPU has AVX2 (checked above).
+            b.iter(|| black_box(unsafe { exps_of_steps(steps, black_box(x0)) }))
+        });
+        group.finish();
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = c;
+}
+
+criterion_group!(benches, robot_step, flat, exp_floor);
 criterion_main!(benches);
