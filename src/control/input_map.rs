@@ -218,8 +218,13 @@ impl NetworkInput {
         scale: &[f64],
         offset: &[f64],
     ) -> Result<Self> {
-        let known = map.signal_names(n);
-        let len = known.len();
+        let len = InputMap::len_for(n);
+        // the names are made only when signals are chosen by name (a run's build needs none)
+        let known = if names.is_empty() {
+            Vec::new()
+        } else {
+            map.signal_names(n)
+        };
         let mut select = Vec::with_capacity(names.len());
         for (i, n) in names.iter().enumerate() {
             match known.iter().position(|k| k == n) {

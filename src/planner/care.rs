@@ -6,6 +6,8 @@
 //! matrix sign function of the Hamiltonian [[A, -G], [-Q, -A^T]] (Roberts' method with
 //! determinant scaling), polished by Newton-Kleinman steps whose Lyapunov equations are solved
 //! by an LU factorisation of their Kronecker form. Sizes here are small (the chain length).
+//! Each thread remembers the last few equations it solved, so a batch of runs that share a
+//! planner's weights solves them once per thread.
 
 use nalgebra::DMatrix;
 
@@ -42,12 +44,56 @@ pub fn solve_care(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> Resul
     {
         return Err(Error::Riccati("non-finite coefficient".into()));
     }
+    if let Some(p) = solved(a, g, q) {
+        return Ok(p);
+    }
     let p0 = sign_function_solution(a, g, q)?;
     let p = newton_kleinman(a, g, q, p0)?;
     if p.clone().cholesky().is_none() {
         return Err(Error::Riccati("solution is not positive definite".into()));
     }
+    remember(a, g, q, &p);
     Ok(p)
+}
+
+/// How many equations (and their solutions) each thread remembers.
+const REMEMBERED: usize = 8;
+
+type Solved = ([DMatrix<f64>; 3], DMatrix<f64>);
+
+thread_local! {
+    /// The last equations solved on this thread, with their solutions. A batch builds many
+    /// planners with the same weights (one per run), and the solution is a function of the
+    /// equation's numbers alone, so an equation seen before is not solved again: the same
+    /// bits, without the cost that dominated the build of a run.
+    static SOLVED: std::cell::RefCell<Vec<Solved>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Whether two matrices hold the same bits (so -0 and 0 differ, as they may in the solution).
+fn same_bits(x: &DMatrix<f64>, y: &DMatrix<f64>) -> bool {
+    x.shape() == y.shape()
+        && x.iter()
+            .zip(y.iter())
+            .all(|(u, v)| u.to_bits() == v.to_bits())
+}
+
+/// The solution of an equation this thread solved before.
+fn solved(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    SOLVED.with_borrow(|seen| {
+        seen.iter()
+            .find(|([sa, sg, sq], _)| same_bits(sa, a) && same_bits(sg, g) && same_bits(sq, q))
+            .map(|(_, p)| p.clone())
+    })
+}
+
+/// Remember an equation and its solution (the oldest is forgotten past [`REMEMBERED`]).
+fn remember(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>, p: &DMatrix<f64>) {
+    SOLVED.with_borrow_mut(|seen| {
+        if seen.len() == REMEMBERED {
+            seen.remove(0);
+        }
+        seen.push(([a.clone(), g.clone(), q.clone()], p.clone()));
+    });
 }
 
 fn sign_function_solution(
@@ -139,4 +185,55 @@ fn newton_kleinman(
         }
     }
     Ok(p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn equation(q: f64) -> [DMatrix<f64>; 3] {
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
+        let g = DMatrix::from_row_slice(2, 2, &[0.0, 0.0, 0.0, 100.0]);
+        [a, g, DMatrix::identity(2, 2) * q]
+    }
+
+    #[test]
+    fn a_remembered_solution_is_the_solution_bit_for_bit() {
+        let [a, g, q] = equation(10.0);
+        // solved on a fresh thread, which has seen nothing
+        let (fresh, seen) = {
+            let (a, g, q) = (a.clone(), g.clone(), q.clone());
+            std::thread::spawn(move || {
+                let p = solve_care(&a, &g, &q).unwrap();
+                (p, SOLVED.with_borrow(|s| s.len()))
+            })
+            .join()
+            .unwrap()
+        };
+        assert_eq!(seen, 1);
+        let first = solve_care(&a, &g, &q).unwrap();
+        let again = solve_care(&a, &g, &q).unwrap();
+        assert!(same_bits(&first, &fresh) && same_bits(&again, &fresh));
+        assert!(care_residual(&a, &g, &q, &again) < 1e-9);
+        // the bits of -0 are another equation (its solution may differ in its last bits)
+        let mut a_neg = a.clone();
+        a_neg[(0, 0)] = -0.0;
+        assert!(solved(&a_neg, &g, &q).is_none());
+    }
+
+    #[test]
+    fn the_memory_is_bounded_and_every_answer_solves_its_equation() {
+        for round in 0..2 {
+            for k in 0..2 * REMEMBERED {
+                let [a, g, q] = equation(1.0 + k as f64);
+                let p = solve_care(&a, &g, &q).unwrap();
+                assert!(
+                    care_residual(&a, &g, &q, &p) < 1e-8,
+                    "round {round}, q = {}",
+                    1 + k
+                );
+                assert!(SOLVED.with_borrow(|s| s.len()) <= REMEMBERED);
+            }
+        }
+    }
 }
