@@ -114,7 +114,8 @@ def main():
     print(f"\n{'':<28}{'total':>10}{'per run per core':>20}{'lanes faster':>15}")
     for name, sec in rows:
         per = sec * threads / n
-        print(f"{name:<28}{sec:>9.2f}s{per * 1e3:>17.2f} ms{sec / lanes_time:>14.1f}x")
+        ratio = "" if name == "run_batch, lanes" else f"{sec / lanes_time:.1f}x"
+        print(f"{name:<28}{sec:>9.2f}s{per * 1e3:>17.2f} ms{ratio:>15}")
 
 
 if __name__ == "__main__":

@@ -161,3 +161,63 @@ fn streamed_metrics_equal_the_whole_logs() {
         assert!(whole.position.iae > 0.0 && whole.control_energy > 0.0);
     }
 }
+
+/// The threads of this process (Linux: /proc/self/task).
+#[cfg(target_os = "linux")]
+fn os_threads() -> usize {
+    std::fs::read_dir("/proc/self/task").unwrap().count()
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_batch_starts_no_more_threads_than_runs_and_refuses_past_the_most() {
+    use std::sync::atomic::Ordering;
+    let s: Vec<_> = scenarios().into_iter().take(3).collect();
+    let cancel = AtomicBool::new(false);
+    let e = run_batch(
+        &s,
+        Some(nhtrack::sim::batch::MAX_THREADS + 1),
+        Keep::Metrics,
+        &[0.1],
+        &cancel,
+        &AtomicUsize::new(0),
+    )
+    .unwrap_err();
+    assert!(e.to_string().starts_with("threads: at most 1024"), "{e}");
+    // 1024 threads asked for 3 runs: a watcher counts the process's threads while it runs
+    let (stop, most) = (AtomicBool::new(false), AtomicUsize::new(0));
+    let before = os_threads();
+    let (many, one) = std::thread::scope(|scope| {
+        scope.spawn(|| {
+            while !stop.load(Ordering::Relaxed) {
+                most.fetch_max(os_threads(), Ordering::Relaxed);
+                std::thread::sleep(std::time::Duration::from_millis(1));
+            }
+        });
+        let many = run_batch(
+            &s,
+            Some(1024),
+            Keep::Metrics,
+            &[0.1],
+            &cancel,
+            &AtomicUsize::new(0),
+        );
+        let one = run_batch(
+            &s,
+            Some(1),
+            Keep::Metrics,
+            &[0.1],
+            &cancel,
+            &AtomicUsize::new(0),
+        );
+        stop.store(true, Ordering::Relaxed);
+        (many.unwrap(), one.unwrap())
+    });
+    assert_eq!(many, one);
+    // the test harness may run other tests beside this one, each with a few threads
+    let most = most.into_inner();
+    assert!(
+        most >= before && most < before + 64,
+        "{before} threads before, {most} during"
+    );
+}

@@ -65,16 +65,24 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _sweep(args: argparse.Namespace) -> int:
-    import time
+def _lanes_argument(parser: argparse.ArgumentParser, default: str | None, also: str) -> None:
+    """``--lanes``: run_batch's ``lanes`` (a width as a number)."""
+    parser.add_argument("--lanes", choices=["auto", "off", "1", "4", "8"], default=default,
+                        type=str, help=f"robots per SIMD pass: off runs one at a time ({also}; "
+                        "the numbers are the same for every choice)")
 
+
+def _lanes(text: str | None) -> str | int | None:
+    return int(text) if text is not None and text.isdigit() else text
+
+
+def _sweep(args: argparse.Namespace) -> int:
     from .sweep_cli import run_sweep_file
 
-    start = time.perf_counter()
-    table, files = run_sweep_file(shipped_or_given(args.file, sweep=True), Path(args.out),
-                                  progress=not args.quiet,
-                                  engine=args.engine, scheduler=args.scheduler)
-    elapsed = time.perf_counter() - start
+    table, files, elapsed = run_sweep_file(shipped_or_given(args.file, sweep=True), Path(args.out),
+                                           progress=not args.quiet, engine=args.engine,
+                                           scheduler=args.scheduler, lanes=_lanes(args.lanes))
+    # the runs alone: writing the files and drawing the figure are not counted
     print(f"{table.rows} runs in {elapsed:.2f} s ({table.rows / elapsed:.1f} runs/s)")
     print("wrote:")
     for f in files:
@@ -85,7 +93,8 @@ def _sweep(args: argparse.Namespace) -> int:
 def _ablation(args: argparse.Namespace) -> int:
     from .ablation import format_summary, run_ablation
 
-    result = run_ablation(Path(args.out), quick=args.quick, threads=args.threads, progress=not args.quiet)
+    result = run_ablation(Path(args.out), quick=args.quick, threads=args.threads, progress=not args.quiet,
+                          lanes=_lanes(args.lanes))
     if "figures_skipped" in result:
         print(result["figures_skipped"])
     print(format_summary(result))
@@ -160,12 +169,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     sw.add_argument("--engine", choices=["local", "dask"], default=None, help="default: local")
     sw.add_argument("--scheduler", default=None, help="dask scheduler address (default: a LocalCluster)")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    _lanes_argument(sw, default=None, also="default: the file's lanes, else auto")
     sw.set_defaults(func=_sweep)
     ab = sub.add_parser("ablation", help="when does the network help? controllers x plants x references")
     ab.add_argument("--out", required=True, help="output directory")
     ab.add_argument("--quick", action="store_true", help="2 x 2 plants, k2 = 10 and 0.1, the paper's k1 and r (seconds)")
     ab.add_argument("--threads", type=int, default=None)
     ab.add_argument("--quiet", action="store_true", help="no progress bar")
+    _lanes_argument(ab, default="auto", also="default auto")
     ab.set_defaults(func=_ablation)
     args = parser.parse_args(argv)
     from . import DivergenceError

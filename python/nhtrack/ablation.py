@@ -178,8 +178,11 @@ def _key(rec: dict[str, Any], controller: str) -> tuple[Any, ...]:
     return (controller, *(rec[c] for c in CASE), rec["mass_x"], rec["inertia_x"])
 
 
-def run_ablation(out: Path, quick: bool = False, threads: int | None = None, progress: bool = True) -> dict[str, Any]:
+def run_ablation(out: Path, quick: bool = False, threads: int | None = None, progress: bool = True,
+                 lanes: str | int | None = "auto") -> dict[str, Any]:
     """Run the study; write ablation.csv, ablation.json and the heatmaps into ``out``.
+    ``threads`` and ``lanes`` are :func:`nhtrack.run_batch`'s (the numbers are the same for
+    every ``lanes``).
 
     Without matplotlib there are no heatmaps: ``result["figures"]`` is empty and
     ``result["figures_skipped"]`` says what to install (also logged to the ``nhtrack`` logger)."""
@@ -187,7 +190,7 @@ def run_ablation(out: Path, quick: bool = False, threads: int | None = None, pro
     out.mkdir(parents=True, exist_ok=True)
     runs = build_runs(quick)
     start = time.perf_counter()
-    table = run_batch([r["scenario"] for r in runs], threads=threads, progress=progress)
+    table = run_batch([r["scenario"] for r in runs], threads=threads, progress=progress, lanes=lanes)
     elapsed = time.perf_counter() - start
     records = []
     for i, r in enumerate(runs):

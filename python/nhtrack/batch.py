@@ -11,6 +11,7 @@ from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, Union
 import numpy as np
 
 from . import _core
+from ._checks import scenario_list
 from ._core import Scenario
 from .table import TRAJECTORY_FIELDS, Table
 
@@ -47,9 +48,10 @@ def run_batch(
     stride: Optional[int] = None,
     thresholds: Sequence[float] = (0.1, 0.01),
     progress: bool = False,
-    lanes: Union[str, int] = "auto",
+    lanes: Union[str, int, None] = "auto",
 ) -> Table:
-    """Run independent scenarios on ``threads`` threads (None: all cores), GIL released.
+    """Run independent scenarios on ``threads`` threads (None: all cores; at most 1024, and
+    never more than there are scenarios), GIL released.
 
     Returns a :class:`Table` with one row of metrics per scenario (``position_rms``,
     ``heading_iae``, ``settling_0.1``, ``peak_torque``, ``control_energy``, ``diverged``, ...).
@@ -70,12 +72,9 @@ def run_batch(
     four at a time; leftovers that fill at most half the lanes, and every other run, go one by
     one. ``"off"`` runs every scenario one by one; 4 or 8 set the robots per pass (one per
     pass without AVX2); 1 is one robot per pass through the lanes, slower than ``"off"``, for
-    checking. Every choice gives the same numbers, bit for bit.
+    checking; None is ``"auto"``. Every choice gives the same numbers, bit for bit.
     """
-    items = list(scenarios)
-    for i, s in enumerate(items):
-        if not isinstance(s, Scenario):
-            raise TypeError(f"scenarios[{i}]: expected nhtrack.Scenario, got {type(s).__name__}")
+    items = scenario_list(scenarios)
     callback, bar = _progress_bar(len(items), progress)
     try:
         raw = _core.run_batch(items, threads, keep, stride, thresholds, callback, lanes)
@@ -179,6 +178,9 @@ def sweep_scenarios(
         raise TypeError(f"n must be an integer, got {type(n).__name__}")
     if (grid is None) == (sample is None):
         raise ValueError("give exactly one of grid= or sample=")
+    if grid is not None and n is not None:
+        raise ValueError("n: the number of random points applies to sample= only (a grid runs "
+                         "every combination)")
     if grid is not None and len(grid) == 0:
         raise ValueError("grid: give at least one key to vary (an empty grid would run the base once)")
     if sample is not None and len(sample) == 0:
@@ -204,28 +206,35 @@ def sweep(
     progress: bool = False,
     engine: str = "local",
     scheduler: Optional[str] = None,
-    chunk: int = 16,
-    lanes: Union[str, int] = "auto",
+    chunk: Optional[int] = None,
+    lanes: Union[str, int, None] = "auto",
 ) -> Table:
     """Run ``base`` over a grid (``grid={"robot.mass": [0.5, 1, 2], ...}``: every combination) or
     a random sample (``sample={"robot.mass": (0.5, 4.0)}, n=100, seed=0``: uniform in each
     range, integers in it for an integer setting such as ``simulation.seed``, or
     ``{"choices": [...]}``). Returns a :class:`Table` with one column per swept key
     and one per metric. ``engine="dask"`` sends chunks of scenarios to a dask.distributed
-    cluster (``scheduler`` address, or a LocalCluster); results are identical. ``lanes`` is
+    cluster (``scheduler`` address, or a LocalCluster), ``chunk`` scenarios per task (default
+    16); results are identical. ``threads`` is the local engine's, ``scheduler`` and ``chunk``
+    the Dask engine's: one given to the other engine is a ValueError. ``lanes`` is
     :func:`run_batch`'s (for the Dask engine, applied to each chunk on its worker).
     """
+    if engine not in ("local", "dask"):
+        raise ValueError(f"engine must be 'local' or 'dask', got {engine!r}")
+    unused: dict[str, Any] = {"scheduler": scheduler, "chunk": chunk} if engine == "local" else {"threads": threads}
+    for name, value in unused.items():
+        if value is not None:
+            raise ValueError(f"{name}: applies to engine={'dask' if engine == 'local' else 'local'!r}, "
+                             f"not engine={engine!r} (got {value!r})")
     points, scenarios = sweep_scenarios(base, grid, sample, n, seed)
     result: Mapping[str, Any]
     if engine == "local":
         result = run_batch(scenarios, threads=threads, thresholds=thresholds, progress=progress, lanes=lanes)
-    elif engine == "dask":
+    else:
         from .dask_engine import run_batch_dask
 
-        result = run_batch_dask(scenarios, scheduler=scheduler, chunk=chunk, thresholds=thresholds, progress=progress,
-                                lanes=lanes)
-    else:
-        raise ValueError(f"engine must be 'local' or 'dask', got {engine!r}")
+        result = run_batch_dask(scenarios, scheduler=scheduler, chunk=16 if chunk is None else chunk,
+                                thresholds=thresholds, progress=progress, lanes=lanes)
     columns: dict[str, Any] = {k: [p[k] for p in points] for k in points[0]}
     columns.update(result)
     return Table(columns)

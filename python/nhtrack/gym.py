@@ -60,6 +60,7 @@ try:
 except ImportError as e:  # pragma: no cover - exercised only without gymnasium
     raise ImportError('nhtrack.gym needs gymnasium: pip install "nhtrack[gym]"') from e
 
+from ._checks import real_array
 from ._core import Controller, DivergenceError, Plant, Reference, Scenario, tracking_observation
 from .drawing import draw_frame
 
@@ -191,10 +192,7 @@ class TrackingEnv(gymnasium.Env):
         return obs, {"time": 0.0, "q": self.plant.state[0], "position_error": position, "diverged": False}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError) as e:
-            raise TypeError(f"action must be two wheel torques, got {action!r}") from e
+        a = real_array(action, "action", "two wheel torques ({kind})")
         if a.shape != (2,):
             raise ValueError(f"action must have shape (2,), got {a.shape}")
         if not np.all(np.isfinite(a)):

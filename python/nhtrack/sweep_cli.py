@@ -2,7 +2,9 @@
 
     base = "../scenarios/paper.toml"   # optional, relative to this file (default: the paper)
     metric = "position_rms"            # the column to plot (default position_rms)
-    threads = 2                        # optional
+    threads = 2                        # optional (the local engine's)
+    lanes = "auto"                     # optional: "off", 1, 4 or 8 (run_batch's lanes)
+    engine = "local"                   # or "dask", with scheduler = "host:port", chunk = 16
     [grid]                             # every combination ...
     "robot.mass" = [0.5, 1.0, 2.0]
     "robot.inertia" = [0.5, 1.0, 2.0]
@@ -14,6 +16,7 @@ from __future__ import annotations
 import difflib
 import json
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +27,7 @@ from ._core import Scenario
 from .batch import sweep
 from .table import Table
 
-KNOWN = {"base", "metric", "threads", "grid", "sample", "n", "seed", "engine", "scheduler", "chunk"}
+KNOWN = {"base", "metric", "threads", "grid", "sample", "n", "seed", "engine", "scheduler", "chunk", "lanes"}
 
 
 def load_sweep(path: Path) -> dict[str, Any]:
@@ -46,8 +49,13 @@ def load_sweep(path: Path) -> dict[str, Any]:
 
 
 def run_sweep_file(path: Path, out: Path, progress: bool = True, engine: str | None = None,
-                   scheduler: str | None = None) -> tuple[Table, list[Path]]:
-    """Run the sweep in ``path``; write results.csv, results.npz and sweep.png into ``out``."""
+                   scheduler: str | None = None,
+                   lanes: str | int | None = None) -> tuple[Table, list[Path], float]:
+    """Run the sweep in ``path``; write results.csv, results.npz and sweep.png into ``out``.
+    ``engine``, ``scheduler`` and ``lanes`` override the file's. A file may hold the settings
+    of both engines: ``threads`` is read by the local engine, ``scheduler`` and ``chunk`` by
+    the Dask engine. Returns the table, the files written and the seconds the runs took
+    (without writing the files)."""
     path = Path(path)
     spec = load_sweep(path)
     base = Scenario.paper()
@@ -61,18 +69,23 @@ def run_sweep_file(path: Path, out: Path, progress: bool = True, engine: str | N
         close = difflib.get_close_matches(str(metric), known, n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
         raise ValueError(f"metric: unknown column {metric!r}{hint}; columns: {known}")
+    engine = engine or spec.get("engine", "local")
+    chunk = _integer(spec, "chunk", 16)
+    start = time.perf_counter()
     table = sweep(
         base,
         grid=spec.get("grid"),
         sample=spec.get("sample"),
         n=spec.get("n"),
         seed=_integer(spec, "seed", 0),
-        threads=spec.get("threads"),
+        threads=spec.get("threads") if engine == "local" else None,
         progress=progress,
-        engine=engine or spec.get("engine", "local"),
-        scheduler=scheduler or spec.get("scheduler"),
-        chunk=_integer(spec, "chunk", 16),
+        engine=engine,
+        scheduler=scheduler or (spec.get("scheduler") if engine == "dask" else None),
+        chunk=chunk if engine == "dask" else None,
+        lanes=spec.get("lanes", "auto") if lanes is None else lanes,
     )
+    seconds = time.perf_counter() - start
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     files = [out / "results.csv", out / "results.npz"]
@@ -87,7 +100,7 @@ def run_sweep_file(path: Path, out: Path, progress: bool = True, engine: str | N
         files.append(plot_sweep(table, params, metric, out / "sweep.png", grid="grid" in spec))
     except ImportError as exc:
         print(exc, file=sys.stderr)
-    return table, files
+    return table, files, seconds
 
 
 def plot_sweep(table: Table, params: list[str], metric: str, path: Path, grid: bool) -> Path:

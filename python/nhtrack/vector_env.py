@@ -34,6 +34,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
+from ._checks import real_array
 from ._core import PlantBatch
 
 if TYPE_CHECKING:
@@ -302,11 +303,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
 
     def _checked(self, actions: Any) -> npt.NDArray[np.float64]:
         """``actions`` as a (num_envs, 2) float64 array, finite where a sub-env is stepped."""
-        try:
-            a = np.asarray(actions, dtype=np.float64)
-        except (TypeError, ValueError) as e:
-            raise TypeError(f"actions must be an array of numbers of shape ({self.num_envs}, 2), "
-                            f"got {type(actions).__name__}") from e
+        a = real_array(actions, "actions", f"an array of {{kind}} of shape ({self.num_envs}, 2)")
         if a.shape != (self.num_envs, 2):
             raise ValueError(f"actions must have shape ({self.num_envs}, 2), got {a.shape}")
         bad = np.argwhere(~np.isfinite(a) & ~self._autoreset[:, None])

@@ -187,18 +187,32 @@ fn float_rows(name: &str, v: &Bound<'_, PyAny>, rows: usize, cols: usize) -> PyR
             }
         }
     }
+    // real numbers only: numpy's cast to float64 would drop an imaginary part (with a
+    // warning), read the text "1.5" as a number and None as NaN (the messages are those of
+    // `nhtrack._checks.real_array`)
+    let np = v.py().import("numpy")?;
+    let expected =
+        |kind: &str| format!("{name} must be an array of {kind} of shape ({rows}, {cols})");
+    let numbers = || PyTypeError::new_err(format!("{}, got {}", expected("numbers"), type_name(v)));
+    let raw = np.call_method1("asarray", (v,)).map_err(|_| numbers())?;
+    let dtype = raw.getattr("dtype")?;
+    let kind: String = dtype.getattr("kind")?.extract()?;
+    if !matches!(kind.as_str(), "b" | "i" | "u" | "f") {
+        return Err(PyTypeError::new_err(format!(
+            "{}, got {} of dtype {}",
+            expected("real numbers"),
+            type_name(v),
+            dtype.str()?
+        )));
+    }
     // a new C-ordered, aligned array (numpy's ascontiguousarray would keep a misaligned one,
     // and make a scalar 1-d)
-    let np = v.py().import("numpy")?;
     let kwargs = PyDict::new(v.py());
     kwargs.set_item("dtype", "float64")?;
     kwargs.set_item("order", "C")?;
-    let a = np.call_method("array", (v,), Some(&kwargs)).map_err(|_| {
-        PyTypeError::new_err(format!(
-            "{name} must be an array of numbers of shape ({rows}, {cols}), got {}",
-            type_name(v)
-        ))
-    })?;
+    let a = np
+        .call_method("array", (raw,), Some(&kwargs))
+        .map_err(|_| numbers())?;
     let a = a.cast_into::<numpy::PyUntypedArray>()?;
     if a.shape() != [rows, cols] {
         return Err(PyValueError::new_err(format!(

@@ -182,7 +182,11 @@ pub fn run_one(
     })
 }
 
-/// Run every scenario on `threads` threads (None: all cores). `done` counts finished runs (for
+/// The most threads a batch starts ([`run_batch`]'s `threads`).
+pub const MAX_THREADS: usize = 1024;
+
+/// Run every scenario on `threads` threads (None: all cores; at most [`MAX_THREADS`], and no
+/// more than there are scenarios). `done` counts finished runs (for
 /// progress reports); setting `cancel` stops the batch promptly with [`Error::Interrupted`].
 /// A scenario that diverges does not stop the batch: its result says when.
 ///
@@ -237,11 +241,23 @@ pub fn run_batch_with(
     for (i, th) in thresholds.iter().enumerate() {
         crate::validate::positive(&format!("thresholds[{i}]"), *th)?;
     }
-    if threads == Some(0) {
-        return Err(Error::Invalid {
-            field: "threads".into(),
-            reason: "must be >= 1".into(),
-        });
+    match threads {
+        Some(0) => {
+            return Err(Error::Invalid {
+                field: "threads".into(),
+                reason: "must be >= 1".into(),
+            })
+        }
+        Some(n) if n > MAX_THREADS => {
+            return Err(Error::Invalid {
+                field: "threads".into(),
+                reason: format!(
+                    "at most {MAX_THREADS}, got {n} (each is an operating-system thread; None \
+                     uses every core)"
+                ),
+            })
+        }
+        _ => {}
     }
     let kernel = match engine.width() {
         Some(w) => crate::sim::lanes::Kernel::for_width(w).map_err(|_| Error::Invalid {
@@ -256,7 +272,8 @@ pub fn run_batch_with(
     };
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
-        builder = builder.num_threads(n);
+        // no more threads than runs: the others would only be started and stopped
+        builder = builder.num_threads(n.min(scenarios.len().max(1)));
     }
     let pool = builder.build().map_err(|e| Error::Invalid {
         field: "threads".into(),

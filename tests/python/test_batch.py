@@ -57,8 +57,9 @@ def test_bad_scenario_is_named_by_index():
         nhtrack.run_batch([ss[0], "not a scenario"])
     with pytest.raises(ValueError, match="threads"):
         nhtrack.run_batch(ss, threads=0)
-    with pytest.raises(ValueError, match="keep"):
-        nhtrack.run_batch(ss, keep="everything")
+    # each thread is an operating-system thread: far more than a machine has is refused
+    with pytest.raises(ValueError, match=r"^threads: at most 1024, got 1025"):
+        nhtrack.run_batch(ss, threads=1025)
 
 
 def test_decimated_trajectories():
@@ -177,6 +178,63 @@ def test_the_dask_engine_refuses_bad_lanes_before_any_work():
         nhtrack.sweep(base, grid={"robot.mass": [0.5]}, engine="dask", lanes="fast")
     with pytest.raises(TypeError, match="lanes"):
         nhtrack.sweep(base, grid={"robot.mass": [0.5]}, engine="dask", lanes=4.0)
+
+
+def test_the_dask_engine_names_bad_input_and_an_empty_batch_starts_no_cluster(monkeypatch):
+    pytest.importorskip("dask.distributed")
+    from nhtrack.dask_engine import run_batch_dask
+
+    base = nhtrack.Scenario.paper().with_values({"simulation.t_end": 0.05})
+    with pytest.raises(TypeError, match=r"^scenarios\[1\]: expected nhtrack.Scenario, got dict"):
+        run_batch_dask([base, {"robot.mass": 1}])
+    for chunk, error in ((2.5, TypeError), ("4", TypeError), (True, TypeError), (0, ValueError)):
+        with pytest.raises(error, match="^chunk must be"):
+            run_batch_dask([base], chunk=chunk)
+    # no scenario: the local batch's empty table, and no cluster is started (one would fail)
+    import dask.distributed
+
+    def no_cluster(*args, **kwargs):
+        raise AssertionError("a cluster was started for an empty batch")
+
+    monkeypatch.setattr(dask.distributed, "LocalCluster", no_cluster)
+    empty, local = run_batch_dask([]), nhtrack.run_batch([])
+    assert empty.rows == 0 and list(empty) == list(local) and len(local) > 20
+
+
+def test_a_sweep_refuses_the_other_engines_settings():
+    base = nhtrack.Scenario.paper().with_values({"simulation.t_end": 0.05})
+    grid = {"robot.mass": [0.5, 1.0]}
+    for kwargs, text in (({"engine": "dask", "threads": 0}, "^threads: applies to engine='local'"),
+                         ({"engine": "dask", "threads": 2}, "^threads: applies to engine='local'"),
+                         ({"chunk": 0}, "^chunk: applies to engine='dask'"),
+                         ({"scheduler": "tcp://127.0.0.1:1"}, "^scheduler: applies to engine='dask'"),
+                         ({"n": 5}, "^n: the number of random points applies to sample= only")):
+        with pytest.raises(ValueError, match=text):
+            nhtrack.sweep(base, grid=grid, **kwargs)
+
+
+def test_the_cli_sets_the_lanes_of_a_sweep_and_of_the_ablation(tmp_path):
+    spec = tmp_path / "s.toml"
+    spec.write_text('lanes = "off"\n[grid]\n"robot.mass" = [0.5, 0.6, 0.7, 0.8]\n"simulation.t_end" = [0.2]\n')
+    tables = {}
+    for lanes in (None, "4", "auto"):
+        out = tmp_path / f"o{lanes}"
+        cmd = [sys.executable, "-m", "nhtrack", "sweep", str(spec), "--out", str(out), "--quiet"]
+        proc = subprocess.run(cmd + ([] if lanes is None else ["--lanes", lanes]), capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+        tables[lanes] = (out / "results.csv").read_text()
+    assert tables[None] == tables["4"] == tables["auto"]
+    bad = subprocess.run([sys.executable, "-m", "nhtrack", "sweep", str(spec), "--out", str(tmp_path / "b"),
+                          "--lanes", "3"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "--lanes" in bad.stderr
+    spec.write_text('lanes = "fast"\n[grid]\n"robot.mass" = [0.5]\n')
+    bad = subprocess.run([sys.executable, "-m", "nhtrack", "sweep", str(spec), "--out", str(tmp_path / "b")],
+                         capture_output=True, text=True)
+    assert bad.returncode != 0 and "lanes" in bad.stderr
+    from nhtrack.ablation import run_ablation
+
+    with pytest.raises(ValueError, match="lanes"):
+        run_ablation(tmp_path / "ab", quick=True, progress=False, lanes="fast")
 
 
 def test_scenarios_and_simulators_pickle():

@@ -134,11 +134,14 @@ def test_unseeded_resets_draw_new_noise_and_a_seed_fixes_the_sequence():
 def test_bad_actions_and_a_blow_up():
     env = nhtrack.gym.TrackingEnv(short())
     env.reset()
-    for bad in (np.zeros((1, 2)), np.zeros(3), 1.0, None):
+    for bad in (np.zeros((1, 2)), np.zeros(3), 1.0):
         with pytest.raises(ValueError, match="^action must have shape"):
             env.step(bad)
-    with pytest.raises(TypeError, match="^action"):
-        env.step("ab")
+    # not real numbers: refused, not cast (numpy would drop the imaginary part with a warning,
+    # read the text "1.5" as a number and None as NaN)
+    for bad in ("ab", None, np.zeros(2, complex), np.array([0.0, None], dtype=object), ["1.5", "2"], [[1.0], [1.0, 2.0]]):
+        with pytest.raises(TypeError, match="^action must be two wheel torques"):
+            env.step(bad)
     for kwargs, exc in (({"torque_limit": True}, TypeError), ({"initial_noise": "a"}, TypeError),
                         ({"reward_weights": 5}, TypeError), ({"scenario": 5}, TypeError)):
         with pytest.raises(exc, match=next(iter(kwargs))):

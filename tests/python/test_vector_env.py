@@ -477,7 +477,9 @@ def test_odd_action_arrays_and_the_two_checks_say_the_same():
             break
     assert restarting._pending and restarting._autoreset.tolist() == [True, False]
     for bad, error in [([[0.0, 0.0], [np.nan, 0.0]], ValueError), ([[0.0, 0.0], [0.0, -np.inf]], ValueError),
-                       (None, ValueError), (3.0, ValueError), ("ab", TypeError), (np.zeros((2, 3)), ValueError)]:
+                       (None, TypeError), (3.0, ValueError), ("ab", TypeError), (np.zeros((2, 3)), ValueError),
+                       (np.zeros((2, 2), complex), TypeError), (np.array([[0, None]] * 2, dtype=object), TypeError),
+                       ([["1", "2"]] * 2, TypeError)]:
         messages = []
         for e in (env, restarting):
             with pytest.raises(error) as caught:
