@@ -60,6 +60,7 @@ mod tests {
     use crate::reference::Reference;
 
     #[test]
+    #[allow(clippy::needless_range_loop)] // one index over five arrays
     fn each_lane_is_its_circle_bit_for_bit() {
         let circles = [
             Circle::new(2.0, 1.0).unwrap(),
