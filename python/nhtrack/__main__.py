@@ -72,16 +72,12 @@ def _lanes_argument(parser: argparse.ArgumentParser, default: str | None, also: 
                         "the numbers are the same for every choice)")
 
 
-def _lanes(text: str | None) -> str | int | None:
-    return int(text) if text is not None and text.isdigit() else text
-
-
 def _sweep(args: argparse.Namespace) -> int:
     from .sweep_cli import run_sweep_file
 
     table, files, elapsed = run_sweep_file(shipped_or_given(args.file, sweep=True), Path(args.out),
                                            progress=not args.quiet, engine=args.engine,
-                                           scheduler=args.scheduler, lanes=_lanes(args.lanes))
+                                           scheduler=args.scheduler, lanes=args.lanes)
     # the runs alone: writing the files and drawing the figure are not counted
     print(f"{table.rows} runs in {elapsed:.2f} s ({table.rows / elapsed:.1f} runs/s)")
     print("wrote:")
@@ -91,10 +87,11 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _ablation(args: argparse.Namespace) -> int:
+    from ._checks import lanes_value
     from .ablation import format_summary, run_ablation
 
     result = run_ablation(Path(args.out), quick=args.quick, threads=args.threads, progress=not args.quiet,
-                          lanes=_lanes(args.lanes))
+                          lanes=lanes_value(args.lanes))
     if "figures_skipped" in result:
         print(result["figures_skipped"])
     print(format_summary(result))

@@ -186,6 +186,8 @@ def run_ablation(out: Path, quick: bool = False, threads: int | None = None, pro
 
     Without matplotlib there are no heatmaps: ``result["figures"]`` is empty and
     ``result["figures_skipped"]`` says what to install (also logged to the ``nhtrack`` logger)."""
+    # the batch's settings checked before anything is written (an empty batch checks them)
+    run_batch([], threads=threads, lanes=lanes)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     runs = build_runs(quick)

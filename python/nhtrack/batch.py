@@ -178,6 +178,10 @@ def sweep_scenarios(
         raise TypeError(f"n must be an integer, got {type(n).__name__}")
     if (grid is None) == (sample is None):
         raise ValueError("give exactly one of grid= or sample=")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise TypeError(f"seed must be an integer, got {type(seed).__name__}")
+    if seed < 0:
+        raise ValueError(f"seed must be >= 0, got {seed}")
     if grid is not None and n is not None:
         raise ValueError("n: the number of random points applies to sample= only (a grid runs "
                          "every combination)")

@@ -44,6 +44,7 @@ def run_batch_dask(
     empty.pop("n", None)
     if isinstance(chunk, bool) or not isinstance(chunk, numbers.Integral):
         raise TypeError(f"chunk must be an integer, got {type(chunk).__name__}")
+    chunk = int(chunk)  # a numpy integer would slice in its own (overflowing) arithmetic
     if chunk < 1:
         raise ValueError(f"chunk must be >= 1, got {chunk}")
     scenarios = scenario_list(scenarios)

@@ -3,7 +3,7 @@
     base = "../scenarios/paper.toml"   # optional, relative to this file (default: the paper)
     metric = "position_rms"            # the column to plot (default position_rms)
     threads = 2                        # optional (the local engine's)
-    lanes = "auto"                     # optional: "off", 1, 4 or 8 (run_batch's lanes)
+    lanes = "auto"                     # optional: "off", 1, 4 or 8 (run_batch's lanes; "4" too)
     engine = "local"                   # or "dask", with scheduler = "host:port", chunk = 16
     [grid]                             # every combination ...
     "robot.mass" = [0.5, 1.0, 2.0]
@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from ._checks import lanes_value
 from ._core import Scenario
 from .batch import sweep
 from .table import Table
@@ -70,7 +71,8 @@ def run_sweep_file(path: Path, out: Path, progress: bool = True, engine: str | N
         hint = f" (did you mean {close[0]!r}?)" if close else ""
         raise ValueError(f"metric: unknown column {metric!r}{hint}; columns: {known}")
     engine = engine or spec.get("engine", "local")
-    chunk = _integer(spec, "chunk", 16)
+    # each engine reads its own settings (a file may hold both)
+    chunk = _integer(spec, "chunk", 16) if engine == "dask" else None
     start = time.perf_counter()
     table = sweep(
         base,
@@ -82,8 +84,8 @@ def run_sweep_file(path: Path, out: Path, progress: bool = True, engine: str | N
         progress=progress,
         engine=engine,
         scheduler=scheduler or (spec.get("scheduler") if engine == "dask" else None),
-        chunk=chunk if engine == "dask" else None,
-        lanes=spec.get("lanes", "auto") if lanes is None else lanes,
+        chunk=chunk,
+        lanes=lanes_value(spec.get("lanes", "auto") if lanes is None else lanes),
     )
     seconds = time.perf_counter() - start
     out = Path(out)

@@ -179,40 +179,34 @@ fn seed_of(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u64> {
 /// An argument as `rows` x `cols` float64 numbers (any array-like numpy converts), copied, or
 /// an error naming `name` and the shape it needs.
 fn float_rows(name: &str, v: &Bound<'_, PyAny>, rows: usize, cols: usize) -> PyResult<Vec<f64>> {
-    // an array of the right kind already (a step's usual argument): read as it is
-    if let Ok(a) = v.cast::<PyArray2<f64>>() {
+    // an array of the right kind already (a step's usual argument): read as it is (a
+    // subclass, such as a masked array, goes through the check below)
+    let exact = v.is_exact_instance_of::<numpy::PyUntypedArray>();
+    if let (true, Ok(a)) = (exact, v.cast::<PyArray2<f64>>()) {
         if a.shape() == [rows, cols] {
             if let Some(values) = copied(a) {
                 return Ok(values);
             }
         }
     }
-    // real numbers only: numpy's cast to float64 would drop an imaginary part (with a
-    // warning), read the text "1.5" as a number and None as NaN (the messages are those of
-    // `nhtrack._checks.real_array`)
-    let np = v.py().import("numpy")?;
-    let expected =
-        |kind: &str| format!("{name} must be an array of {kind} of shape ({rows}, {cols})");
-    let numbers = || PyTypeError::new_err(format!("{}, got {}", expected("numbers"), type_name(v)));
-    let raw = np.call_method1("asarray", (v,)).map_err(|_| numbers())?;
-    let dtype = raw.getattr("dtype")?;
-    let kind: String = dtype.getattr("kind")?.extract()?;
-    if !matches!(kind.as_str(), "b" | "i" | "u" | "f") {
-        return Err(PyTypeError::new_err(format!(
-            "{}, got {} of dtype {}",
-            expected("real numbers"),
-            type_name(v),
-            dtype.str()?
-        )));
-    }
+    // real numbers only, checked by the package's own check (one rule and one message for
+    // the environments and the batch): numpy's cast to float64 would drop an imaginary part
+    // (with a warning), read the text "1.5" as a number, None as NaN and a masked array's
+    // hidden values as numbers
+    let expected = format!("an array of {{kind}} of shape ({rows}, {cols})");
+    let raw = v
+        .py()
+        .import("nhtrack._checks")?
+        .call_method1("real_array", (v, name, expected))?;
     // a new C-ordered, aligned array (numpy's ascontiguousarray would keep a misaligned one,
     // and make a scalar 1-d)
     let kwargs = PyDict::new(v.py());
     kwargs.set_item("dtype", "float64")?;
     kwargs.set_item("order", "C")?;
-    let a = np
-        .call_method("array", (raw,), Some(&kwargs))
-        .map_err(|_| numbers())?;
+    let a = v
+        .py()
+        .import("numpy")?
+        .call_method("array", (raw,), Some(&kwargs))?;
     let a = a.cast_into::<numpy::PyUntypedArray>()?;
     if a.shape() != [rows, cols] {
         return Err(PyValueError::new_err(format!(

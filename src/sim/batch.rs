@@ -80,9 +80,7 @@ pub fn check_memory(scenarios: &[Scenario], threads: Option<usize>, keep: Keep) 
             Keep::Decimated(stride) => b / stride.max(1) as f64,
         };
     }
-    let at_once = threads
-        .unwrap_or_else(rayon::current_num_threads)
-        .clamp(1, scenarios.len().max(1));
+    let at_once = pool_threads(threads, scenarios.len());
     let running = largest * at_once as f64;
     let what = if at_once == 1 {
         "the log of the largest run".to_string()
@@ -185,6 +183,21 @@ pub fn run_one(
 /// The most threads a batch starts ([`run_batch`]'s `threads`).
 pub const MAX_THREADS: usize = 1024;
 
+/// The threads of a batch of `runs` runs: `threads`, or for None every core (as rayon counts
+/// them: `RAYON_NUM_THREADS` if set, else the cores this process may use), and no more than
+/// there are runs (the others would only be started and stopped). Counted without starting
+/// rayon's global pool, which would stay for the life of the process.
+fn pool_threads(threads: Option<usize>, runs: usize) -> usize {
+    let cores = || {
+        std::env::var("RAYON_NUM_THREADS")
+            .ok()
+            .and_then(|v| v.parse::<usize>().ok())
+            .filter(|&n| n > 0)
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+    };
+    threads.unwrap_or_else(cores).clamp(1, runs.max(1))
+}
+
 /// Run every scenario on `threads` threads (None: all cores; at most [`MAX_THREADS`], and no
 /// more than there are scenarios). `done` counts finished runs (for
 /// progress reports); setting `cancel` stops the batch promptly with [`Error::Interrupted`].
@@ -271,10 +284,7 @@ pub fn run_batch_with(
         _ => None,
     };
     let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = threads {
-        // no more threads than runs: the others would only be started and stopped
-        builder = builder.num_threads(n.min(scenarios.len().max(1)));
-    }
+    builder = builder.num_threads(pool_threads(threads, scenarios.len()));
     let pool = builder.build().map_err(|e| Error::Invalid {
         field: "threads".into(),
         reason: e.to_string(),

@@ -180,6 +180,51 @@ def test_the_dask_engine_refuses_bad_lanes_before_any_work():
         nhtrack.sweep(base, grid={"robot.mass": [0.5]}, engine="dask", lanes=4.0)
 
 
+def test_a_batch_on_every_core_starts_no_more_threads_than_runs_and_leaves_none(tmp_path):
+    # RAYON_NUM_THREADS=16 stands for a 16-core machine; one run needs one thread, and the
+    # batch must not leave rayon's global pool of 16 behind (it once counted the cores by
+    # starting that pool, then started a second pool of 16)
+    code = """
+import threading, time, nhtrack
+def count():
+    for line in open("/proc/self/status"):
+        if line.startswith("Threads:"):
+            return int(line.split()[1])
+base = nhtrack.Scenario.paper().with_values({"simulation.t_end": 1.0})
+before, most, stop = count(), [0], threading.Event()
+def watch():
+    while not stop.is_set():
+        most[0] = max(most[0], count())
+        time.sleep(0.0005)
+w = threading.Thread(target=watch)
+w.start()
+for lanes in ("off", "auto"):
+    nhtrack.run_batch([base], threads=None, lanes=lanes)
+stop.set()
+w.join()
+for _ in range(200):  # the pool's thread ends soon after the batch
+    if count() <= before:
+        break
+    time.sleep(0.01)
+print(before, most[0], count())
+"""
+    env = {**__import__("os").environ, "RAYON_NUM_THREADS": "16"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    before, most, after = (int(x) for x in out.stdout.split())
+    # the watcher above, the batch's worker (the calling thread polls Ctrl-C) and one pool
+    # thread; before the fix, 35
+    assert most <= before + 3, out.stdout
+    assert after <= before, out.stdout
+
+
+def test_scenarios_must_be_a_list_of_scenarios():
+    base = nhtrack.Scenario.paper()
+    with pytest.raises(TypeError, match=r"^scenarios must be a list of nhtrack.Scenario, got one Scenario"):
+        nhtrack.run_batch(base)
+    with pytest.raises(TypeError, match=r"^scenarios must be a list of nhtrack.Scenario, got NoneType"):
+        nhtrack.run_batch(None)
+
+
 def test_the_dask_engine_names_bad_input_and_an_empty_batch_starts_no_cluster(monkeypatch):
     pytest.importorskip("dask.distributed")
     from nhtrack.dask_engine import run_batch_dask
@@ -190,6 +235,8 @@ def test_the_dask_engine_names_bad_input_and_an_empty_batch_starts_no_cluster(mo
     for chunk, error in ((2.5, TypeError), ("4", TypeError), (True, TypeError), (0, ValueError)):
         with pytest.raises(error, match="^chunk must be"):
             run_batch_dask([base], chunk=chunk)
+    with pytest.raises(TypeError, match="^scenarios must be a list"):
+        run_batch_dask(None)
     # no scenario: the local batch's empty table, and no cluster is started (one would fail)
     import dask.distributed
 
@@ -208,22 +255,28 @@ def test_a_sweep_refuses_the_other_engines_settings():
                          ({"engine": "dask", "threads": 2}, "^threads: applies to engine='local'"),
                          ({"chunk": 0}, "^chunk: applies to engine='dask'"),
                          ({"scheduler": "tcp://127.0.0.1:1"}, "^scheduler: applies to engine='dask'"),
-                         ({"n": 5}, "^n: the number of random points applies to sample= only")):
+                         ({"n": 5}, "^n: the number of random points applies to sample= only"),
+                         ({"seed": -1}, "^seed must be >= 0, got -1")):
         with pytest.raises(ValueError, match=text):
             nhtrack.sweep(base, grid=grid, **kwargs)
+    for seed in (1.5, "x", True, None):
+        with pytest.raises(TypeError, match="^seed must be an integer"):
+            nhtrack.sweep(base, sample={"robot.mass": (0.5, 1.0)}, n=2, seed=seed)
 
 
 def test_the_cli_sets_the_lanes_of_a_sweep_and_of_the_ablation(tmp_path):
     spec = tmp_path / "s.toml"
-    spec.write_text('lanes = "off"\n[grid]\n"robot.mass" = [0.5, 0.6, 0.7, 0.8]\n"simulation.t_end" = [0.2]\n')
+    # a local sweep reads no chunk (the Dask engine's), even a bad one; "4" is a width too
+    spec.write_text('lanes = "4"\nchunk = "four"\n[grid]\n"robot.mass" = [0.5, 0.6, 0.7, 0.8]\n'
+                    '"simulation.t_end" = [0.2]\n')
     tables = {}
-    for lanes in (None, "4", "auto"):
+    for lanes in (None, "off", "auto"):
         out = tmp_path / f"o{lanes}"
         cmd = [sys.executable, "-m", "nhtrack", "sweep", str(spec), "--out", str(out), "--quiet"]
         proc = subprocess.run(cmd + ([] if lanes is None else ["--lanes", lanes]), capture_output=True, text=True)
         assert proc.returncode == 0, proc.stderr
         tables[lanes] = (out / "results.csv").read_text()
-    assert tables[None] == tables["4"] == tables["auto"]
+    assert tables[None] == tables["off"] == tables["auto"]
     bad = subprocess.run([sys.executable, "-m", "nhtrack", "sweep", str(spec), "--out", str(tmp_path / "b"),
                           "--lanes", "3"], capture_output=True, text=True)
     assert bad.returncode == 2 and "--lanes" in bad.stderr
@@ -235,6 +288,9 @@ def test_the_cli_sets_the_lanes_of_a_sweep_and_of_the_ablation(tmp_path):
 
     with pytest.raises(ValueError, match="lanes"):
         run_ablation(tmp_path / "ab", quick=True, progress=False, lanes="fast")
+    with pytest.raises(ValueError, match="threads"):
+        run_ablation(tmp_path / "ab", quick=True, progress=False, threads=0)
+    assert not (tmp_path / "ab").exists()  # refused before anything is written
 
 
 def test_scenarios_and_simulators_pickle():

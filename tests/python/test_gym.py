@@ -139,9 +139,19 @@ def test_bad_actions_and_a_blow_up():
             env.step(bad)
     # not real numbers: refused, not cast (numpy would drop the imaginary part with a warning,
     # read the text "1.5" as a number and None as NaN)
-    for bad in ("ab", None, np.zeros(2, complex), np.array([0.0, None], dtype=object), ["1.5", "2"], [[1.0], [1.0, 2.0]]):
+    for bad in ("ab", None, np.zeros(2, complex), np.array([0.0, None], dtype=object), ["1.5", "2"], [[1.0], [1.0, 2.0]],
+                np.ma.masked_array([1.0, 2.0], mask=[False, True])):
         with pytest.raises(TypeError, match="^action must be two wheel torques"):
             env.step(bad)
+    # real numbers of any type are torques: a Python int past 2^63, a fraction, an object array
+    from fractions import Fraction
+
+    for good, value in (([2**70, 0], [2.0**70, 0.0]), ([Fraction(1, 2), 1], [0.5, 1.0]),
+                        (np.array([0.25, 1], dtype=object), [0.25, 1.0])):
+        a, b = nhtrack.gym.TrackingEnv(short(), torque_limit=1e30), nhtrack.gym.TrackingEnv(short(), torque_limit=1e30)
+        a.reset(seed=1)
+        b.reset(seed=1)
+        np.testing.assert_array_equal(a.step(good)[0], b.step(np.array(value))[0])
     for kwargs, exc in (({"torque_limit": True}, TypeError), ({"initial_noise": "a"}, TypeError),
                         ({"reward_weights": 5}, TypeError), ({"scenario": 5}, TypeError)):
         with pytest.raises(exc, match=next(iter(kwargs))):

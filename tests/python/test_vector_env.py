@@ -469,6 +469,11 @@ def test_odd_action_arrays_and_the_two_checks_say_the_same():
     reference = TrackingVectorEnv(2)
     reference.reset(seed=0)
     np.testing.assert_array_equal(env.step(misaligned)[0], reference.step(np.zeros((2, 2)))[0])
+    # real numbers of any type, in an object array: a fraction, a Python int past 2^63
+    from fractions import Fraction
+
+    held = np.array([[Fraction(1, 2), 0], [2**70, -1]], dtype=object)
+    np.testing.assert_array_equal(env.step(held)[0], reference.step(np.array([[0.5, 0.0], [2.0**70, -1.0]]))[0])
     # the same messages whether a sub-env restarts in this step (checked in Python) or not
     restarting = TrackingVectorEnv(2, torque_limit=1e6)
     restarting.reset(seed=0)
@@ -479,7 +484,7 @@ def test_odd_action_arrays_and_the_two_checks_say_the_same():
     for bad, error in [([[0.0, 0.0], [np.nan, 0.0]], ValueError), ([[0.0, 0.0], [0.0, -np.inf]], ValueError),
                        (None, TypeError), (3.0, ValueError), ("ab", TypeError), (np.zeros((2, 3)), ValueError),
                        (np.zeros((2, 2), complex), TypeError), (np.array([[0, None]] * 2, dtype=object), TypeError),
-                       ([["1", "2"]] * 2, TypeError)]:
+                       ([["1", "2"]] * 2, TypeError), (np.ma.masked_array(np.zeros((2, 2)), mask=True), TypeError)]:
         messages = []
         for e in (env, restarting):
             with pytest.raises(error) as caught:
