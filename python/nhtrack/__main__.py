@@ -87,11 +87,10 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _ablation(args: argparse.Namespace) -> int:
-    from ._checks import lanes_value
     from .ablation import format_summary, run_ablation
 
     result = run_ablation(Path(args.out), quick=args.quick, threads=args.threads, progress=not args.quiet,
-                          lanes=lanes_value(args.lanes))
+                          lanes=args.lanes)
     if "figures_skipped" in result:
         print(result["figures_skipped"])
     print(format_summary(result))

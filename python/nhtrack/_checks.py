@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import decimal
 import numbers
 from typing import Any, Iterable
 
@@ -25,11 +26,9 @@ def scenario_list(scenarios: Iterable[Scenario]) -> list[Scenario]:
     return items
 
 
-def _not_real(x: Any) -> bool:
-    """Whether an element of an object array is not a real number (the others are cast)."""
-    if x is None or isinstance(x, (str, bytes)):
-        return True
-    return isinstance(x, numbers.Complex) and not isinstance(x, numbers.Real)
+def _is_real(x: Any) -> bool:
+    """Whether an element of an object array is a real number (those are cast)."""
+    return isinstance(x, (numbers.Real, decimal.Decimal))
 
 
 def real_array(value: Any, name: str, expected: str) -> npt.NDArray[np.float64]:
@@ -51,22 +50,13 @@ def real_array(value: Any, name: str, expected: str) -> npt.NDArray[np.float64]:
     except (TypeError, ValueError) as e:  # a ragged list
         raise TypeError(f"{name} must be {expected.format(kind='numbers')}, got {what}") from e
     if raw.dtype.kind == "O":
-        odd = [x for x in raw.flat if _not_real(x)]
-        if odd:
+        odd = next((x for x in raw.flat if not _is_real(x)), raw)
+        if odd is not raw:
             raise TypeError(f"{name} must be {expected.format(kind='real numbers')}, got {what} "
-                            f"holding {type(odd[0]).__name__}")
-        try:
-            return raw.astype(np.float64)
-        except (TypeError, ValueError) as e:
-            raise TypeError(f"{name} must be {expected.format(kind='real numbers')}, got {what} "
-                            f"holding {type(next(iter(raw.flat))).__name__}") from e
+                            f"holding {type(odd).__name__}")
+        return raw.astype(np.float64)
     if raw.dtype.kind not in "biuf":
         raise TypeError(f"{name} must be {expected.format(kind='real numbers')}, got {what} "
                         f"of dtype {raw.dtype}")
     return raw.astype(np.float64, copy=False)
 
-
-def lanes_value(value: Any) -> Any:
-    """A ``lanes`` setting read from text (the CLI, a sweep file): "1", "4" and "8" are the
-    widths; anything else is passed on as it is (and checked where it is used)."""
-    return int(value) if isinstance(value, str) and value in ("1", "4", "8") else value

@@ -23,7 +23,6 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._checks import lanes_value
 from ._core import Scenario
 from .batch import sweep
 from .table import Table
@@ -85,7 +84,7 @@ def run_sweep_file(path: Path, out: Path, progress: bool = True, engine: str | N
         engine=engine,
         scheduler=scheduler or (spec.get("scheduler") if engine == "dask" else None),
         chunk=chunk,
-        lanes=lanes_value(spec.get("lanes", "auto") if lanes is None else lanes),
+        lanes=spec.get("lanes", "auto") if lanes is None else lanes,
     )
     seconds = time.perf_counter() - start
     out = Path(out)

@@ -248,8 +248,8 @@ fn metric_columns(m: &Metrics) -> Vec<(String, f64)> {
     c
 }
 
-/// The engine `lanes` asks for: None or "auto" the CPU's lanes, "off" none, 1, 4 or 8 that
-/// many robots per pass.
+/// The engine `lanes` asks for: None or "auto" the CPU's lanes, "off" none, 1, 4 or 8 (or
+/// "1", "4", "8") that many robots per pass.
 pub(crate) fn lanes_engine(lanes: Option<Bound<'_, PyAny>>) -> PyResult<batch::Engine> {
     let Some(v) = lanes else {
         return Ok(batch::Engine::Auto);
@@ -259,11 +259,9 @@ pub(crate) fn lanes_engine(lanes: Option<Bound<'_, PyAny>>) -> PyResult<batch::E
             "lanes must be \"auto\", \"off\", 1, 4 or 8 (robots per pass), got {what}"
         ))
     };
+    // text: the crate's parser ("auto", "off", and a width as the CLI and a sweep file give it)
     if let Ok(name) = v.extract::<String>() {
-        return match name.as_str() {
-            "auto" | "off" => batch::Engine::parse(&name).map_err(to_py),
-            _ => Err(bad(format!("{name:?}"))),
-        };
+        return batch::Engine::parse(&name).map_err(|_| bad(format!("{name:?}")));
     }
     // an int of any kind (numpy's too), not a bool
     if !v.is_instance_of::<pyo3::types::PyBool>() {

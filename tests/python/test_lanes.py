@@ -65,6 +65,7 @@ def test_runs_the_lanes_do_not_take_mix_in():
         (2, ValueError, "lanes must be .* got 2"),
         (2**70, ValueError, "lanes must be .* got 1180591620717411303424"),
         ("fast", ValueError, "lanes must be .* got \"fast\""),
+        ("3", ValueError, "lanes must be .* got \"3\""),
         (True, TypeError, "lanes must be"),
         (4.0, TypeError, "lanes must be"),
     ],
@@ -72,3 +73,12 @@ def test_runs_the_lanes_do_not_take_mix_in():
 def test_a_bad_lanes_is_named(bad, error, words):
     with pytest.raises(error, match=words):
         nhtrack.run_batch(runs(2, 0.1), lanes=bad)
+
+
+def test_a_width_as_text_is_the_width():
+    # as the CLI's --lanes and a sweep file may give it
+    ss = runs(5, 0.1)
+    for width in (1, 4, 8):
+        a, b = columns(nhtrack.run_batch(ss, lanes=str(width))), columns(nhtrack.run_batch(ss, lanes=width))
+        for k, v in b.items():
+            np.testing.assert_array_equal(a[k], v, err_msg=f"{width} {k}")
